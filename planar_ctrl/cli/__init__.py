@@ -1,0 +1,62 @@
+"""The ``planar-ctrl`` command line.
+
+Each sub-command lives in its own module exposing ``add_parser(subparsers)``.
+Errors of planar-ctrl (bad input) exit with code 2 and one line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from ..errors import PlanarCtrlError
+
+__all__ = ["main", "build_parser"]
+
+_COMMANDS = ("run", "kin", "fuzzy", "report", "reproduce", "replay", "sweep")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full argument parser (every sub-command registered)."""
+    from .. import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="planar-ctrl",
+        description="Model-based control of planar arms on Pinocchio: run the paper's "
+        "tasks, check its equations, replay and sweep.",
+    )
+    parser.add_argument("--version", action="version", version=f"planar-ctrl {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in _COMMANDS:
+        try:
+            module = importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as err:
+            if err.name != f"{__name__}.{name}":
+                raise
+            continue  # a sub-command not built yet
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except PlanarCtrlError as err:
+        print(f"planar-ctrl: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("planar-ctrl: interrupted", file=sys.stderr)
+        return 130
+
+
+def _entry() -> None:  # pragma: no cover - console script shim
+    sys.exit(main())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    _entry()

@@ -1,0 +1,88 @@
+"""Helpers shared by sub-commands: typed argparse values, progress, JSON output."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+__all__ = ["positive_float", "nonneg_float", "positive_int", "Progress", "print_json"]
+
+
+def _number(text: str, ok: Callable[[float], bool], what: str) -> float:
+    try:
+        value = float(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number ({what})") from err
+    if not (math.isfinite(value) and ok(value)):
+        raise argparse.ArgumentTypeError(f"{text!r} must be {what}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    return _number(text, lambda v: v > 0, "a finite number > 0")
+
+
+def nonneg_float(text: str) -> float:
+    """argparse type: a finite number >= 0."""
+    return _number(text, lambda v: v >= 0, "a finite number >= 0")
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from err
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be an integer >= 1")
+    return value
+
+
+class Progress:
+    """A one-line progress indication on stderr, shown only once a run passes ``after`` s."""
+
+    def __init__(self, label: str, *, quiet: bool = False, after: float = 1.0) -> None:
+        self.label = label
+        self.quiet = quiet or not sys.stderr
+        self.after = after
+        self.start = time.perf_counter()
+        self.shown = False
+        self._last = 0.0
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.quiet:
+            return
+        now = time.perf_counter()
+        if now - self.start < self.after or now - self._last < 0.25:
+            return
+        self._last = now
+        self.shown = True
+        pct = 100.0 * done / max(total, 1)
+        print(f"\r{self.label}: {pct:5.1f}% ({done}/{total})", end="", file=sys.stderr,
+              flush=True)
+
+    def close(self) -> None:
+        """End the line if anything was shown."""
+        if self.shown:
+            print(f"\r{self.label}: done{' ' * 24}", file=sys.stderr, flush=True)
+
+
+def print_json(obj: Any) -> None:
+    """Print ``obj`` as JSON (NaN as null) on stdout."""
+    print(json.dumps(_clean(obj), indent=2))
+
+
+def _clean(obj: Any) -> Any:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    return obj

@@ -1,0 +1,75 @@
+"""``planar-ctrl ik`` and ``planar-ctrl jacobian-check``: the paper's kinematics."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from ..audit import jacobian_check
+from ..kinematics import ELBOWS, inverse_kinematics
+from ..model import ArmModel
+from ._common import positive_int, print_json
+
+__all__ = ["add_parser"]
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from err
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} must be finite")
+    return value
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``ik`` and ``jacobian-check``."""
+    p = sub.add_parser("ik", help="geometric inverse kinematics (eq. 1-5)",
+                       description="Joint angles that put the tip at (X, Y, PHI).")
+    p.add_argument("x", type=_finite, metavar="X", help="tip x [m]")
+    p.add_argument("y", type=_finite, metavar="Y", help="tip y [m]")
+    p.add_argument("phi", type=_finite, metavar="PHI", help="tip orientation [rad]")
+    p.add_argument("--urdf", help="URDF (default: the bundled arm)")
+    p.add_argument("--tip-frame", default="tip")
+    p.add_argument("--elbow", choices=ELBOWS, default="up",
+                   help="branch: up (theta2 < 0, theta1 = beta + psi) or down")
+    p.add_argument("--json", action="store_true", help='print {"q": [...]}')
+    p.set_defaults(func=_ik)
+
+    j = sub.add_parser("jacobian-check", help="eq. 7 against Pinocchio's Jacobian",
+                       description="Compare the paper's printed J^T, a corrected closed form "
+                       "and Pinocchio's at random configurations.")
+    j.add_argument("--urdf", help="URDF (default: the bundled arm)")
+    j.add_argument("--tip-frame", default="tip")
+    j.add_argument("--samples", type=positive_int, default=1000)
+    j.add_argument("--seed", type=int, default=0)
+    j.add_argument("--json", action="store_true")
+    j.set_defaults(func=_jacobian)
+
+
+def _ik(args: argparse.Namespace) -> int:
+    arm = ArmModel.from_urdf(args.urdf, tip_frame=args.tip_frame, payload=0.0)
+    q = inverse_kinematics(arm, (args.x, args.y, args.phi), elbow=args.elbow)
+    if args.json:
+        print_json({"q": q.tolist(), "elbow": args.elbow})
+    else:
+        print("q [rad] = " + "  ".join(f"{v:+.9f}" for v in q))
+    return 0
+
+
+def _jacobian(args: argparse.Namespace) -> int:
+    arm = ArmModel.from_urdf(args.urdf, tip_frame=args.tip_frame, payload=0.0)
+    res = jacobian_check(arm, samples=args.samples, seed=args.seed)
+    if args.json:
+        print_json(res.to_json())
+        return 0
+    print(f"J^T (rows joint 1-3, columns Fx Fy) over {res.samples} random q (seed {res.seed}), "
+          f"links {res.lengths} m")
+    print(f"{'entry':>8} {'printed max|err|':>18} {'agrees':>7} {'corrected max|err|':>20}")
+    for i in range(3):
+        for c, col in enumerate(("Fx", "Fy")):
+            print(f"{f'({i + 1},{col})':>8} {res.printed_max_abs_error[i, c]:18.3e} "
+                  f"{'yes' if res.printed_agrees[i, c] else 'no':>7} "
+                  f"{res.corrected_max_abs_error[i, c]:20.3e}")
+    return 0

@@ -1,0 +1,104 @@
+"""``planar-ctrl run``: one scenario with one controller, recorded to HDF5."""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+from ..config import parse_assignments
+from ..run import DEFAULT_CONTROLLER, RunSpec, run
+from ..scenarios import SCENARIOS
+from ..simulator import INTEGRATORS
+from ._common import Progress, nonneg_float, positive_float, print_json
+
+__all__ = ["add_parser", "default_output"]
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``run``."""
+    p = sub.add_parser("run", help="run a scenario and record it",
+                       description="Run a scenario (the paper's wall or circle task, or free "
+                       "space) with a controller; write an HDF5 recording; print a summary.")
+    p.add_argument("scenario", choices=sorted(SCENARIOS), help="task to run")
+    p.add_argument("--controller", default=DEFAULT_CONTROLLER,
+                   help=f"registry name or package.module:ClassName (default {DEFAULT_CONTROLLER})")
+    p.add_argument("--urdf", help="URDF of a planar arm (default: the bundled paper arm)")
+    p.add_argument("--tip-frame", default="tip", help="tip frame name (default tip)")
+    p.add_argument("--out", help="recording path (default: a new file under runs/)")
+    p.add_argument("--integrator", choices=INTEGRATORS, default="rk4")
+    p.add_argument("--dt", type=positive_float, default=1e-3, help="step [s] (default 0.001)")
+    p.add_argument("--duration", type=positive_float, help="simulated time [s] (default: task)")
+    p.add_argument("--payload", type=nonneg_float, default=0.1, help="tip payload [kg]")
+    p.add_argument("--saturate", action="store_true", help="clip torques to URDF effort limits")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", default=[],
+                   help="override a parameter (repeatable); a bad key lists the valid ones")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --out")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=_run)
+
+
+def default_output(scenario: str, controller: str, folder: Path = Path("runs")) -> Path:
+    """``runs/<scenario>-<controller>.h5``, numbered so that nothing is overwritten."""
+    folder.mkdir(parents=True, exist_ok=True)
+    stem = f"{scenario}-{re.sub(r'[^A-Za-z0-9_.-]+', '_', controller)}"
+    path = folder / f"{stem}.h5"
+    i = 1
+    while path.exists():
+        path = folder / f"{stem}-{i}.h5"
+        i += 1
+    return path
+
+
+def _run(args: argparse.Namespace) -> int:
+    spec = RunSpec(scenario=args.scenario, controller=args.controller, urdf=args.urdf,
+                   tip_frame=args.tip_frame, payload=args.payload, dt=args.dt,
+                   integrator=args.integrator, duration=args.duration, saturate=args.saturate,
+                   overrides=parse_assignments(args.set))
+    spec.resolved()  # reject bad keys before touching the file system
+    out = Path(args.out) if args.out else default_output(args.scenario, args.controller)
+    progress = Progress(f"{args.scenario}/{args.controller}", quiet=args.quiet)
+    try:
+        outcome = run(spec, out=out, force=args.force, progress=progress)
+    finally:
+        progress.close()
+    summary = {**outcome.metrics, "recording": str(outcome.path)}
+    if args.json:
+        print_json(summary)
+    else:
+        _print_summary(args.scenario, args.controller, summary)
+    if outcome.error is not None:
+        print(f"planar-ctrl: run stopped: {outcome.error}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _fmt(values: list[float]) -> str:
+    return "[" + ", ".join(f"{v:+.4g}" for v in values) + "]"
+
+
+def _print_summary(scenario: str, controller: str, m: dict) -> None:
+    rtf = m.get("rtf")
+    print(f"{scenario} with {controller}: {m['status']}")
+    print(f"  steps {m['steps']}, wall {m['wall_seconds']:.3f} s, real-time factor "
+          f"{rtf:.1f}" if rtf else f"  steps {m['steps']}")
+    print(f"  max |joint error| [rad]   {_fmt(m['max_abs_joint_error'])}")
+    print(f"  max tip error [m]         {m['max_tip_error']:.4g}")
+    print(f"  max |force error| [N]     {m['max_abs_force_error']:.4g}")
+    print(f"  peak |tau| [N m]          {_fmt(m['peak_abs_tau'])}")
+    if "table3" in m:
+        t3 = m["table3"]
+        print("  Table 3 analogue (desired - actual):")
+        for label in ("start", "stop"):
+            print(f"    {label:5s} joint error [rad] {_fmt(t3['joint_error_' + label])}"
+                  f"  torque error [N m] {_fmt(t3['torque_error_' + label])}")
+        print(f"    max force error over the last 10 s [N] {t3['max_force_error_last_10s']:.4g}")
+    if "table4" in m:
+        t4 = m["table4"]
+        print("  Table 4 analogue (desired - actual, x y):")
+        for label in ("start", "stop"):
+            print(f"    {label:5s} position [m] {_fmt(t4['position_error_' + label])}"
+                  f"  force [N] {_fmt(t4['force_error_' + label])}")
+    print(f"  recording {m['recording']}")

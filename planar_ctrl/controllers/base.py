@@ -1,0 +1,156 @@
+"""The controller interface and the sum that composes controllers.
+
+A controller is called once per simulation step with a :class:`ControlInput`
+and returns joint torques ``tau`` (nv,) that the simulator holds over the step
+(a digital controller with a zero-order hold).  It may publish named internal
+signals, recorded under ``controller/`` in the HDF5 file.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..errors import ControllerError
+from ..model import ArmModel
+
+__all__ = ["ControlInput", "Controller", "Sum"]
+
+
+@dataclass(slots=True)
+class ControlInput:
+    """Everything a controller may read at step k.  Arrays are views: do not keep them.
+
+    Attributes:
+        k: Step index.
+        t: Time [s].
+        q: Joint positions [rad], (nq,).
+        v: Joint velocities [rad/s], (nv,).
+        q_ref: Reference joint positions [rad], (nq,).
+        v_ref: Reference joint velocities [rad/s], (nv,).
+        a_ref: Reference joint accelerations [rad/s^2], (nv,).
+        x: Tip pose (x [m], y [m], phi [rad]), (3,).
+        xd: Tip velocity (vx, vy [m/s], wz [rad/s]), (3,).
+        x_ref: Reference tip pose, (3,).
+        xd_ref: Reference tip velocity, (3,).
+        xdd_ref: Reference tip acceleration, (3,).
+        J: Planar tip Jacobian (rows vx, vy, wz), (3, nv).
+        force: Measured contact force on the tip, world frame [N], (2,).
+        f_n: Measured normal force f [N] (the paper's f).
+        f_n_ref: Desired normal force F^d [N].
+        normal: Unit direction in which the tip pushes on the surface, (2,).
+    """
+
+    k: int
+    t: float
+    q: np.ndarray
+    v: np.ndarray
+    q_ref: np.ndarray
+    v_ref: np.ndarray
+    a_ref: np.ndarray
+    x: np.ndarray
+    xd: np.ndarray
+    x_ref: np.ndarray
+    xd_ref: np.ndarray
+    xdd_ref: np.ndarray
+    J: np.ndarray
+    force: np.ndarray
+    f_n: float
+    f_n_ref: float
+    normal: np.ndarray
+
+
+class Controller(ABC):
+    """Base class of every controller.
+
+    Subclasses set ``name`` and, when they have parameters, ``Config`` (a frozen
+    dataclass validated in ``__post_init__``) and accept ``config`` in
+    ``__init__``.  :meth:`reset` is called by the simulator before the first step.
+    """
+
+    #: Registry name.
+    name: ClassVar[str] = "controller"
+    #: Frozen dataclass of parameters, or ``None``.
+    Config: ClassVar[type | None] = None
+
+    def __init__(self, config: Any = None) -> None:
+        cfg_type = type(self).Config
+        if cfg_type is not None:
+            config = cfg_type() if config is None else config
+            if not isinstance(config, cfg_type):
+                raise ControllerError(
+                    f"{self.name}: config must be a {cfg_type.__name__}, got {type(config).__name__}"
+                )
+        self.config = config
+        self.arm: ArmModel | None = None
+        self.dt = 0.0
+        self._signals: dict[str, Any] = {}
+
+    def reset(self, arm: ArmModel, dt: float) -> None:
+        """Prepare for a new run on ``arm`` with step ``dt`` [s]; clears internal state."""
+        self.arm = arm
+        self.dt = dt
+        self._signals = {}
+
+    @abstractmethod
+    def compute(self, inp: ControlInput) -> np.ndarray:
+        """Joint torque [N m] to hold over this step, shape (nv,)."""
+
+    @property
+    def signals(self) -> Mapping[str, Any]:
+        """Internal signals of the last :meth:`compute` (name -> float or array)."""
+        return self._signals
+
+    def __add__(self, other: Controller) -> Sum:
+        left = list(self.parts) if isinstance(self, Sum) else [self]
+        right = list(other.parts) if isinstance(other, Sum) else [other]
+        return Sum([*left, *right])
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.config!r})"
+
+
+class Sum(Controller):
+    """``tau = sum_i tau_i``: a general composition of controllers.
+
+    Each part's signals are published under ``"<part name>/<signal>"``, plus
+    ``"<part name>/tau"``, so the recording keeps every contribution.
+
+    Args:
+        parts: The controllers to add; names must be unique.
+    """
+
+    name = "sum"
+
+    def __init__(self, parts: Sequence[Controller]) -> None:
+        super().__init__(None)
+        if not parts:
+            raise ControllerError("sum: needs at least one controller")
+        names = [p.name for p in parts]
+        if len(set(names)) != len(names):
+            raise ControllerError(f"sum: part names must be unique, got {names}")
+        self.parts = tuple(parts)
+
+    def reset(self, arm: ArmModel, dt: float) -> None:
+        super().reset(arm, dt)
+        for part in self.parts:
+            part.reset(arm, dt)
+
+    def compute(self, inp: ControlInput) -> np.ndarray:
+        total = None
+        sig = self._signals
+        for part in self.parts:
+            tau = part.compute(inp)
+            total = tau.copy() if total is None else total + tau
+            pname = part.name
+            sig[pname + "/tau"] = tau
+            for key, value in part.signals.items():
+                sig[pname + "/" + key] = value
+        return total  # type: ignore[return-value]
+
+    def __repr__(self) -> str:
+        return " + ".join(repr(p) for p in self.parts)

@@ -1,0 +1,58 @@
+"""Joint-space PD and PD with gravity compensation (baselines)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..model import ArmModel
+from ._params import check_gains, gain_vector
+from .base import ControlInput, Controller
+
+__all__ = ["PDConfig", "PD", "PDGravity"]
+
+
+@dataclass(frozen=True)
+class PDConfig:
+    """Joint PD gains; defaults are the paper's K_P and K_D (section 4).
+
+    Attributes:
+        kp: Proportional gains [N m/rad], one per joint.
+        kd: Derivative gains [N m s/rad], one per joint.
+    """
+
+    kp: tuple[float, ...] = (31.0, 45.0, 15.0)
+    kd: tuple[float, ...] = (60.0, 80.0, 25.0)
+
+    def __post_init__(self) -> None:
+        check_gains("kp", self.kp)
+        check_gains("kd", self.kd)
+
+
+class PD(Controller):
+    """``tau = K_P (q_ref - q) + K_D (v_ref - v)``."""
+
+    name = "pd"
+    Config = PDConfig
+    config: PDConfig
+
+    def reset(self, arm: ArmModel, dt: float) -> None:
+        super().reset(arm, dt)
+        self._kp = gain_vector(self.name, "kp", self.config.kp, arm.nv)
+        self._kd = gain_vector(self.name, "kd", self.config.kd, arm.nv)
+
+    def compute(self, inp: ControlInput) -> np.ndarray:
+        return self._kp * (inp.q_ref - inp.q) + self._kd * (inp.v_ref - inp.v)
+
+
+class PDGravity(PD):
+    """PD plus Pinocchio's gravity torque G(q)."""
+
+    name = "pd-gravity"
+
+    def compute(self, inp: ControlInput) -> np.ndarray:
+        assert self.arm is not None  # set by reset(); not user input
+        g = pin.computeGeneralizedGravity(self.arm.model, self.arm.data, inp.q)
+        return self._kp * (inp.q_ref - inp.q) + self._kd * (inp.v_ref - inp.v) + g

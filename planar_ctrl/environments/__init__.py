@@ -1,0 +1,10 @@
+"""Contact environments: the paper's wall, a circular bore, free space."""
+
+from __future__ import annotations
+
+from .base import Environment
+from .circle import Bore, BoreConfig
+from .free import FreeConfig, FreeSpace
+from .wall import Wall, WallConfig
+
+__all__ = ["Environment", "Wall", "WallConfig", "Bore", "BoreConfig", "FreeSpace", "FreeConfig"]

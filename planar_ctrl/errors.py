@@ -1,0 +1,154 @@
+"""Exception and warning hierarchy of planar-ctrl.
+
+Every error the package raises derives from :class:`PlanarCtrlError` and also
+from the built-in exception that fits, so ``except ValueError`` keeps working
+for callers who do not know this package.  Each error carries the offending
+data as attributes, not only in its message.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = [
+    "PlanarCtrlError",
+    "PlanarCtrlWarning",
+    "ConfigError",
+    "URDFError",
+    "UnreachableError",
+    "RecordingError",
+    "RecordingNotFoundError",
+    "RecordingExistsError",
+    "DivergenceError",
+    "FuzzyError",
+    "ControllerError",
+    "ReplayError",
+    "SweepError",
+]
+
+
+class PlanarCtrlError(Exception):
+    """Root of every error raised by planar-ctrl."""
+
+
+class PlanarCtrlWarning(UserWarning):
+    """Root of every warning emitted by planar-ctrl."""
+
+
+class ConfigError(PlanarCtrlError, ValueError):
+    """A parameter has a value outside its allowed set.
+
+    Attributes:
+        key: Name of the parameter (dotted key where relevant).
+        value: The rejected value.
+        allowed: Human-readable description of the allowed values.
+    """
+
+    def __init__(self, key: str, value: Any, allowed: str, detail: str = "") -> None:
+        self.key = key
+        self.value = value
+        self.allowed = allowed
+        msg = f"invalid {key}={value!r}: allowed {allowed}"
+        if detail:
+            msg += f" ({detail})"
+        super().__init__(msg)
+
+
+class URDFError(PlanarCtrlError, ValueError):
+    """A URDF is malformed or is not a planar serial arm planar-ctrl can use.
+
+    Attributes:
+        source: Path or short description of the URDF.
+        element: The offending element (link, joint or frame name), if any.
+    """
+
+    def __init__(self, source: str, message: str, element: str | None = None) -> None:
+        self.source = source
+        self.element = element
+        where = f" [{element}]" if element else ""
+        super().__init__(f"{source}{where}: {message}")
+
+
+class UnreachableError(PlanarCtrlError, ValueError):
+    """A Cartesian target lies outside the arm's reachable workspace.
+
+    Attributes:
+        target: The requested target ``(x, y, phi)``.
+        r_min: Inner radius of the reachable annulus of the wrist [m].
+        r_max: Outer radius of the reachable annulus of the wrist [m].
+    """
+
+    def __init__(self, target: tuple[float, ...], r_min: float, r_max: float, detail: str = "") -> None:
+        self.target = tuple(float(t) for t in target)
+        self.r_min = r_min
+        self.r_max = r_max
+        msg = (
+            f"target {self.target} is unreachable: the wrist point must lie in the "
+            f"annulus {r_min:.6g} m <= r <= {r_max:.6g} m"
+        )
+        if detail:
+            msg += f" ({detail})"
+        super().__init__(msg)
+
+
+class RecordingError(PlanarCtrlError, ValueError):
+    """A recording file is corrupt, foreign or lacks a required dataset.
+
+    Attributes:
+        path: The file.
+    """
+
+    def __init__(self, path: str, message: str) -> None:
+        self.path = str(path)
+        super().__init__(f"{path}: {message}")
+
+
+class RecordingNotFoundError(PlanarCtrlError, FileNotFoundError):
+    """A recording file does not exist."""
+
+    def __init__(self, path: str) -> None:
+        self.path = str(path)
+        super().__init__(f"{path}: no such recording")
+
+
+class RecordingExistsError(PlanarCtrlError, FileExistsError):
+    """Refusing to overwrite an existing recording without ``force``."""
+
+    def __init__(self, path: str) -> None:
+        self.path = str(path)
+        super().__init__(f"{path}: exists; pass --force (force=True) to overwrite it")
+
+
+class DivergenceError(PlanarCtrlError, RuntimeError):
+    """The simulation left the finite, bounded state set.
+
+    Attributes:
+        t: Simulation time of the failed step [s].
+        step: Index of the failed step.
+        what: Which quantity failed, e.g. ``"tau from controller 'pd'"``.
+        result: The partial simulation result up to (excluding) the failed step,
+            set by the simulator so the caller can still save it.
+    """
+
+    def __init__(self, t: float, step: int, what: str) -> None:
+        self.t = t
+        self.step = step
+        self.what = what
+        self.result: Any = None
+        super().__init__(f"diverged at t={t:.6g} s (step {step}): {what}")
+
+
+class FuzzyError(PlanarCtrlError, ValueError):
+    """A fuzzy system is ill-defined or was fed an invalid input."""
+
+
+class ControllerError(PlanarCtrlError, ValueError):
+    """A controller was configured or loaded wrongly."""
+
+
+class ReplayError(PlanarCtrlError, RuntimeError):
+    """The Meshcat replay could not be served or exported."""
+
+
+class SweepError(PlanarCtrlError, ValueError):
+    """A parameter sweep is ill-specified."""

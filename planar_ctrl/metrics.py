@@ -1,0 +1,107 @@
+"""Run metrics, including the analogues of the paper's Tables 3 and 4.
+
+Every error is signed *desired minus actual*, as the paper's tables are.
+The "torque error" of Table 3 is not defined by the paper; here it is the
+joint torque ``J^T f`` that the measured contact force needs (what the arm
+must supply to hold it) minus the impedance-force torque ``tau_f`` the
+controller commanded (0 for controllers without a force part).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+__all__ = ["run_metrics", "table3", "table4", "row_at", "impedance_torque"]
+
+
+def row_at(t: np.ndarray, instant: float) -> int:
+    """Index of the row nearest ``instant`` [s] (clipped to the run)."""
+    return int(np.clip(np.searchsorted(t, instant - 1e-12), 0, t.shape[0] - 1))
+
+
+def impedance_torque(signals: Mapping[str, np.ndarray], shape: tuple[int, ...]) -> np.ndarray:
+    """The controller's impedance-force torque tau_f (signal ending in ``tau_f``), or zeros."""
+    for key in sorted(signals):
+        if key == "tau_f" or key.endswith("/tau_f"):
+            return np.asarray(signals[key])
+    return np.zeros(shape)
+
+
+def table3(data: Mapping[str, np.ndarray], signals: Mapping[str, np.ndarray],
+           events: Mapping[str, float], last: float = 10.0) -> dict[str, Any]:
+    """Table 3 analogue (wall): errors at the start and stop instants.
+
+    Returns ``joint_error_start/stop`` [rad] (q_ref - q), ``torque_error_start/stop``
+    [N m] (-tau_ext - tau_f: the torque the measured contact force needs minus
+    the commanded impedance torque) and ``max_force_error_last_10s`` [N]
+    (max |F^d - f| over the last ``last`` seconds before the stop instant).
+    """
+    t = data["t"]
+    tau_f = impedance_torque(signals, data["tau"].shape)
+    needed = -data["tau_ext"]  # J^T of the force the tip exerts on the wall
+    out: dict[str, Any] = {}
+    for label in ("start", "stop"):
+        k = row_at(t, events[label])
+        out[f"joint_error_{label}"] = (data["q_ref"][k] - data["q"][k]).tolist()
+        out[f"torque_error_{label}"] = (needed[k] - tau_f[k]).tolist()
+    stop = events["stop"]
+    window = (t >= stop - last - 1e-12) & (t <= stop + 1e-12)
+    err = np.abs(data["f_n_ref"] - data["f_n"])[window]
+    out["max_force_error_last_10s"] = float(err.max()) if err.size else float("nan")
+    return out
+
+
+def table4(data: Mapping[str, np.ndarray], events: Mapping[str, float]) -> dict[str, Any]:
+    """Table 4 analogue (circle): Cartesian position and force errors (x, y).
+
+    Force errors compare the desired and measured forces the tip exerts on the
+    surface, F^d - f, componentwise [N]; positions are x_ref - x [m].
+    """
+    t = data["t"]
+    out: dict[str, Any] = {}
+    for label in ("start", "stop"):
+        k = row_at(t, events[label])
+        out[f"position_error_{label}"] = (data["x_ref"][k, :2] - data["x"][k, :2]).tolist()
+        # force/force_ref are on the tip; the tip exerts their negatives.
+        out[f"force_error_{label}"] = (data["force"][k] - data["force_ref"][k]).tolist()
+    return out
+
+
+def run_metrics(data: Mapping[str, np.ndarray], signals: Mapping[str, np.ndarray],
+                scenario: str, events: Mapping[str, float], *, wall_seconds: float,
+                status: str) -> dict[str, Any]:
+    """Every summary metric of a run (the ``run --json`` object, minus file paths)."""
+    t = data["t"]
+    n = t.shape[0]
+    dt = float(t[1] - t[0]) if n > 1 else 0.0
+    e = data["q_ref"] - data["q"]  # (N, nq)
+    tip = np.hypot(*(data["x_ref"][:, :2] - data["x"][:, :2]).T)  # (N,)
+    ferr = data["f_n_ref"] - data["f_n"]  # (N,)
+    contact = (data["f_n"] > 0) | (data["f_n_ref"] > 0)
+    tau = data["tau"]
+    sim_seconds = n * dt
+    out: dict[str, Any] = {
+        "status": status,
+        "steps": int(n),
+        "simulated_seconds": sim_seconds,
+        "wall_seconds": wall_seconds,
+        "rtf": sim_seconds / wall_seconds if wall_seconds > 0 else None,
+        "max_abs_joint_error": np.abs(e).max(axis=0).tolist() if n else [],
+        "rms_joint_error": np.sqrt((e**2).mean(axis=0)).tolist() if n else [],
+        "max_tip_error": float(tip.max()) if n else None,
+        "max_abs_force_error": float(np.abs(ferr).max()) if n else None,
+        "rms_force_error_contact": float(np.sqrt((ferr[contact] ** 2).mean()))
+        if contact.any() else None,
+        "contact_fraction": float(contact.mean()) if n else 0.0,
+        "peak_abs_tau": np.abs(tau).max(axis=0).tolist() if n else [],
+        "tau_energy": float(np.sum(tau * tau) * dt),
+    }
+    complete = n > 0 and t[-1] >= events.get("stop", np.inf) - 1e-9
+    if scenario == "wall" and complete:
+        out["table3"] = table3(data, signals, events)
+    if scenario == "circle" and complete:
+        out["table4"] = table4(data, events)
+    return out

@@ -1,0 +1,246 @@
+"""HDF5 recordings of runs: one self-describing file per run.
+
+Root datasets are float64, one row per step (MATLAB's ``h5read`` shows them
+transposed, n-by-N, because it is column-major).  The file is written to a
+temporary name in the target folder and linked into place only when complete,
+so an interrupted run never leaves a half-written file under the target name
+and an existing recording is never replaced without ``force``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import RecordingError, RecordingExistsError, RecordingNotFoundError
+from .simulator import SimResult
+
+__all__ = [
+    "FORMAT",
+    "FORMAT_VERSION",
+    "DATASETS",
+    "Recording",
+    "write_recording",
+    "read_recording",
+    "check_writable",
+    "package_versions",
+]
+
+FORMAT = "planar-ctrl-recording"
+FORMAT_VERSION = 1
+#: Root datasets every recording holds.
+DATASETS: tuple[str, ...] = ("t", "q", "v", "tau", "tau_ext", "q_ref", "v_ref", "a_ref", "x",
+                             "xd", "x_ref", "xd_ref", "force", "force_ref", "f_n", "f_n_ref")
+_PACKAGES = ("planar-ctrl", "pin", "numpy", "h5py", "meshcat", "yourdfpy")
+
+
+def package_versions() -> dict[str, str]:
+    """Installed versions of the packages a run depends on."""
+    out = {}
+    for name in _PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+@dataclass
+class Recording:
+    """A run read back from (or about to be written to) HDF5.
+
+    Attributes:
+        data: Root datasets by name (see :data:`DATASETS`).
+        signals: Controller signals by name (``controller/`` group).
+        scenario: Every parameter of the run (the ``scenario`` attribute).
+        urdf: URDF text the run used.
+        tip_frame: Tip frame name.
+        payload_mass: Payload at the tip [kg].
+        gravity: Gravity [m/s^2], (3,).
+        dt: Step [s].
+        integrator: ``"rk4"`` or ``"euler"``.
+        status: ``"completed"`` or the error that stopped the run.
+        metrics: Summary metrics of the run.
+        package_versions: Versions of the packages used.
+        path: File it was read from, if any.
+    """
+
+    data: dict[str, np.ndarray]
+    signals: dict[str, np.ndarray]
+    scenario: dict[str, Any]
+    urdf: str
+    tip_frame: str
+    payload_mass: float
+    gravity: np.ndarray
+    dt: float
+    integrator: str
+    status: str
+    metrics: dict[str, Any] = field(default_factory=dict)
+    package_versions: dict[str, str] = field(default_factory=dict)
+    path: str | None = None
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        # recording.q, recording.x ... read the datasets
+        data = self.__dict__.get("data", {})
+        if name in data:
+            return data[name]
+        raise AttributeError(name)
+
+    @property
+    def steps(self) -> int:
+        """Number of rows."""
+        return int(self.data["t"].shape[0])
+
+    @classmethod
+    def from_result(cls, result: SimResult, *, force_ref: np.ndarray,
+                    scenario: Mapping[str, Any], urdf: str,
+                    tip_frame: str, payload_mass: float, gravity: np.ndarray,
+                    integrator: str, dt: float, metrics: Mapping[str, Any] | None = None
+                    ) -> Recording:
+        """Assemble a recording from a simulation result and the run's metadata.
+
+        ``force_ref`` is the desired force on the tip, world frame [N], (N, 2).
+        """
+        ref = result.reference
+        data = {"t": result.t, "q": result.q, "v": result.v, "tau": result.tau,
+                "tau_ext": result.tau_ext, "q_ref": ref.q, "v_ref": ref.v, "a_ref": ref.a,
+                "x": result.x, "xd": result.xd, "x_ref": ref.x, "xd_ref": ref.xd,
+                "force": result.force, "force_ref": force_ref, "f_n": result.f_n,
+                "f_n_ref": ref.f_n}
+        return cls(data={k: np.asarray(v, dtype=float) for k, v in data.items()},
+                   signals=dict(result.signals), scenario=dict(scenario), urdf=urdf,
+                   tip_frame=tip_frame, payload_mass=float(payload_mass),
+                   gravity=np.asarray(gravity, dtype=float), dt=float(dt),
+                   integrator=integrator, status=result.status, metrics=dict(metrics or {}),
+                   package_versions=package_versions())
+
+
+def check_writable(path: str | Path, force: bool = False) -> Path:
+    """Fail early, before a run, if ``path`` exists and ``force`` is off."""
+    target = Path(path)
+    if target.exists() and not force:
+        raise RecordingExistsError(str(target))
+    if not target.parent.exists():
+        raise RecordingError(str(target), f"folder {target.parent} does not exist")
+    return target
+
+
+def write_recording(rec: Recording, path: str | Path, *, force: bool = False) -> Path:
+    """Write ``rec`` to ``path`` atomically.
+
+    Raises:
+        RecordingExistsError: ``path`` exists and ``force`` is False.
+        RecordingError: The folder does not exist or the write failed.
+    """
+    import h5py
+
+    target = check_writable(path, force)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
+                                    dir=target.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        with h5py.File(tmp, "w") as h5:
+            for name in DATASETS:
+                h5.create_dataset(name, data=np.asarray(rec.data[name], dtype=np.float64))
+            group = h5.create_group("controller")
+            for name, arr in rec.signals.items():
+                group.create_dataset(name, data=np.asarray(arr, dtype=np.float64))
+            attrs = h5.attrs
+            attrs["format"] = FORMAT
+            attrs["format_version"] = FORMAT_VERSION
+            attrs["scenario"] = json.dumps(rec.scenario)
+            attrs["urdf"] = rec.urdf
+            attrs["tip_frame"] = rec.tip_frame
+            attrs["payload_mass"] = rec.payload_mass
+            attrs["gravity"] = np.asarray(rec.gravity, dtype=np.float64)
+            attrs["dt"] = rec.dt
+            attrs["integrator"] = rec.integrator
+            attrs["package_versions"] = json.dumps(rec.package_versions)
+            attrs["status"] = rec.status
+            attrs["metrics"] = json.dumps(rec.metrics)
+            h5.flush()
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        if force:
+            os.replace(tmp, target)
+        else:
+            os.link(tmp, target)  # fails if the target appeared meanwhile: never overwrite
+            tmp.unlink()
+    except FileExistsError as err:
+        tmp.unlink(missing_ok=True)
+        raise RecordingExistsError(str(target)) from err
+    except BaseException as err:
+        tmp.unlink(missing_ok=True)
+        if isinstance(err, OSError):
+            raise RecordingError(str(target), f"write failed: {err}") from err
+        raise
+    rec.path = str(target)
+    return target
+
+
+def _text(value: Any) -> str:
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def read_recording(path: str | Path) -> Recording:
+    """Read a recording written by :func:`write_recording`.
+
+    Raises:
+        RecordingNotFoundError: No such file.
+        RecordingError: Not HDF5, not a planar-ctrl recording, or a required
+            dataset or attribute is missing (named in the message).
+    """
+    import h5py
+
+    p = Path(path)
+    if not p.is_file():
+        raise RecordingNotFoundError(str(p))
+    try:
+        h5 = h5py.File(p, "r")
+    except OSError as err:
+        raise RecordingError(str(p), f"not a readable HDF5 file ({err})") from err
+    with h5:
+        if _text(h5.attrs.get("format", "")) != FORMAT:
+            raise RecordingError(str(p), f"not a planar-ctrl recording (no format={FORMAT!r})")
+        missing = [n for n in DATASETS if n not in h5]
+        if missing:
+            raise RecordingError(str(p), f"missing dataset(s) {missing}")
+        need = ("scenario", "urdf", "tip_frame", "payload_mass", "gravity", "dt", "integrator",
+                "status")
+        absent = [a for a in need if a not in h5.attrs]
+        if absent:
+            raise RecordingError(str(p), f"missing attribute(s) {absent}")
+        try:
+            data = {n: np.asarray(h5[n][()], dtype=float) for n in DATASETS}
+            signals: dict[str, np.ndarray] = {}
+            if "controller" in h5:
+                def visit(name: str, obj: Any) -> None:
+                    if isinstance(obj, h5py.Dataset):
+                        signals[name] = np.asarray(obj[()], dtype=float)
+                h5["controller"].visititems(visit)
+            attrs = h5.attrs
+            rec = Recording(
+                data=data, signals=signals, scenario=json.loads(_text(attrs["scenario"])),
+                urdf=_text(attrs["urdf"]), tip_frame=_text(attrs["tip_frame"]),
+                payload_mass=float(attrs["payload_mass"]),
+                gravity=np.asarray(attrs["gravity"], dtype=float), dt=float(attrs["dt"]),
+                integrator=_text(attrs["integrator"]), status=_text(attrs["status"]),
+                metrics=json.loads(_text(attrs.get("metrics", "{}"))),
+                package_versions=json.loads(_text(attrs.get("package_versions", "{}"))),
+                path=str(p))
+        except (OSError, ValueError, KeyError) as err:
+            raise RecordingError(str(p), f"corrupt content ({err})") from err
+    n = data["t"].shape[0]
+    short = [k for k, v in data.items() if v.shape[0] != n]
+    if short:
+        raise RecordingError(str(p), f"dataset(s) {short} do not have {n} rows like 't'")
+    return rec

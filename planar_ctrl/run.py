@@ -1,0 +1,237 @@
+"""One run from a specification: build the arm, task and controller, simulate, record.
+
+:class:`RunSpec` is what ``planar-ctrl run`` and ``planar-ctrl sweep`` accept;
+its dotted keys (``--set``) are:
+
+* ``payload``, ``dt``, ``integrator``, ``duration``, ``saturate``, ``max_speed``;
+* ``scenario.*``: the task (home pose, durations, IK branch, ...);
+* ``env.*``: the environment (``env.k_e``, ``env.x_e``, ...);
+* every other key: the controller's config (``kp``, ``fuzzy.gain``, ...).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .config import apply_overrides, flatten, parse_value, to_jsonable
+from .controllers.base import Controller
+from .controllers.registry import controller_class, make_controller
+from .errors import ConfigError, DivergenceError
+from .metrics import run_metrics
+from .model import ArmModel
+from .recording import Recording, check_writable, write_recording
+from .scenarios import SCENARIOS, Task, build_task
+from .simulator import SimConfig, SimResult, simulate
+
+__all__ = ["DEFAULT_CONTROLLER", "SIM_KEYS", "RunSpec", "RunOutcome", "valid_keys", "run",
+           "load_arm"]
+
+DEFAULT_CONTROLLER = "pd"
+#: RunSpec fields reachable as top-level ``--set`` keys.
+SIM_KEYS: tuple[str, ...] = ("payload", "dt", "integrator", "duration", "saturate", "max_speed")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything that defines a run.
+
+    Attributes:
+        scenario: ``wall``, ``circle`` or ``free``.
+        controller: Registry name or ``package.module:ClassName``.
+        urdf: URDF path; ``None`` is the bundled arm.
+        tip_frame: Tip frame name.
+        payload: Tip payload [kg].
+        dt: Step [s].
+        integrator: ``rk4`` or ``euler``.
+        duration: Simulated time [s]; ``None`` runs the whole task.
+        saturate: Clip torques to the URDF effort limits.
+        max_speed: Divergence bound on joint speed [rad/s].
+        overrides: Dotted-key overrides (``--set``), values as strings or typed.
+    """
+
+    scenario: str = "wall"
+    controller: str = DEFAULT_CONTROLLER
+    urdf: str | None = None
+    tip_frame: str = "tip"
+    payload: float = 0.1
+    dt: float = 1e-3
+    integrator: str = "rk4"
+    duration: float | None = None
+    saturate: bool = False
+    max_speed: float = 200.0
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.scenario not in SCENARIOS:
+            raise ConfigError("scenario", self.scenario, f"one of {sorted(SCENARIOS)}")
+        if not (isinstance(self.payload, (int, float)) and math.isfinite(self.payload)
+                and self.payload >= 0):
+            raise ConfigError("payload", self.payload, "a finite mass >= 0 [kg]")
+        if self.duration is not None and not (math.isfinite(self.duration) and self.duration > 0):
+            raise ConfigError("duration", self.duration, "a finite duration > 0 [s]")
+        SimConfig(self.dt, self.integrator, self.saturate, self.max_speed)  # validates
+
+    def resolved(self) -> tuple[RunSpec, Any, Any, Any]:
+        """Split ``overrides`` and apply them: (spec, task config, env config, controller config).
+
+        Raises:
+            ConfigError: An unknown key (the message lists every valid key) or a bad value.
+        """
+        keys = valid_keys(self.scenario, self.controller)
+        sim: dict[str, Any] = {}
+        task: dict[str, Any] = {}
+        env: dict[str, Any] = {}
+        ctrl: dict[str, Any] = {}
+        for key, value in self.overrides.items():
+            if key not in keys:
+                raise ConfigError(key, value, "a known key: " + ", ".join(sorted(keys)))
+            if key in SIM_KEYS:
+                sim[key] = value
+            elif key.startswith("scenario."):
+                task[key[len("scenario."):]] = value
+            elif key.startswith("env."):
+                env[key[len("env."):]] = value
+            else:
+                ctrl[key] = value
+        hints = {f.name: f.type for f in dataclasses.fields(RunSpec)}
+        typed = {k: (parse_value(k, v, _eval_hint(hints[k])) if isinstance(v, str) else v)
+                 for k, v in sim.items()}
+        spec = dataclasses.replace(self, overrides={}, **typed)
+        entry = SCENARIOS[self.scenario]
+        task_cfg = apply_overrides(entry.task(), task, "scenario.")
+        env_cfg = apply_overrides(entry.env_config(), env, "env.")
+        cls = controller_class(self.controller)
+        ctrl_cfg = cls.Config() if cls.Config is not None else None
+        if ctrl:
+            if ctrl_cfg is None:
+                key = next(iter(ctrl))
+                raise ConfigError(key, ctrl[key], f"no keys: {self.controller!r} has no parameters")
+            ctrl_cfg = apply_overrides(ctrl_cfg, ctrl)
+        return spec, task_cfg, env_cfg, ctrl_cfg
+
+
+_HINTS = {"float": float, "bool": bool, "str": str, "float | None": float | None}
+
+
+def _eval_hint(hint: Any) -> Any:
+    return _HINTS.get(hint, hint) if isinstance(hint, str) else hint
+
+
+def valid_keys(scenario: str, controller: str) -> dict[str, Any]:
+    """Every ``--set`` key of a scenario/controller pair with its default value."""
+    if scenario not in SCENARIOS:
+        raise ConfigError("scenario", scenario, f"one of {sorted(SCENARIOS)}")
+    entry = SCENARIOS[scenario]
+    base = RunSpec(scenario=scenario)
+    keys: dict[str, Any] = {k: getattr(base, k) for k in SIM_KEYS}
+    keys.update(flatten(entry.task(), "scenario."))
+    keys.update(flatten(entry.env_config(), "env."))
+    cls = controller_class(controller)
+    if cls.Config is not None:
+        keys.update(flatten(cls.Config()))
+    return keys
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_arm(path: str | None, mtime: float, tip_frame: str, payload: float) -> ArmModel:
+    return ArmModel.from_urdf(path, tip_frame=tip_frame, payload=payload)
+
+
+def load_arm(urdf: str | None, tip_frame: str = "tip", payload: float = 0.1) -> ArmModel:
+    """Load (once per process, cached on path, mtime, tip and payload) an arm."""
+    mtime = Path(urdf).stat().st_mtime if urdf is not None and Path(urdf).exists() else 0.0
+    return _cached_arm(urdf, mtime, tip_frame, float(payload))
+
+
+@dataclass
+class RunOutcome:
+    """What :func:`run` returns.
+
+    Attributes:
+        spec: The resolved spec (overrides applied to its own fields).
+        result: The simulation result (partial if the run diverged).
+        recording: The recording assembled from it.
+        metrics: Summary metrics (``run --json``).
+        path: Where the recording was written, if anywhere.
+        error: The divergence that stopped the run, if any.
+    """
+
+    spec: RunSpec
+    result: SimResult
+    recording: Recording
+    metrics: dict[str, Any]
+    path: Path | None = None
+    error: DivergenceError | None = None
+
+    @property
+    def completed(self) -> bool:
+        """True if the run reached its end."""
+        return self.error is None
+
+
+def run(
+    spec: RunSpec,
+    *,
+    out: str | Path | None = None,
+    force: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    controller: Controller | None = None,
+) -> RunOutcome:
+    """Run ``spec``; write its recording to ``out`` if given (atomically).
+
+    A divergence does not raise: the outcome carries it, and the recording up
+    to that point is still written.
+
+    Raises:
+        ConfigError, URDFError, UnreachableError: Bad input, before anything runs.
+        RecordingExistsError: ``out`` exists and ``force`` is off (checked first).
+    """
+    if out is not None:
+        check_writable(out, force)
+    spec, task_cfg, env_cfg, ctrl_cfg = spec.resolved()
+    arm = load_arm(spec.urdf, spec.tip_frame, spec.payload)
+    sim_cfg = SimConfig(spec.dt, spec.integrator, spec.saturate, spec.max_speed)
+    task: Task = build_task(spec.scenario, arm, spec.dt, task_cfg, env_cfg, spec.duration)
+    if controller is None:
+        controller = (controller_class(spec.controller)(ctrl_cfg) if ctrl_cfg is not None
+                      else make_controller(spec.controller))
+    error: DivergenceError | None = None
+    try:
+        result = simulate(arm, controller, task.env, task.reference, sim_cfg, progress=progress)
+    except DivergenceError as err:
+        error = err
+        result = err.result
+    n = result.steps
+    ref = task.reference
+    force_ref = -ref.f_n[:n, None] * np.array(
+        [task.env.normal(float(p[0]), float(p[1])) for p in ref.x[:n]]).reshape(n, 2)
+    scenario_json = {
+        "name": spec.scenario,
+        "controller": spec.controller,
+        "controller_config": to_jsonable(ctrl_cfg),
+        "task": to_jsonable(task_cfg),
+        "env": to_jsonable(env_cfg),
+        "environment": task.env.contact_surface(),
+        "sim": to_jsonable(sim_cfg),
+        "duration": spec.duration,
+        "events": task.events,
+        "urdf_path": arm.source,
+        "overrides": {k: str(v) for k, v in spec.overrides.items()},
+    }
+    rec = Recording.from_result(
+        result, force_ref=force_ref, scenario=scenario_json, urdf=arm.urdf_text,
+        tip_frame=arm.tip_frame, payload_mass=arm.payload, gravity=arm.gravity,
+        integrator=spec.integrator, dt=spec.dt)
+    metrics = run_metrics(rec.data, rec.signals, spec.scenario, task.events,
+                          wall_seconds=result.wall_seconds, status=result.status)
+    rec.metrics = metrics
+    path = write_recording(rec, out, force=force) if out is not None else None
+    return RunOutcome(spec, result, rec, metrics, path, error)

@@ -1,0 +1,170 @@
+"""Validation of a user's URDF before Pinocchio sees it.
+
+Pinocchio and yourdfpy both accept URDFs that make no physical sense for a
+planar arm (a negative mass, a joint whose parent link is missing).  This module
+parses the text with yourdfpy and rejects, with a :class:`~planar_ctrl.errors.URDFError`
+naming the element, everything planar-ctrl cannot simulate honestly.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import URDFError
+
+__all__ = ["UrdfSummary", "validate_urdf"]
+
+_MOVING_TYPES = {"revolute", "continuous"}
+_AXIS_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class UrdfSummary:
+    """What validation learned about a URDF.
+
+    Attributes:
+        robot_name: The ``<robot name=...>``.
+        moving_joints: Names of the revolute joints, base to tip.
+        link_names: Every link name.
+    """
+
+    robot_name: str
+    moving_joints: tuple[str, ...]
+    link_names: tuple[str, ...]
+
+
+def _parse(text: str, source: str):  # -> yourdfpy.URDF
+    import yourdfpy  # local: importing it costs ~0.3 s and only loading needs it
+
+    from lxml import etree
+
+    try:
+        etree.fromstring(text.encode())
+    except etree.XMLSyntaxError as err:
+        raise URDFError(source, f"not well-formed XML: {err}") from err
+    # yourdfpy logs its own fallbacks; the typed error below says what matters.
+    logging.getLogger("yourdfpy").setLevel(logging.CRITICAL)
+    try:
+        return yourdfpy.URDF.load(
+            io.BytesIO(text.encode()), build_scene_graph=False, load_meshes=False
+        )
+    except Exception as err:  # yourdfpy raises bare Exceptions and KeyErrors
+        raise URDFError(source, f"yourdfpy could not parse it: {err}") from err
+
+
+def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = None) -> UrdfSummary:
+    """Check that ``text`` describes a planar serial arm with joints about z.
+
+    Args:
+        text: URDF XML.
+        source: Name used in error messages (usually the path).
+        tip_frame: If given, a link or joint with this name must exist.
+
+    Returns:
+        A summary of the validated arm.
+
+    Raises:
+        URDFError: Malformed XML, a joint naming a missing link, a moving link
+            without positive mass or with a non-positive-definite inertia, a
+            joint that is neither fixed nor revolute about +z, a branching chain,
+            or a missing tip frame.
+    """
+    robot = _parse(text, source).robot
+    links = {link.name: link for link in robot.links}
+    if not links:
+        raise URDFError(source, "has no <link>")
+    children: dict[str, list[str]] = {}
+    for joint in robot.joints:
+        for role, name in (("parent", joint.parent), ("child", joint.child)):
+            if name not in links:
+                raise URDFError(source, f"{role} link {name!r} does not exist", element=joint.name)
+        children.setdefault(joint.parent, []).append(joint.name)
+    child_links = {j.child for j in robot.joints}
+    roots = [name for name in links if name not in child_links]
+    if len(roots) != 1:
+        raise URDFError(source, f"needs exactly one root link, found {sorted(roots)}")
+
+    moving: list[str] = []
+    moving_links: set[str] = set()
+    joints = {j.name: j for j in robot.joints}
+    for joint in robot.joints:
+        if joint.type == "fixed":
+            continue
+        if joint.type not in _MOVING_TYPES:
+            raise URDFError(
+                source,
+                f"joint type {joint.type!r} is not supported: allowed 'revolute', "
+                "'continuous' (about z) or 'fixed'",
+                element=joint.name,
+            )
+        axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), float)
+        origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, float)
+        axis_in_parent = origin[:3, :3] @ (axis / np.linalg.norm(axis))
+        if not np.allclose(axis_in_parent, (0.0, 0.0, 1.0), atol=_AXIS_TOL):
+            raise URDFError(
+                source,
+                f"rotates about {np.round(axis_in_parent, 6).tolist()} in its parent frame; "
+                "planar-ctrl needs every revolute joint about +z (motion in the x-y plane). "
+                "Rotate the URDF so that its joint axes are z",
+                element=joint.name,
+            )
+        moving.append(joint.name)
+
+    # Every link downstream of a moving joint moves: its inertia must be physical.
+    def mark(link_name: str) -> None:
+        for jname in children.get(link_name, []):
+            moving_links.add(joints[jname].child)
+            mark(joints[jname].child)
+
+    for jname in moving:
+        moving_links.add(joints[jname].child)
+        mark(joints[jname].child)
+    for name in sorted(moving_links):
+        _check_inertial(source, links[name])
+
+    for link_name, jnames in children.items():
+        if sum(1 for j in jnames if joints[j].type != "fixed") > 1:
+            raise URDFError(source, "branches: planar-ctrl needs a serial chain", element=link_name)
+    if not moving:
+        raise URDFError(source, "has no revolute joint")
+    if tip_frame is not None and tip_frame not in links and tip_frame not in joints:
+        raise URDFError(
+            source,
+            f"has no link or joint named {tip_frame!r} for the tip frame; links: {sorted(links)}",
+            element=tip_frame,
+        )
+    ordered = _order_chain(roots[0], children, joints)
+    return UrdfSummary(robot.name, tuple(j for j in ordered if j in moving), tuple(links))
+
+
+def _check_inertial(source: str, link) -> None:  # link: yourdfpy.Link
+    inertial = link.inertial
+    if inertial is None:
+        # A massless moving link is allowed only if something downstream has mass;
+        # Pinocchio handles that, and a zero-inertia chain is caught by M(q) > 0.
+        return
+    mass = inertial.mass
+    if mass is None or not np.isfinite(mass) or mass <= 0.0:
+        raise URDFError(source, f"mass {mass!r} must be > 0 on a moving link", element=link.name)
+    inertia = np.asarray(inertial.inertia, float)
+    eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+    if not np.all(np.isfinite(eig)) or eig.min() <= 0.0:
+        raise URDFError(
+            source,
+            f"inertia is not positive definite (eigenvalues {eig.tolist()})",
+            element=link.name,
+        )
+
+
+def _order_chain(root: str, children: dict[str, list[str]], joints) -> list[str]:
+    ordered: list[str] = []
+    link = root
+    while children.get(link):
+        nxt = [j for j in children[link] if joints[j].type != "fixed"] or children[link]
+        ordered.append(nxt[0])
+        link = joints[nxt[0]].child
+    return ordered
