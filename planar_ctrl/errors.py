@@ -22,6 +22,7 @@ __all__ = [
     "DivergenceError",
     "FuzzyError",
     "ControllerError",
+    "LearningDivergedError",
     "ReplayError",
     "SweepError",
 ]
@@ -144,6 +145,23 @@ class FuzzyError(PlanarCtrlError, ValueError):
 
 class ControllerError(PlanarCtrlError, ValueError):
     """A controller was configured or loaded wrongly."""
+
+
+class LearningDivergedError(PlanarCtrlError, ArithmeticError):
+    """An adaptive law's weights left the finite, bounded set.
+
+    Attributes:
+        step: Update count at which it was detected.
+        norm: Weight norm at detection (may be inf or NaN).
+    """
+
+    def __init__(self, step: int, norm: float, detail: str = "") -> None:
+        self.step = step
+        self.norm = norm
+        msg = f"LMS diverged at update {step}: weight norm {norm:.3g}"
+        if detail:
+            msg += f" ({detail})"
+        super().__init__(msg)
 
 
 class ReplayError(PlanarCtrlError, RuntimeError):

@@ -2,9 +2,10 @@
 
 Every error is signed *desired minus actual*, as the paper's tables are.
 The "torque error" of Table 3 is not defined by the paper; here it is the
-joint torque ``J^T f`` that the measured contact force needs (what the arm
-must supply to hold it) minus the impedance-force torque ``tau_f`` the
-controller commanded (0 for controllers without a force part).
+joint torque of the force error, ``J_xy(q)^T (F^d - f)``: the torque the desired
+contact force needs minus the torque the measured one needs (both forces the
+tip exerts on the surface).  It is zero exactly when the force error is zero,
+whatever the controller, so controllers can be compared on it.
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["run_metrics", "table3", "table4", "row_at", "impedance_torque"]
+from .model import ArmModel
+
+__all__ = ["run_metrics", "table3", "table4", "row_at", "impedance_torque", "recording_metrics"]
 
 
 def row_at(t: np.ndarray, instant: float) -> int:
@@ -30,23 +33,24 @@ def impedance_torque(signals: Mapping[str, np.ndarray], shape: tuple[int, ...]) 
     return np.zeros(shape)
 
 
-def table3(data: Mapping[str, np.ndarray], signals: Mapping[str, np.ndarray],
+def table3(data: Mapping[str, np.ndarray], arm: ArmModel,
            events: Mapping[str, float], last: float = 10.0) -> dict[str, Any]:
     """Table 3 analogue (wall): errors at the start and stop instants.
 
     Returns ``joint_error_start/stop`` [rad] (q_ref - q), ``torque_error_start/stop``
-    [N m] (-tau_ext - tau_f: the torque the measured contact force needs minus
-    the commanded impedance torque) and ``max_force_error_last_10s`` [N]
-    (max |F^d - f| over the last ``last`` seconds before the stop instant).
+    [N m] (``J^T (F^d - f)``, see the module docstring; J from Pinocchio at the
+    recorded q) and ``max_force_error_last_10s`` [N] (max |F^d - f| over the
+    last ``last`` seconds before the stop instant).
     """
     t = data["t"]
-    tau_f = impedance_torque(signals, data["tau"].shape)
-    needed = -data["tau_ext"]  # J^T of the force the tip exerts on the wall
     out: dict[str, Any] = {}
     for label in ("start", "stop"):
         k = row_at(t, events[label])
         out[f"joint_error_{label}"] = (data["q_ref"][k] - data["q"][k]).tolist()
-        out[f"torque_error_{label}"] = (needed[k] - tau_f[k]).tolist()
+        J = arm.tip_jacobian(data["q"][k])[:2]  # (2, nv)
+        # force / force_ref act on the tip; the tip exerts their negatives.
+        f_err = data["force"][k] - data["force_ref"][k]
+        out[f"torque_error_{label}"] = (J.T @ f_err).tolist()
     stop = events["stop"]
     window = (t >= stop - last - 1e-12) & (t <= stop + 1e-12)
     err = np.abs(data["f_n_ref"] - data["f_n"])[window]
@@ -70,8 +74,8 @@ def table4(data: Mapping[str, np.ndarray], events: Mapping[str, float]) -> dict[
     return out
 
 
-def run_metrics(data: Mapping[str, np.ndarray], signals: Mapping[str, np.ndarray],
-                scenario: str, events: Mapping[str, float], *, wall_seconds: float,
+def run_metrics(data: Mapping[str, np.ndarray], arm: ArmModel, scenario: str,
+                events: Mapping[str, float], *, wall_seconds: float,
                 status: str) -> dict[str, Any]:
     """Every summary metric of a run (the ``run --json`` object, minus file paths)."""
     t = data["t"]
@@ -101,7 +105,17 @@ def run_metrics(data: Mapping[str, np.ndarray], signals: Mapping[str, np.ndarray
     }
     complete = n > 0 and t[-1] >= events.get("stop", np.inf) - 1e-9
     if scenario == "wall" and complete:
-        out["table3"] = table3(data, signals, events)
+        out["table3"] = table3(data, arm, events)
     if scenario == "circle" and complete:
         out["table4"] = table4(data, events)
     return out
+
+
+def recording_metrics(rec: Any) -> dict[str, Any]:
+    """Recompute every metric from a :class:`~planar_ctrl.recording.Recording` alone."""
+    arm = ArmModel.from_urdf(urdf_text=rec.urdf, tip_frame=rec.tip_frame,
+                             payload=rec.payload_mass, gravity=tuple(rec.gravity))
+    scen = rec.scenario
+    wall = float(rec.metrics.get("wall_seconds", 0.0)) if rec.metrics else 0.0
+    return run_metrics(rec.data, arm, scen.get("name", ""), scen.get("events", {}),
+                       wall_seconds=wall, status=rec.status)

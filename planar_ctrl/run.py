@@ -230,7 +230,7 @@ def run(
         result, force_ref=force_ref, scenario=scenario_json, urdf=arm.urdf_text,
         tip_frame=arm.tip_frame, payload_mass=arm.payload, gravity=arm.gravity,
         integrator=spec.integrator, dt=spec.dt)
-    metrics = run_metrics(rec.data, rec.signals, spec.scenario, task.events,
+    metrics = run_metrics(rec.data, arm, spec.scenario, task.events,
                           wall_seconds=result.wall_seconds, status=result.status)
     rec.metrics = metrics
     path = write_recording(rec, out, force=force) if out is not None else None

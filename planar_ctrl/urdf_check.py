@@ -18,7 +18,7 @@ from .errors import URDFError
 
 __all__ = ["UrdfSummary", "validate_urdf"]
 
-_MOVING_TYPES = {"revolute", "continuous"}
+_MOVING_TYPES = {"revolute"}
 _AXIS_TOL = 1e-9
 
 
@@ -94,11 +94,18 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
     for joint in robot.joints:
         if joint.type == "fixed":
             continue
+        if joint.type == "continuous":
+            raise URDFError(
+                source,
+                "continuous joints are not supported (Pinocchio gives them nq=2, cos/sin): "
+                "use type='revolute' with wide limits",
+                element=joint.name,
+            )
         if joint.type not in _MOVING_TYPES:
             raise URDFError(
                 source,
-                f"joint type {joint.type!r} is not supported: allowed 'revolute', "
-                "'continuous' (about z) or 'fixed'",
+                f"joint type {joint.type!r} is not supported: allowed 'revolute' (about z) "
+                "or 'fixed'",
                 element=joint.name,
             )
         axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), float)

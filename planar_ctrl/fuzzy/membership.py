@@ -9,9 +9,9 @@ at the edge itself is 1, the same convention scikit-fuzzy and MATLAB use.
 
 from __future__ import annotations
 
+import itertools
 import math
 import numbers
-import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -173,7 +173,7 @@ class Term:
         if not isinstance(self.name, str) or not self.name.strip():
             raise FuzzyError(f"term name must be a non-empty string, got {self.name!r}")
         if not isinstance(self.mf, Triangle | Trapezoid):
-            raise FuzzyError(f"term {self.name!r}: mf must be a Triangle or Trapezoid, not {self.mf!r}")
+            raise FuzzyError(f"term {self.name!r}: mf must be a Triangle or Trapezoid: {self.mf!r}")
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,0 +1,123 @@
+"""``planar-ctrl fuzzy``: export the paper's rule systems and plot their control surfaces."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..fuzzy import FuzzySystem, table1_system, table2_system, to_fis, to_json
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = ["MAX_POINTS", "add_parser"]
+
+MAX_POINTS = 2001  # a 2001 x 2001 surface is already 4 M evaluations; more is a typo
+
+
+def _points(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not an integer (allowed: integers 2..{MAX_POINTS})") from err
+    if not 2 <= value <= MAX_POINTS:
+        raise argparse.ArgumentTypeError(f"{value} is out of range (allowed: 2..{MAX_POINTS})")
+    return value
+
+
+def _system(table: int) -> FuzzySystem:
+    return table1_system() if table == 1 else table2_system()
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``fuzzy`` with its ``export`` and ``surface`` sub-commands."""
+    p = subparsers.add_parser("fuzzy", help="the fuzzy rule systems of Tables 1 and 2",
+                              description="Export the paper's fuzzy systems or evaluate "
+                              "their control surfaces (inputs on normalised universes).")
+    sub = p.add_subparsers(dest="fuzzy_command", required=True, metavar="SUBCOMMAND")
+
+    ex = sub.add_parser("export", help="write a system as JSON or MATLAB .fis",
+                        description="Write Table 1 (fuzzy PID) or Table 2 (fuzzy gain) "
+                        "as planar-ctrl JSON or MATLAB Fuzzy Logic Toolbox .fis text.")
+    ex.add_argument("--table", type=int, choices=(1, 2), required=True)
+    ex.add_argument("--format", choices=("json", "fis"), default="json")
+    ex.add_argument("--out", metavar="FILE", help="write here instead of stdout")
+    ex.set_defaults(func=_export)
+
+    sf = sub.add_parser("surface", help="evaluate the output over a K x K input grid",
+                        description="Evaluate the system on K evenly spaced e and de values "
+                        "spanning each input universe; print JSON or save a 3-D plot.")
+    sf.add_argument("--table", type=int, choices=(1, 2), required=True)
+    sf.add_argument("--points", type=_points, default=41, metavar="K",
+                    help=f"grid points per input, 2..{MAX_POINTS} (default 41)")
+    sf.add_argument("--json", action="store_true",
+                    help='print {"e": [K], "de": [K], "out": [K][K]}; out[i][j] at e[i], de[j]')
+    sf.add_argument("--out", metavar="FILE",
+                    help="file to write (PNG default: fuzzy-table<N>-surface.png; with --json "
+                    "the JSON goes here instead of stdout)")
+    sf.set_defaults(func=_surface)
+
+
+def _write(path: str, data: str | Figure) -> None:
+    try:
+        if isinstance(data, str):
+            Path(path).write_text(data, encoding="utf-8")
+        else:
+            data.savefig(path, dpi=120)
+    except OSError as err:
+        raise ConfigError("--out", path, "a writable file path", detail=str(err)) from err
+
+
+def _export(args: argparse.Namespace) -> int:
+    system = _system(args.table)
+    if args.format == "json":
+        text = json.dumps(to_json(system), indent=2) + "\n"
+    else:
+        text = to_fis(system, name=f"planar_ctrl_table{args.table}")
+    if args.out:
+        _write(args.out, text)
+        print(args.out)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def _surface(args: argparse.Namespace) -> int:
+    system = _system(args.table)
+    e_var, de_var = system.inputs
+    e = np.linspace(*e_var.universe, args.points)
+    de = np.linspace(*de_var.universe, args.points)
+    out = system.evaluate_many(e[:, None], de[None, :])
+    if args.json:
+        text = json.dumps({"e": e.tolist(), "de": de.tolist(), "out": out.tolist()}) + "\n"
+        if args.out:
+            _write(args.out, text)
+            print(args.out)
+        else:
+            sys.stdout.write(text)
+        return 0
+    # Figure + Agg canvas directly: no pyplot state, no global backend switch for the caller.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7.0, 5.5))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(projection="3d")
+    E, DE = np.meshgrid(e, de, indexing="ij")
+    ax.plot_surface(E, DE, out, cmap="viridis", linewidth=0, antialiased=True)
+    ax.set_xlabel(f"{e_var.name} (normalised)")
+    ax.set_ylabel(f"{de_var.name} (normalised)")
+    ax.set_zlabel(system.output.name)
+    title = "Table 1: fuzzy PID" if args.table == 1 else "Table 2: fuzzy gain"
+    ax.set_title(f"{title} ({args.points}x{args.points}, exact centroid)")
+    path = args.out or f"fuzzy-table{args.table}-surface.png"
+    _write(path, fig)
+    print(path)
+    return 0

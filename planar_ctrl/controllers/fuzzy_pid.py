@@ -1,0 +1,138 @@
+"""Fuzzy PID on the contact force (section 3, Fig. 3, Tables 1-2): tau_f.
+
+Table 1 maps the scaled force error and its rate to a PD-like action u_F;
+Table 2 maps them to a gain g in [0, 1] that is small in transients (large
+errors) and large near steady state.  Two readings of how g turns the PD-like
+controller into a PI-like one at steady state (the paper's ref. [8] is not
+available):
+
+* ``"pid-type"`` (default): ``U = alpha u_F + beta int(g u_F) dt`` -- the
+  PID-type fuzzy controller with the integral action scheduled by g;
+* ``"gain-updating"``: ``U = (g_min + (1 - g_min) g) (alpha u_F + beta int(u_F) dt)``
+  -- g as the gain-updating factor of self-tuning fuzzy PI/PD controllers.
+
+The command acts along the contact normal: ``tau_f = Gain J_xy^T n U``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..fuzzy import table1_system, table2_system
+from ..model import ArmModel
+from ._params import check_gains, check_scalar, gain_vector
+from .base import ControlInput, Controller
+
+__all__ = ["FuzzyPIDConfig", "FuzzyPID", "STRUCTURES"]
+
+STRUCTURES: tuple[str, ...] = ("pid-type", "gain-updating")
+
+
+@dataclass(frozen=True)
+class FuzzyPIDConfig:
+    """Parameters of the fuzzy PID force controller.
+
+    Attributes:
+        gain: The paper's joint-space Gain = diag(45, 35, 20) [N m per unit of U and
+            of J^T n, i.e. N m/(m)].
+        k_err: Input scaling of the force error e_f [1/N] (the paper's k_e = 1;
+            named apart from the wall stiffness k_e).
+        k_derr: Input scaling of de_f/dt [s/N] (the paper's k_delta_e = 0.078).
+        universe: Half-width of both inputs' normalised universe [-]; scaled
+            inputs beyond it are clipped.
+        structure: ``"pid-type"`` or ``"gain-updating"`` (module docstring).
+        alpha: Weight of the PD-like action u_F [-].
+        beta: Weight of the integral action [1/s].
+        g_min: Floor of the gain-updating factor [-] (``"gain-updating"`` only).
+        integral_limit: Clamp of the integral state [s].
+        feedforward: Add J^T n F^d (desired force feed-forward) [not in the paper].
+        rate_filter: Time constant of a first-order filter on de_f/dt [s] (0: none).
+    """
+
+    gain: tuple[float, ...] = (45.0, 35.0, 20.0)
+    k_err: float = 1.0
+    k_derr: float = 0.078
+    universe: float = 1.0
+    structure: str = "pid-type"
+    alpha: float = 1.0
+    beta: float = 1.0
+    g_min: float = 0.2
+    integral_limit: float = 10.0
+    feedforward: bool = False
+    rate_filter: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_gains("gain", self.gain)
+        for key in ("k_err", "k_derr", "universe"):
+            check_scalar(key, getattr(self, key), strict=True)
+        for key in ("alpha", "beta", "g_min", "rate_filter"):
+            check_scalar(key, getattr(self, key))
+        check_scalar("integral_limit", self.integral_limit, strict=True)
+        if self.g_min > 1.0:
+            raise ConfigError("g_min", self.g_min, "a number in [0, 1]")
+        if self.structure not in STRUCTURES:
+            raise ConfigError("structure", self.structure, f"one of {list(STRUCTURES)}")
+
+
+class FuzzyPID(Controller):
+    """The paper's impedance-force controller: fuzzy PID on F^d - f, mapped by Gain J^T."""
+
+    name = "fuzzy-pid"
+    Config = FuzzyPIDConfig
+    config: FuzzyPIDConfig
+
+    def reset(self, arm: ArmModel, dt: float) -> None:
+        super().reset(arm, dt)
+        c = self.config
+        w = (-c.universe, c.universe)
+        self._fis1 = table1_system(e_range=w, de_range=w)
+        self._fis2 = table2_system(e_range=w, de_range=w)
+        self._eval1 = self._fis1.evaluate
+        self._eval2 = self._fis2.evaluate
+        self._gain = gain_vector(self.name, "gain", c.gain, arm.nv)
+        self._prev = math.nan
+        self._rate = 0.0
+        self._integral = 0.0
+        self._lim = c.universe
+
+    def compute(self, inp: ControlInput) -> np.ndarray:
+        c = self.config
+        ef = inp.f_n_ref - inp.f_n
+        raw = 0.0 if self._prev != self._prev else (ef - self._prev) / self.dt
+        self._prev = ef
+        if c.rate_filter > 0.0:
+            a = self.dt / (c.rate_filter + self.dt)
+            self._rate += a * (raw - self._rate)
+        else:
+            self._rate = raw
+        lim = self._lim
+        en = min(lim, max(-lim, c.k_err * ef))
+        den = min(lim, max(-lim, c.k_derr * self._rate))
+        uF = self._eval1(en, den)
+        g = self._eval2(en, den)
+        il = c.integral_limit
+        if c.structure == "pid-type":
+            self._integral = min(il, max(-il, self._integral + g * uF * self.dt))
+            U = c.alpha * uF + c.beta * self._integral
+        else:
+            self._integral = min(il, max(-il, self._integral + uF * self.dt))
+            U = (c.g_min + (1.0 - c.g_min) * g) * (c.alpha * uF + c.beta * self._integral)
+        J = inp.J
+        n = inp.normal
+        jn = J[0] * n[0] + J[1] * n[1]  # J_xy^T n, (nv,)
+        tau = self._gain * jn * U
+        if c.feedforward:
+            tau = tau + jn * inp.f_n_ref
+        sig = self._signals
+        sig["e_f"] = ef
+        sig["de_f"] = self._rate
+        sig["u_F"] = uF
+        sig["gain"] = g
+        sig["e_f_int"] = self._integral
+        sig["U"] = U
+        sig["tau_f"] = tau
+        return tau

@@ -1,0 +1,146 @@
+"""PID whose per-joint gains an ADALINE tunes online (section 3, eq. 9, 12-14).
+
+``tau_theta = O (K_P e + K_I int(e) + K_D de/dt)`` per joint, with ``O`` the
+output of an :class:`~planar_ctrl.nn.Adaline` fed by a tapped delay line of the
+desired and actual joint angles, trained online by feedback-error learning.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..model import ArmModel
+from ..nn import Adaline, TappedDelayLine
+from ._params import check_gains, check_scalar, gain_vector
+from .base import ControlInput, Controller
+
+__all__ = ["NNPIDConfig", "NNPID", "NN_INPUTS", "LEARNING_RULES"]
+
+NN_INPUTS: tuple[str, ...] = ("desired_actual", "desired_actual_error")
+LEARNING_RULES: tuple[str, ...] = ("gradient", "magnitude")
+
+
+@dataclass(frozen=True)
+class NNPIDConfig:
+    """Parameters of the ADALINE-tuned PID; defaults are the paper's where it gives them.
+
+    Attributes:
+        kp: Base K_P [N m/rad] (the paper: diag(31, 45, 15)).
+        ki: Base K_I [N m/(rad s)]; the paper gives none ("the PD gains are"):
+            an integral time of 1 s (K_I = K_P) is the default, 0 gives the PD reading.
+        kd: Base K_D [N m s/rad] (the paper: diag(60, 80, 25)).
+        alpha: LMS rate (the paper: 0.025).
+        delays: Tapped-delay-line delays (the paper: 4): R = 6 x 5 = 30 inputs.
+        inputs: ``"desired_actual"`` (q_ref and q of every joint, R = 30, the
+            paper's R) or ``"desired_actual_error"`` (adds e, R = 45; for a
+            linear network e = q_ref - q adds no information).
+        input_scale: Angles are divided by this before entering the network [rad].
+        learning: Training error E per neuron: ``"gradient"`` (E_j = e_j u_j /
+            (e_scale u_scale), the gradient of e^2/2 w.r.t. the gain multiplier
+            with a positive plant sign) or ``"magnitude"`` (E_j = |e_j|/e_scale -
+            leak (O_j - 1): gains grow with the error and relax back).
+        e_scale: Error normalisation of the training signal [rad].
+        u_scale: PID torque normalisation of the training signal [N m].
+        leak: Relaxation of O towards 1 in the ``"magnitude"`` rule [-].
+        o_min: Lower bound of each joint's gain multiplier O [-].
+        o_max: Upper bound of O; below the sampled loop's margin at dt = 1 ms
+            (see docs/paper-notes.md, "gain multiplier bound").
+        integral_limit: Clamp of |int e dt| per joint [rad s] (anti-windup).
+        learn: ``False`` freezes O = 1: the plain PID with the base gains.
+    """
+
+    kp: tuple[float, ...] = (31.0, 45.0, 15.0)
+    ki: tuple[float, ...] = (31.0, 45.0, 15.0)
+    kd: tuple[float, ...] = (60.0, 80.0, 25.0)
+    alpha: float = 0.025
+    delays: int = 4
+    inputs: str = "desired_actual"
+    input_scale: float = math.pi
+    learning: str = "gradient"
+    e_scale: float = 0.01
+    u_scale: float = 10.0
+    leak: float = 0.1
+    o_min: tuple[float, ...] = (0.5, 0.5, 0.5)
+    o_max: tuple[float, ...] = (3.0, 2.5, 1.05)
+    integral_limit: float = 1.0
+    learn: bool = True
+
+    def __post_init__(self) -> None:
+        for key in ("kp", "ki", "kd", "o_min", "o_max"):
+            check_gains(key, getattr(self, key))
+        check_scalar("alpha", self.alpha, strict=True)
+        for key in ("input_scale", "e_scale", "u_scale", "integral_limit"):
+            check_scalar(key, getattr(self, key), strict=True)
+        check_scalar("leak", self.leak)
+        if not (isinstance(self.delays, int) and 0 <= self.delays <= 100):
+            raise ConfigError("delays", self.delays, "an integer from 0 to 100")
+        if self.inputs not in NN_INPUTS:
+            raise ConfigError("inputs", self.inputs, f"one of {list(NN_INPUTS)}")
+        if self.learning not in LEARNING_RULES:
+            raise ConfigError("learning", self.learning, f"one of {list(LEARNING_RULES)}")
+        if len(self.o_min) == len(self.o_max) and any(
+                lo > hi for lo, hi in zip(self.o_min, self.o_max, strict=True)):
+            raise ConfigError("o_min", self.o_min, f"entries <= o_max {self.o_max}")
+
+
+class NNPID(Controller):
+    """The paper's trajectory controller: PID tuned online by an ADALINE (tau_theta)."""
+
+    name = "nn-pid"
+    Config = NNPIDConfig
+    config: NNPIDConfig
+
+    def reset(self, arm: ArmModel, dt: float) -> None:
+        super().reset(arm, dt)
+        c, n = self.config, arm.nv
+        self._kp = gain_vector(self.name, "kp", c.kp, n)
+        self._ki = gain_vector(self.name, "ki", c.ki, n)
+        self._kd = gain_vector(self.name, "kd", c.kd, n)
+        self._omin = gain_vector(self.name, "o_min", c.o_min, n)
+        self._omax = gain_vector(self.name, "o_max", c.o_max, n)
+        n_sig = 2 * n if c.inputs == "desired_actual" else 3 * n
+        self.line = TappedDelayLine(n_sig, c.delays)
+        self.net = Adaline(self.line.size, n, c.alpha, bias0=1.0)
+        self._integral = np.zeros(n)  # (nv,)
+        self._started = False
+        self._scale = 1.0 / c.input_scale
+        self._norm = 1.0 / (c.e_scale * c.u_scale)
+
+    def _sample(self, inp: ControlInput) -> np.ndarray:
+        if self.config.inputs == "desired_actual":
+            return np.concatenate((inp.q_ref, inp.q)) * self._scale
+        return np.concatenate((inp.q_ref, inp.q, inp.q_ref - inp.q)) * self._scale
+
+    def compute(self, inp: ControlInput) -> np.ndarray:
+        c = self.config
+        e = inp.q_ref - inp.q  # (nv,)
+        de = inp.v_ref - inp.v  # (nv,)
+        integ = self._integral
+        integ += e * self.dt
+        np.clip(integ, -c.integral_limit, c.integral_limit, out=integ)
+        if not self._started:
+            self.net.check_rate(self.line.fill(self._sample(inp)), where=f"{self.name}.alpha")
+            self._started = True
+        P = self.line.push(self._sample(inp))  # (R,)
+        o = self.net.output(P)
+        O = np.minimum(np.maximum(o, self._omin), self._omax)  # (nv,)
+        u = self._kp * e + self._ki * integ + self._kd * de  # base PID torque (nv,)
+        tau = O * u
+        if c.learn:
+            if c.learning == "gradient":
+                E = (e * u) * self._norm
+            else:
+                E = np.abs(e) * (1.0 / c.e_scale) - c.leak * (O - 1.0)
+            # Do not push a neuron further into its bound: the weights would drift.
+            E = np.where(((o >= self._omax) & (E > 0)) | ((o <= self._omin) & (E < 0)), 0.0, E)
+            self.net.update(P, E)
+        sig = self._signals
+        sig["O"] = O
+        sig["tau_theta"] = tau
+        sig["e"] = e
+        sig["e_int"] = integ.copy()
+        return tau

@@ -1,0 +1,336 @@
+"""The parameter space of a sweep: grid and random axes, run points and run ids.
+
+Keys are the dotted ``run --set`` keys (:func:`planar_ctrl.run.valid_keys`).
+Every point is validated by resolving its :class:`~planar_ctrl.run.RunSpec`
+before anything runs, and its run id hashes the *whole* resolved
+configuration, so the same physical run gets the same id whichever way it was
+asked for (``1000`` or ``1e3``, swept or left at its default).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import numbers
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..config import flatten, to_jsonable
+from ..controllers.registry import controller_class
+from ..errors import ConfigError, SweepError
+from ..run import SIM_KEYS, RunSpec, valid_keys
+
+__all__ = [
+    "GridAxis",
+    "ParameterSpace",
+    "RandomAxis",
+    "RunPoint",
+    "parse_grid",
+    "parse_random",
+    "resolved_values",
+    "space_from_mappings",
+    "split_values",
+    "to_text",
+]
+
+
+def to_text(value: Any) -> str:
+    """``value`` in the ``--set`` text form that parses back to the same typed value."""
+    if isinstance(value, str):
+        return value
+    if value is None:
+        return "none"
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return repr(float(value))  # repr round-trips a float exactly
+    if isinstance(value, (tuple, list, np.ndarray)):
+        return ",".join(to_text(v) for v in value)
+    raise SweepError(f"cannot use {value!r} ({type(value).__name__}) as a parameter value")
+
+
+def split_values(text: str) -> list[str]:
+    """``"1,2,[3,4,5]"`` -> ``["1", "2", "3,4,5"]``: commas inside brackets stay."""
+    items: list[str] = []
+    depth = 0
+    current: list[str] = []
+    for ch in text:
+        if ch == "[":
+            depth += 1
+        elif ch == "]":
+            depth -= 1
+            if depth < 0:
+                raise SweepError(f"unbalanced ']' in {text!r}")
+        if ch == "," and depth == 0:
+            items.append("".join(current))
+            current = []
+        else:
+            current.append(ch)
+    if depth != 0:
+        raise SweepError(f"unbalanced '[' in {text!r}")
+    items.append("".join(current))
+    out = []
+    for item in (i.strip() for i in items):
+        if not item:
+            raise SweepError(f"empty value in {text!r}")
+        out.append(item[1:-1].strip() if item.startswith("[") and item.endswith("]") else item)
+    return out
+
+
+@dataclass(frozen=True)
+class GridAxis:
+    """One grid dimension: a key and the values it takes (text or typed)."""
+
+    key: str
+    values: tuple[Any, ...]
+
+    def __post_init__(self) -> None:
+        if not self.key or self.key != self.key.strip():
+            raise SweepError(f"bad grid key {self.key!r}")
+        if not self.values:
+            raise SweepError(f"grid key {self.key!r} has no values")
+
+
+@dataclass(frozen=True)
+class RandomAxis:
+    """One random dimension: uniform (or log-uniform) on ``[lo, hi]``."""
+
+    key: str
+    lo: float
+    hi: float
+    log: bool = False
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.lo) and math.isfinite(self.hi) and self.lo < self.hi):
+            raise SweepError(f"random range of {self.key!r} must be finite with LO < HI, "
+                             f"got {self.lo}:{self.hi}")
+        if self.log and self.lo <= 0:
+            raise SweepError(f"log range of {self.key!r} needs LO > 0, got {self.lo}")
+
+
+def parse_grid(text: str) -> GridAxis:
+    """``KEY=V1,V2,...``; a tuple value is bracketed: ``kp=[31,45,15],[62,90,30]``."""
+    key, sep, values = text.partition("=")
+    if not sep or not key.strip():
+        raise SweepError(f"--grid expects KEY=V1,V2,..., got {text!r}")
+    return GridAxis(key.strip(), tuple(split_values(values)))
+
+
+def parse_random(text: str) -> RandomAxis:
+    """``KEY=LO:HI`` (uniform) or ``KEY=LO:HI:log`` (log-uniform)."""
+    key, sep, rng = text.partition("=")
+    parts = rng.split(":")
+    if not sep or not key.strip() or len(parts) not in (2, 3) or (
+            len(parts) == 3 and parts[2].strip() != "log"):
+        raise SweepError(f"--random expects KEY=LO:HI or KEY=LO:HI:log, got {text!r}")
+    try:
+        lo, hi = float(parts[0]), float(parts[1])
+    except ValueError as err:
+        raise SweepError(f"--random {text!r}: LO and HI must be numbers") from err
+    return RandomAxis(key.strip(), lo, hi, log=len(parts) == 3)
+
+
+def resolved_values(spec: RunSpec) -> dict[str, Any]:
+    """Every key of ``spec`` with its resolved, typed value (validates the spec)."""
+    spec_r, task_cfg, env_cfg, ctrl_cfg = spec.resolved()
+    values: dict[str, Any] = {k: getattr(spec_r, k) for k in SIM_KEYS}
+    values.update(flatten(task_cfg, "scenario."))
+    values.update(flatten(env_cfg, "env."))
+    values.update(flatten(ctrl_cfg))
+    return values
+
+
+def _column_value(value: Any) -> Any:
+    # Parquet columns hold scalars; a tuple parameter is kept in its --set form.
+    return to_text(value) if isinstance(value, (tuple, list)) else value
+
+
+@dataclass(frozen=True)
+class RunPoint:
+    """One run of a sweep.
+
+    Attributes:
+        run_id: 16 hex chars of the sha1 of the canonical resolved configuration.
+        scenario: Task name.
+        controller: Controller name.
+        overrides: The swept keys in ``--set`` text form, in axis order.
+        params: The same keys with their resolved values (tuples as text).
+        urdf: URDF path (absolute) or ``None``.
+        tip_frame: Tip frame name.
+    """
+
+    run_id: str
+    scenario: str
+    controller: str
+    overrides: tuple[tuple[str, str], ...]
+    params: tuple[tuple[str, Any], ...]
+    urdf: str | None = None
+    tip_frame: str = "tip"
+
+    def spec(self) -> RunSpec:
+        """The run's specification."""
+        return RunSpec(scenario=self.scenario, controller=self.controller, urdf=self.urdf,
+                       tip_frame=self.tip_frame, overrides=dict(self.overrides))
+
+    def base_row(self) -> dict[str, Any]:
+        """The row's identifying columns (the run's outcome is added to them)."""
+        return {"run_id": self.run_id, "scenario": self.scenario, "controller": self.controller,
+                **dict(self.params),
+                "overrides": json.dumps(dict(self.overrides), sort_keys=True),
+                "version": __version__}
+
+
+def _urdf_digest(urdf: str | None) -> str | None:
+    if urdf is None:
+        return None
+    try:
+        return hashlib.sha1(Path(urdf).read_bytes()).hexdigest()
+    except OSError as err:
+        raise ConfigError("urdf", urdf, "a readable URDF file", detail=str(err)) from err
+
+
+@dataclass(frozen=True)
+class ParameterSpace:
+    """Controllers x random samples x grid, for one scenario.
+
+    The same random samples (drawn once from ``seed``) are crossed with every
+    grid point and every controller, so controllers are compared on equal draws.
+    """
+
+    scenario: str
+    controllers: tuple[str, ...]
+    grid: tuple[GridAxis, ...] = ()
+    random: tuple[RandomAxis, ...] = ()
+    samples: int | None = None
+    seed: int = 0
+    urdf: str | None = None
+    tip_frame: str = "tip"
+
+    def __post_init__(self) -> None:
+        if not self.controllers or len(set(self.controllers)) != len(self.controllers):
+            raise SweepError(f"controllers must be non-empty and distinct: {self.controllers}")
+        keys = self.keys
+        dup = sorted({k for k in keys if keys.count(k) > 1})
+        if dup:
+            raise SweepError(f"key given more than once: {', '.join(dup)}")
+        if "controller" in keys or "scenario" in keys:
+            raise SweepError("scenario and controller are not sweep keys: run one sweep per "
+                             "scenario; pass several controllers to sweep() instead")
+        if self.random and (self.samples is None or self.samples < 1):
+            raise SweepError("random axes need samples >= 1 (--samples N)")
+        if not self.random and self.samples is not None:
+            raise SweepError("samples needs at least one random axis (--random KEY=LO:HI)")
+
+    @property
+    def keys(self) -> list[str]:
+        """Swept keys: grid keys, then random keys."""
+        return [a.key for a in self.grid] + [a.key for a in self.random]
+
+    def _check_keys(self) -> dict[str, dict[str, Any]]:
+        known: dict[str, dict[str, Any]] = {}
+        for name in self.controllers:
+            controller_class(name)  # an unknown name lists the registered ones
+            known[name] = valid_keys(self.scenario, name)
+            for axis in (*self.grid, *self.random):
+                if axis.key not in known[name]:
+                    value = axis.values[0] if isinstance(axis, GridAxis) else axis.lo
+                    raise ConfigError(axis.key, value, f"a known key for {self.scenario}/{name}: "
+                                      + ", ".join(sorted(known[name])))
+        return known
+
+    def _draws(self, defaults: Mapping[str, Any]) -> list[dict[str, Any]]:
+        if not self.random:
+            return [{}]
+        rng = np.random.default_rng(self.seed)
+        draws: list[dict[str, Any]] = []
+        for _ in range(self.samples or 0):
+            draw: dict[str, Any] = {}
+            for axis in self.random:
+                default = defaults[axis.key]
+                if isinstance(default, bool) or not isinstance(default, (int, float, type(None))):
+                    raise SweepError(f"random key {axis.key!r} is not numeric "
+                                     f"(default {default!r}); use --grid")
+                if isinstance(default, int):
+                    if math.ceil(axis.lo) > math.floor(axis.hi):
+                        raise SweepError(f"integer key {axis.key!r}: no integer in "
+                                         f"[{axis.lo}, {axis.hi}]")
+                    draw[axis.key] = int(rng.integers(math.ceil(axis.lo), math.floor(axis.hi) + 1))
+                elif axis.log:
+                    draw[axis.key] = float(np.exp(rng.uniform(np.log(axis.lo), np.log(axis.hi))))
+                else:
+                    draw[axis.key] = float(rng.uniform(axis.lo, axis.hi))
+            draws.append(draw)
+        return draws
+
+    def points(self) -> list[RunPoint]:
+        """Every run, validated; duplicates (same run id) appear once, first kept.
+
+        Raises:
+            ConfigError: An unknown key (listing the valid ones) or a bad value.
+            SweepError: A malformed axis.
+        """
+        known = self._check_keys()
+        urdf = str(Path(self.urdf).resolve()) if self.urdf is not None else None
+        digest = _urdf_digest(urdf)
+        draws = self._draws(known[self.controllers[0]])
+        combos = list(itertools.product(*(a.values for a in self.grid)))
+        seen: dict[str, RunPoint] = {}
+        for name in self.controllers:
+            for draw in draws:
+                for combo in combos:
+                    typed = {**dict(zip((a.key for a in self.grid), combo, strict=True)), **draw}
+                    point = self._point(name, {k: to_text(v) for k, v in typed.items()},
+                                        urdf, digest)
+                    seen.setdefault(point.run_id, point)
+        return list(seen.values())
+
+    def _point(self, controller: str, overrides: dict[str, str], urdf: str | None,
+               digest: str | None) -> RunPoint:
+        spec = RunSpec(scenario=self.scenario, controller=controller, urdf=urdf,
+                       tip_frame=self.tip_frame, overrides=overrides)
+        values = resolved_values(spec)
+        canonical = json.dumps(
+            {"scenario": self.scenario, "controller": controller, "urdf_sha1": digest,
+             "tip_frame": self.tip_frame, "version": __version__,
+             "params": to_jsonable(values)},
+            sort_keys=True, separators=(",", ":"), default=str)
+        run_id = hashlib.sha1(canonical.encode()).hexdigest()[:16]
+        params = tuple((k, _column_value(values[k])) for k in overrides)
+        # The canonical text (not the user's spelling) is what the worker re-parses.
+        canon = tuple((k, to_text(values[k])) for k in overrides)
+        return RunPoint(run_id, self.scenario, controller, canon, params, urdf, self.tip_frame)
+
+
+def space_from_mappings(scenario: str, controllers: str | Sequence[str],
+                        grid: Mapping[str, Any] | None, random: Mapping[str, Any] | None,
+                        **kwargs: Any) -> ParameterSpace:
+    """A :class:`ParameterSpace` from Python mappings (the :func:`sweep` API)."""
+    names = (controllers,) if isinstance(controllers, str) else tuple(controllers)
+    axes = []
+    for key, values in (grid or {}).items():
+        if isinstance(values, str):
+            axes.append(GridAxis(key, tuple(split_values(values))))
+        elif isinstance(values, (tuple, list, np.ndarray)):
+            axes.append(GridAxis(key, tuple(values)))
+        else:
+            axes.append(GridAxis(key, (values,)))
+    rand = []
+    for key, rng in (random or {}).items():
+        if isinstance(rng, str):
+            rand.append(parse_random(f"{key}={rng}"))
+        elif isinstance(rng, (tuple, list)) and (len(rng) == 2 or (len(rng) == 3
+                                                                  and rng[2] == "log")):
+            rand.append(RandomAxis(key, float(rng[0]), float(rng[1]),
+                                   log=len(rng) == 3 and rng[2] == "log"))
+        else:
+            raise SweepError(f"random {key!r}: expected (lo, hi) or (lo, hi, 'log'), got {rng!r}")
+    return ParameterSpace(scenario, names, tuple(axes), tuple(rand), **kwargs)

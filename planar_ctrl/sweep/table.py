@@ -1,0 +1,147 @@
+"""The results store of a sweep: one row per run id, saved by atomic rewrite.
+
+Parquet cannot be appended to in place, so the whole table is written to a
+temporary file next to the target and renamed over it (``os.replace`` is
+atomic on POSIX and Windows).  Readers therefore see the previous complete
+table or the new one, never a half-written file.  Rows are buffered and the
+table rewritten at most every ``flush_seconds`` (or ``flush_rows`` new rows),
+so the cost stays bounded for large sweeps; the buffer is flushed on every
+exit path, so a Ctrl-C loses only the runs still in flight.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ..errors import SweepError
+
+__all__ = ["FINAL_STATUSES", "FORMATS", "ResultsTable", "read_results"]
+
+#: File suffixes accepted for results.
+FORMATS: tuple[str, ...] = (".parquet", ".pq", ".csv")
+#: Statuses that ``resume`` does not run again (``failed`` rows are retried).
+FINAL_STATUSES: frozenset[str] = frozenset({"completed", "diverged"})
+
+
+def _format(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix not in FORMATS:
+        raise SweepError(f"{path}: results must end in one of {', '.join(FORMATS)}")
+    return "csv" if suffix == ".csv" else "parquet"
+
+
+def read_results(path: str | Path) -> pd.DataFrame:
+    """A results table written by a sweep (Parquet or CSV).
+
+    Raises:
+        SweepError: Missing file, unknown suffix or unreadable content.
+    """
+    path = Path(path)
+    fmt = _format(path)
+    if not path.is_file():
+        raise SweepError(f"{path}: no such results file")
+    try:
+        if fmt == "csv":
+            # Run ids are hex; one made only of digits must not become a number.
+            return pd.read_csv(path, dtype={"run_id": str})
+        return pd.read_parquet(path)
+    except Exception as err:  # pyarrow/pandas raise many unrelated types
+        raise SweepError(f"{path}: cannot read results: {err}") from err
+
+
+def _clean(value: Any) -> Any:
+    # NaN read back from a file means "no value"; keep None so dtypes re-infer.
+    return None if isinstance(value, float) and math.isnan(value) else value
+
+
+class ResultsTable:
+    """Rows keyed on run id; a later row with the same id replaces the earlier one.
+
+    Args:
+        path: Output file (``.parquet``/``.pq``/``.csv``), or ``None`` to keep rows in memory.
+        resume: Load an existing ``path`` and keep its rows.
+        force: Overwrite an existing ``path`` (ignored with ``resume``).
+        flush_seconds: Longest time a finished row waits in memory.
+        flush_rows: Most finished rows waiting in memory.
+
+    Raises:
+        SweepError: ``path`` exists without ``resume``/``force``, or has a bad suffix.
+    """
+
+    def __init__(self, path: str | Path | None, *, resume: bool = False, force: bool = False,
+                 flush_seconds: float = 1.0, flush_rows: int = 256) -> None:
+        self.path = Path(path) if path is not None else None
+        self.flush_seconds = flush_seconds
+        self.flush_rows = flush_rows
+        self._rows: dict[str, dict[str, Any]] = {}
+        self._pending = 0
+        self._last_flush = time.monotonic()
+        if self.path is None:
+            return
+        self._fmt = _format(self.path)
+        if self.path.exists():
+            if resume:
+                old = read_results(self.path)
+                if "run_id" not in old.columns:
+                    raise SweepError(f"{self.path}: not a sweep results table (no run_id)")
+                for rec in old.to_dict("records"):
+                    row = {str(k): _clean(v) for k, v in rec.items()}
+                    self._rows[str(row["run_id"])] = row
+            elif not force:
+                raise SweepError(f"{self.path}: exists; pass --resume (resume=True) to continue "
+                                 "it or --force (force=True) to overwrite it")
+        elif not self.path.parent.exists():
+            raise SweepError(f"{self.path}: directory {self.path.parent} does not exist")
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def done(self) -> set[str]:
+        """Run ids with a final status (``resume`` skips them)."""
+        return {rid for rid, row in self._rows.items() if row.get("status") in FINAL_STATUSES}
+
+    def rows(self, run_ids: Iterable[str] | None = None) -> list[dict[str, Any]]:
+        """Rows in table order, or those of ``run_ids`` (in that order, missing ones left out)."""
+        if run_ids is None:
+            return list(self._rows.values())
+        return [self._rows[r] for r in run_ids if r in self._rows]
+
+    def add(self, row: Mapping[str, Any]) -> None:
+        """Add (or replace, same run id) a row; flush if the buffer is due."""
+        self._rows[str(row["run_id"])] = dict(row)
+        self._pending += 1
+        if (self._pending >= self.flush_rows
+                or time.monotonic() - self._last_flush >= self.flush_seconds):
+            self.flush()
+
+    def frame(self, run_ids: Iterable[str] | None = None) -> pd.DataFrame:
+        """The rows as a DataFrame; columns in first-seen order (rows are built in one order)."""
+        rows = self.rows(run_ids)
+        columns = list(dict.fromkeys(k for row in rows for k in row))
+        return pd.DataFrame.from_records(rows, columns=columns)
+
+    def flush(self) -> None:
+        """Write the table now if anything changed since the last write."""
+        self._last_flush = time.monotonic()
+        if self.path is None or self._pending == 0:
+            self._pending = 0
+            return
+        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+        df = self.frame()
+        try:
+            if self._fmt == "csv":
+                df.to_csv(tmp, index=False)
+            else:
+                df.to_parquet(tmp, index=False, engine="pyarrow")
+            os.replace(tmp, self.path)
+        except Exception as err:  # OSError, or pyarrow's conversion errors
+            tmp.unlink(missing_ok=True)
+            raise SweepError(f"{self.path}: cannot write results: {err}") from err
+        self._pending = 0

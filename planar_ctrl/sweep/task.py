@@ -1,0 +1,101 @@
+"""What a worker does for one run, and how a run becomes a table row.
+
+These functions are pickled by reference, so every worker needs planar-ctrl
+installed (the same version: :func:`worker_info` lets the driver check it).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import socket
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from .grid import RunPoint
+
+__all__ = ["STATUSES", "flatten_metrics", "make_row", "run_point", "worker_info"]
+
+#: Values of the ``status`` column.
+STATUSES: tuple[str, ...] = ("completed", "diverged", "failed")
+
+
+def flatten_metrics(metrics: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{"a": [1, 2], "t": {"b": 3}}`` -> ``{"a_0": 1, "a_1": 2, "t.b": 3}``."""
+    out: dict[str, Any] = {}
+    for key, value in metrics.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(flatten_metrics(value, name + "."))
+        elif isinstance(value, (list, tuple, np.ndarray)):
+            for i, item in enumerate(value):
+                out.update(flatten_metrics({f"{key}_{i}": item}, prefix))
+        elif isinstance(value, np.generic):
+            out[name] = value.item()
+        else:
+            out[name] = value
+    return out
+
+
+def make_row(point: RunPoint, status: str, *, diverged_at: float | None = None,
+             error: str | None = None, recording: str | None = None,
+             worker_seconds: float | None = None,
+             metrics: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """One table row; every row lists its columns in the same order."""
+    base = point.base_row()
+    overrides = base.pop("overrides")
+    version = base.pop("version")
+    row: dict[str, Any] = {**base, "status": status, "diverged_at": diverged_at, "error": error,
+                           "recording": recording, "overrides": overrides, "version": version,
+                           "worker_seconds": worker_seconds}
+    for key, value in flatten_metrics(metrics or {}).items():
+        # A metric never shadows an identifying column (a parameter could share its name).
+        row[key if key not in row else f"metric.{key}"] = value
+    return row
+
+
+def run_point(point: RunPoint, save_runs: str | None = None) -> dict[str, Any]:
+    """Run ``point`` and return its row (runs on a worker).
+
+    A divergence is a ``diverged`` row; any other exception from the run is a
+    ``failed`` row, because it would fail the same way on every retry.
+    """
+    from ..run import run  # imported here so that unpickling the task stays cheap
+
+    start = time.perf_counter()
+    out = str(Path(save_runs) / f"{point.run_id}.h5") if save_runs else None
+    try:
+        outcome = run(point.spec(), out=out, force=True)
+    except Exception as err:
+        return make_row(point, "failed", error=f"{type(err).__name__}: {err}",
+                        worker_seconds=time.perf_counter() - start)
+    metrics = {k: v for k, v in outcome.metrics.items() if k != "status"}
+    seconds = time.perf_counter() - start
+    if outcome.error is not None:
+        t = float(outcome.error.t)
+        return make_row(point, "diverged", diverged_at=t if math.isfinite(t) else None,
+                        error=str(outcome.error), recording=out, worker_seconds=seconds,
+                        metrics=metrics)
+    return make_row(point, "completed", recording=out, worker_seconds=seconds, metrics=metrics)
+
+
+def worker_info(scenario: str, controllers: list[str], urdf: str | None,
+                tip_frame: str) -> dict[str, Any]:
+    """Import the package, the controllers and the arm (cached per process); report version.
+
+    Called once on every worker before the runs, so that imports and model
+    loading are not charged to the first run of each worker.
+    """
+    from ..controllers.registry import controller_class
+    from ..run import load_arm
+
+    for name in controllers:
+        controller_class(name)
+    load_arm(urdf, tip_frame)
+    return {"version": __version__, "host": socket.gethostname(), "pid": os.getpid(),
+            "scenario": scenario}

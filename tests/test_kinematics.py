@@ -1,0 +1,105 @@
+"""Tests of planar_ctrl.kinematics: eq. 1-5 IK and eq. 7 J^T against Pinocchio."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numpy.testing import assert_allclose
+
+from planar_ctrl.errors import ConfigError, UnreachableError
+from planar_ctrl.kinematics import (
+    ik_geometric,
+    inverse_kinematics,
+    jacobian_transpose_corrected,
+    jacobian_transpose_printed,
+)
+from planar_ctrl.model import ArmModel
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+joint_sets = st.lists(st.floats(-3.0, 3.0), min_size=3, max_size=3).map(np.array)
+
+
+@pytest.mark.parametrize("fixture", ["arm", "other_arm"])
+@pytest.mark.parametrize("elbow", ["up", "down"])
+@settings(max_examples=30, deadline=None)
+@given(q=joint_sets)
+def test_fk_ik_round_trip(fixture: str, elbow: str, q: np.ndarray,
+                          request: pytest.FixtureRequest) -> None:
+    """IK of the FK of a random configuration reproduces the tip pose on both branches."""
+    arm: ArmModel = request.getfixturevalue(fixture)
+    pose = arm.tip_pose(q)
+    geo = arm.geometry
+    a1, a2, a3 = geo.lengths
+    # At the annulus edges (elbow stretched or folded) the two branches meet and
+    # acos loses precision: stay 1e-3 m inside.
+    link3 = pose[2] - geo.tip_yaw + geo.link_angles[2]
+    r = math.hypot(pose[0] - geo.base[0] - a3 * math.cos(link3),
+                   pose[1] - geo.base[1] - a3 * math.sin(link3))
+    if r > a1 + a2 - 1e-3 or r < abs(a1 - a2) + 1e-3:
+        return
+    try:
+        q_ik = inverse_kinematics(arm, pose, elbow=elbow)
+    except UnreachableError:
+        pytest.fail(f"reachable pose {pose} reported unreachable ({a1}, {a2})")
+    back = arm.tip_pose(q_ik)
+    assert_allclose(back[:2], pose[:2], atol=1e-9)
+    assert_allclose(_wrap(back[2] - pose[2]), 0.0, atol=1e-9)
+
+
+def test_elbow_branches_pair_signs_as_documented() -> None:
+    """Elbow up gives theta2 < 0 with theta1 = beta + psi; down gives theta2 > 0."""
+    up = ik_geometric(1.95, 0.05, 0.0, 1.0, 1.0, 0.25, "up")
+    down = ik_geometric(1.95, 0.05, 0.0, 1.0, 1.0, 0.25, "down")
+    assert up[1] < 0 < down[1]
+    beta = math.atan2(0.05, 1.7)
+    assert up[0] > beta > down[0]
+
+
+@pytest.mark.parametrize("target", [(3.0, 0.0, 0.0), (0.25, 0.0, 0.0), (0.0, 2.3, math.pi / 2)])
+def test_unreachable_target_names_target_and_annulus(arm: ArmModel,
+                                                     target: tuple[float, ...]) -> None:
+    """A target outside the wrist annulus raises UnreachableError with target and radii."""
+    with pytest.raises(UnreachableError, match=r"annulus 0 m <= r <= 2 m") as info:
+        inverse_kinematics(arm, target)
+    assert info.value.target == target
+
+
+@pytest.mark.parametrize("bad", [(float("nan"), 0.0, 0.0), (1.0, float("inf"), 0.0),
+                                 (1.0, 0.0, float("nan"))])
+def test_non_finite_target_raises(arm: ArmModel, bad: tuple[float, ...]) -> None:
+    """NaN or inf in the target raises instead of returning NaN angles."""
+    with pytest.raises(ConfigError, match="finite"):
+        inverse_kinematics(arm, bad)
+
+
+def test_unknown_elbow_is_rejected() -> None:
+    """An elbow other than up/down raises ConfigError listing both."""
+    with pytest.raises(ConfigError, match=r"\['up', 'down'\]"):
+        ik_geometric(1.5, 0.0, 0.0, 1.0, 1.0, 0.25, "left")  # type: ignore[arg-type]
+
+
+@settings(max_examples=50, deadline=None)
+@given(q=joint_sets)
+def test_corrected_jacobian_transpose_matches_pinocchio(arm: ArmModel, q: np.ndarray) -> None:
+    """The corrected closed form equals Pinocchio's J^T to round-off."""
+    assert_allclose(jacobian_transpose_corrected(q, 1.0, 1.0, 0.25),
+                    arm.tip_jacobian(q)[:2].T, atol=1e-12)
+
+
+def test_printed_jacobian_transpose_is_wrong_in_rows_1_and_2(arm: ArmModel) -> None:
+    """Eq. 7 as printed agrees with Pinocchio only in its third row."""
+    rng = np.random.default_rng(7)
+    err = np.zeros((3, 2))
+    for q in rng.uniform(-np.pi, np.pi, size=(200, 3)):
+        err = np.maximum(err, np.abs(jacobian_transpose_printed(q, 1.0, 1.0, 0.25)
+                                     - arm.tip_jacobian(q)[:2].T))
+    assert np.all(err[:2] > 0.1)
+    assert np.all(err[2] < 1e-12)
