@@ -141,7 +141,11 @@ def bench_system(
             continue
         theirs = np.array([fn(x, y) for x, y in xs])
         it2 = iter(fresh)
-        t = best_time(lambda fn=fn, it2=it2: fn(*next(it2)), calls=n_t, repeat=3)
+
+        def call(fn: Callable[[float, float], float] = fn, it2: Any = it2) -> float:
+            return fn(*next(it2))
+
+        t = best_time(call, calls=n_t, repeat=3)
         rows.append((name, t, float(np.abs(theirs - ours).max())))
         if name == "scikit-fuzzy 201-pt":
             headline = t / t_ours

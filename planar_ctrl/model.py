@@ -29,7 +29,12 @@ def bundled_urdf_path(name: str = "planar_3dof.urdf") -> Path:
     """Path of a bundled URDF, resolved through :mod:`importlib.resources`."""
     if name not in BUNDLED_URDFS:
         raise ConfigError("urdf", name, f"one of {list(BUNDLED_URDFS)}")
-    return Path(str(resources.files("planar_ctrl.urdf").joinpath(name)))
+    try:
+        return Path(str(resources.files("planar_ctrl.urdf").joinpath(name)))
+    except ModuleNotFoundError:
+        # Imported from a source checkout that shadows the installed package:
+        # the URDFs sit in the repository's urdf/ folder.
+        return Path(__file__).resolve().parents[1] / "urdf" / name
 
 
 @dataclass(frozen=True)

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import copy
 import math
+import pickle
 import warnings
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pytest
@@ -46,6 +50,14 @@ def dense_centroid(
     return float(np.trapezoid(f * y, y) / np.trapezoid(f, y))
 
 
+def centroid(mfs: Sequence[MembershipFunction], alphas: Sequence[float],
+             universe: tuple[float, float]) -> float:
+    """clipped_union_centroid, asserting the aggregated set is not empty."""
+    r = clipped_union_centroid(mfs, alphas, universe)
+    assert r is not None
+    return r
+
+
 def hand_system(two_inputs: bool) -> FuzzySystem:
     """Input x in [0, 1]: P == 1 everywhere, Q rises to 1 at x = 1; P -> A, Q -> B on [0, 3]."""
     x = Variable("x", (0, 1), (Term("P", Trapezoid(0, 0, 1, 1)), Term("Q", Triangle(0, 1, 1))))
@@ -64,7 +76,7 @@ def hand_system(two_inputs: bool) -> FuzzySystem:
 def test_clipped_union_centroid_hand_cases(alphas: tuple[float, float], expected: float) -> None:
     """Two overlapping triangles (0,1,2), (1,2,3): centroids worked out by hand."""
     mfs = [Triangle(0, 1, 2), Triangle(1, 2, 3)]
-    assert_allclose(clipped_union_centroid(mfs, alphas, (0, 3)), expected, rtol=0, atol=1e-15)
+    assert_allclose(centroid(mfs, alphas, (0, 3)), expected, rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize(
@@ -76,7 +88,7 @@ def test_clipped_union_centroid_hand_cases(alphas: tuple[float, float], expected
 def test_single_set_centroids(mf: MembershipFunction, universe: tuple[float, float],
                               expected: float) -> None:
     """Centroids of single unclipped sets match closed-form hand values."""
-    assert_allclose(clipped_union_centroid([mf], [1.0], universe), expected, rtol=0, atol=1e-15)
+    assert_allclose(centroid([mf], [1.0], universe), expected, rtol=0, atol=1e-15)
 
 
 def test_clipped_union_centroid_empty_is_none() -> None:
@@ -112,7 +124,7 @@ def test_exact_centroid_matches_dense_reference_irregular(seed: int) -> None:
     mfs = irregular_mfs(rng, 5)
     alphas = list(rng.uniform(0.05, 1.0, 5))
     ref = dense_centroid(mfs, alphas, 0.0, 1.0)
-    assert_allclose(clipped_union_centroid(mfs, alphas, (0.0, 1.0)), ref, rtol=0, atol=1e-9)
+    assert_allclose(centroid(mfs, alphas, (0.0, 1.0)), ref, rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("system", [T1, T2], ids=["table1", "table2"])
@@ -205,7 +217,8 @@ def test_inputs_are_clipped_to_universe(e: float, de: float, ce: float, cde: flo
 
 
 @pytest.mark.parametrize(("e", "de", "match"),
-                         [(math.nan, 0.0, r"input 'e' is nan"), (0.0, math.inf, r"input 'de' is inf"),
+                         [(math.nan, 0.0, r"input 'e' is nan"),
+                          (0.0, math.inf, r"input 'de' is inf"),
                           (-math.inf, 0.1, r"input 'e' is -inf")])
 def test_non_finite_inputs_raise(e: float, de: float, match: str) -> None:
     """NaN and infinite inputs raise FuzzyError naming the input and its value."""
@@ -213,6 +226,29 @@ def test_non_finite_inputs_raise(e: float, de: float, match: str) -> None:
         T1.evaluate(e, de)
     with pytest.raises(FuzzyError, match=match):
         T1.evaluate_many(np.array([0.5, e]), np.array([0.5, de]))
+
+
+@pytest.mark.parametrize(("e", "match"), [("abc", r"input 'e' is 'abc': not a real number"),
+                                          (np.array([0.1, 0.2]), r"input 'e' is array")])
+def test_non_numeric_inputs_raise(e: object, match: str) -> None:
+    """Strings and arrays given to the scalar path raise FuzzyError naming the input."""
+    with pytest.raises(FuzzyError, match=match):
+        T1.evaluate(e, 0.0)  # type: ignore[arg-type]
+
+
+def test_numpy_and_int_scalars_match_floats() -> None:
+    """NumPy scalars and ints give the same result as the equivalent Python floats."""
+    assert T1.evaluate(np.float64(0.3), np.float32(-0.5)) == T1.evaluate(0.3, -0.5)
+    assert T2.evaluate(0, 1) == T2.evaluate(0.0, 1.0)
+
+
+def test_pickle_and_deepcopy_round_trip() -> None:
+    """Systems pickle (e.g. for dask workers) and deep-copy with identical outputs."""
+    for s in (T1, T2):
+        for back in (pickle.loads(pickle.dumps(s)), copy.deepcopy(s)):
+            assert back == s
+            assert back.evaluate(0.37, -0.81) == s.evaluate(0.37, -0.81)
+            assert hash(back) == hash(s)
 
 
 def test_wrong_number_of_inputs_raises() -> None:
@@ -267,7 +303,8 @@ def test_non_partition_output_uses_general_path() -> None:
 
 def test_interior_vertical_edge_input_is_handled() -> None:
     """An input set with an interior vertical falling edge has value 1 at the edge itself."""
-    x = Variable("x", (0, 1), (Term("L", Trapezoid(0, 0, 0.5, 0.5)), Term("R", Triangle(0.5, 1, 1))))
+    x = Variable("x", (0, 1),
+                 (Term("L", Trapezoid(0, 0, 0.5, 0.5)), Term("R", Triangle(0.5, 1, 1))))
     z = Variable("z", (0, 1), (Term("ANY", Trapezoid(0, 0, 1, 1)),))
     out = Variable("y", (0, 3), (Term("A", Triangle(0, 1, 2)), Term("B", Triangle(1, 2, 3))))
     s = FuzzySystem((x, z), out, (Rule(("L", "ANY"), "A"), Rule(("R", "ANY"), "B")))
@@ -308,7 +345,7 @@ def test_bad_system_structure_raises() -> None:
 
 @pytest.mark.parametrize(("second", "word"), [("NB", "duplicate"), ("PB", "conflicting")])
 def test_repeated_antecedent_warns(second: str, word: str) -> None:
-    """A repeated antecedent warns (PlanarCtrlWarning); conflicting consequents are max-aggregated."""
+    """A repeated antecedent warns (PlanarCtrlWarning); conflicting ones are max-aggregated."""
     terms = uniform_partition(TABLE1_TERMS, -1, 1)
     e, de, u = (Variable(n, (-1, 1), terms) for n in ("e", "de", "u"))
     with pytest.warns(PlanarCtrlWarning, match=rf"rule #1: {word} rule"):
@@ -328,7 +365,7 @@ def test_skfuzzy_agreement_few_hundred_points() -> None:
     rng = np.random.default_rng(2024)
     # Table 1 on skfuzzy's usual 201-pt grid; Table 2 on 301 pts, whose grid holds its 1/3 steps.
     for system, n_grid, n_pts in ((T1, 201, 150), (T2, 301, 100)):
-        def mk(var: Variable, cls: type, n_grid: int = n_grid) -> object:
+        def mk(var: Variable, cls: type, n_grid: int = n_grid) -> Any:
             v = cls(np.linspace(*var.universe, n_grid), var.name)
             for t in var.terms:
                 f = skfuzzy.trimf if t.mf.shape == "triangle" else skfuzzy.trapmf

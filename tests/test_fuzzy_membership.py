@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -67,7 +68,8 @@ def test_shapes_params_and_corners() -> None:
     assert (t.shape, t.params, t.corners) == ("triangle", (0.0, 1.0, 2.0), (0.0, 1.0, 1.0, 2.0))
     assert isinstance(t.a, float)
     z = Trapezoid(0, 1, 2, 3)
-    assert (z.shape, z.params, z.corners) == ("trapezoid", (0.0, 1.0, 2.0, 3.0), (0.0, 1.0, 2.0, 3.0))
+    assert (z.shape, z.params) == ("trapezoid", (0.0, 1.0, 2.0, 3.0))
+    assert z.corners == (0.0, 1.0, 2.0, 3.0)
 
 
 @pytest.mark.parametrize(
@@ -207,7 +209,7 @@ def test_uniform_partition_sums_to_one(
      ((("A", "B"), 1.0, 1.0), {}, r"universe \[1\.0, 1\.0\] is empty"),
      ((("A", "B"), 0.0, 1.0), {"left": "bell"}, r"left='bell': allowed")],
 )
-def test_uniform_partition_errors(args: tuple, kw: dict[str, str], match: str) -> None:
+def test_uniform_partition_errors(args: tuple[Any, ...], kw: dict[str, Any], match: str) -> None:
     """uniform_partition rejects too few names, empty universes and unknown end shapes."""
     with pytest.raises(FuzzyError, match=match):
         uniform_partition(*args, **kw)

@@ -21,7 +21,8 @@ from planar_ctrl.fuzzy import (
     table2_system,
 )
 
-PAPER = Path(__file__).resolve().parents[1].parent / "shared" / "paper" / "impedance-fuzzy-nn-3dof.txt"
+PAPER = (Path(__file__).resolve().parents[1].parent / "shared" / "paper"
+         / "impedance-fuzzy-nn-3dof.txt")
 
 
 def parse_table(caption: str) -> tuple[list[str], list[str], list[list[str]]]:

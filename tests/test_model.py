@@ -71,8 +71,12 @@ def test_jacobian_matches_finite_differences_of_fk(arm: ArmModel, q: np.ndarray)
     """The planar Jacobian equals central differences of the tip pose."""
     h = 1e-6
     J = arm.tip_jacobian(q)
-    fd = np.column_stack([(arm.tip_pose(q + h * e) - arm.tip_pose(q - h * e)) / (2 * h)
-                          for e in np.eye(3)])
+    def diff(e: np.ndarray) -> np.ndarray:
+        d = arm.tip_pose(q + h * e) - arm.tip_pose(q - h * e)
+        d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi  # phi wraps at +-pi
+        return d / (2 * h)
+
+    fd = np.column_stack([diff(e) for e in np.eye(3)])
     assert_allclose(J, fd, atol=1e-6)
 
 

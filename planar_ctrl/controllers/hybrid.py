@@ -50,8 +50,9 @@ class HybridConfig:
     Force-loop defaults: along n the plant is the tip's inertia m ≈ 2.3 kg on
     the surface spring k_e = 1 kN/m, giving the characteristic polynomial
     ``m s^3 + d_n s^2 + k_e (1 + k_fp) s + k_e k_fi`` (stable if
-    ``k_fi < d_n (1 + k_fp) / m``: here 8 < 39).  With d_n = 60 N s/m,
-    k_fp = 0.5, k_fi = 8 1/s the poles are about -20 and -3.5 ± 6j [1/s].
+    ``k_fi < d_n (1 + k_fp) / m``: here 8 < 52).  With d_n = 80 N s/m,
+    k_fp = 0.5, k_fi = 8 1/s the poles are about -7.9 and -13.4 ± 16.1j [1/s]
+    (ζ ≈ 0.64 on the oscillatory pair).
 
     Attributes:
         kp: Position stiffness along (n, t, phi) [N/m, N/m, N m/rad].
@@ -67,7 +68,7 @@ class HybridConfig:
     kd: tuple[float, ...] = (150.0, 150.0, 5.0)
     k_fp: float = 0.5
     k_fi: float = 8.0
-    d_n: float = 60.0
+    d_n: float = 80.0
     f_int_max: float = 20.0
 
     def __post_init__(self) -> None:

@@ -27,6 +27,7 @@ import warnings
 from bisect import bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -216,8 +217,12 @@ class FuzzySystem:
         if len(values) != len(self.inputs):
             raise FuzzyError(f"expected {len(self.inputs)} input values, got {len(values)}")
         out = []
-        for v, x in zip(self.inputs, values, strict=True):
-            x = float(x)
+        for v, raw in zip(self.inputs, values, strict=True):
+            try:
+                x = float(raw)
+            except (TypeError, ValueError) as exc:
+                raise FuzzyError(f"input {v.name!r} is {raw!r}: not a real number "
+                                 "(use evaluate_many for arrays)") from exc
             if not math.isfinite(x):
                 raise FuzzyError(f"input {v.name!r} is {x!r}: inputs must be finite")
             lo, hi = v.universe
@@ -234,23 +239,30 @@ class FuzzySystem:
                 alpha[k] = s
         return alpha
 
-    def _centroid(self, alpha: Sequence[float]) -> float:
+    def _fast_centroid(self, alpha: Sequence[Any] | NDArray[np.float64]) -> NDArray[np.float64]:
+        """Closed-form centroid; ``alpha`` rows are floats or equal-shape arrays.
+
+        Zero strengths add exact zeros, so summing every term in position order
+        gives the same bits as the hot path, which sums only the terms that fired.
+        """
         c = self._c
-        if not c.geom:
-            r = clipped_union_centroid(c.mfs, alpha, self.output.universe)
-            return c.mid if r is None else r
-        area = mom = 0.0
+        area = mom = np.zeros(np.shape(alpha[0]))
         for a, (A1, A2, M1, M2, M3) in zip(alpha, c.geom, strict=True):
-            if a > 0.0:
-                area += a * (A1 + a * A2)
-                mom += a * (M1 + a * (M2 + a * M3))
+            area = area + a * (A1 + a * A2)
+            mom = mom + a * (M1 + a * (M2 + a * M3))
         for k, w, m0 in c.pairs:
-            a = min(alpha[k], alpha[k + 1])
-            if a > 0.0:
-                ov = w * (a - a * a) if a <= 0.5 else 0.25 * w
-                area -= ov
-                mom -= ov * m0
-        return c.mid + mom / area if area > 0.0 else c.mid
+            m = np.minimum(alpha[k], alpha[k + 1])
+            ov = np.where(m <= 0.5, w * (m - m * m), 0.25 * w)
+            area = area - ov
+            mom = mom - ov * m0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(area > 0.0, c.mid + mom / area, c.mid)
+
+    def _centroid(self, alpha: Sequence[float]) -> float:
+        if self._c.geom:
+            return float(self._fast_centroid(alpha))
+        r = clipped_union_centroid(self._c.mfs, alpha, self.output.universe)
+        return self._c.mid if r is None else r
 
     def evaluate(self, *values: float) -> float:
         """Crisp output for one crisp value per input (each clipped to its universe)."""
@@ -260,7 +272,11 @@ class FuzzySystem:
         # Hot path of the 2-input controllers: one cell lookup, flat loops, one small list.
         lo0, hi0, bp0, lo1, hi1, bp1, nseg1, cells, c0 = hot
         x, y = values
-        if not (lo0 <= x <= hi0 and lo1 <= y <= hi1):
+        try:
+            inside = lo0 <= x <= hi0 and lo1 <= y <= hi1
+        except (TypeError, ValueError):  # strings, arrays: let _clean name the culprit
+            inside = False
+        if not inside:
             x, y = self._clean(values)
         fire, geom, pairs, ncand = cells[bisect_right(bp0, x) * nseg1 + bisect_right(bp1, y)]
         al = [0.0] * ncand
@@ -309,19 +325,7 @@ class FuzzySystem:
                 alpha[k] = s[sel].max(axis=0)
         if not c.geom:
             return np.array([self._centroid(col) for col in alpha.T.tolist()]).reshape(shape)
-        area = np.zeros(s.shape[1])
-        mom = np.zeros(s.shape[1])
-        for a, (A1, A2, M1, M2, M3) in zip(alpha, c.geom, strict=True):
-            area = area + a * (A1 + a * A2)
-            mom = mom + a * (M1 + a * (M2 + a * M3))
-        for k, w, m0 in c.pairs:
-            m = np.minimum(alpha[k], alpha[k + 1])
-            ov = np.where(m <= 0.5, w * (m - m * m), 0.25 * w)
-            area = area - ov
-            mom = mom - ov * m0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            out = np.where(area > 0.0, c.mid + mom / area, c.mid)
-        return out.reshape(shape)
+        return self._fast_centroid(alpha).reshape(shape)
 
     def evaluate_general(self, *values: float) -> float:
         """Reference path: direct memberships, every rule, general exact centroid.

@@ -8,8 +8,9 @@
 from __future__ import annotations
 
 from .api import run_sweep, sweep
+from .axes import GridAxis, RandomAxis, parse_grid, parse_random
 from .engine import ClusterConfig, SweepStats, default_workers
-from .grid import GridAxis, ParameterSpace, RandomAxis, RunPoint, parse_grid, parse_random
+from .grid import ParameterSpace, RunPoint
 from .table import FORMATS, ResultsTable, read_results
 from .task import STATUSES, flatten_metrics
 

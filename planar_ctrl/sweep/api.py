@@ -6,44 +6,80 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from ..errors import SweepError
+from .axes import GridAxis, RandomAxis, parse_random, split_values
 from .engine import ClusterConfig, RowCallback, execute
-from .grid import ParameterSpace, RunPoint, space_from_mappings
+from .grid import ParameterSpace, RunPoint
 from .table import ResultsTable
 
 __all__ = ["run_sweep", "sweep"]
+
+
+def space_from_mappings(scenario: str, controllers: str | Sequence[str],
+                        grid: Mapping[str, Any] | None, random: Mapping[str, Any] | None,
+                        **kwargs: Any) -> ParameterSpace:
+    """A :class:`ParameterSpace` from Python mappings (the :func:`sweep` API)."""
+    names = (controllers,) if isinstance(controllers, str) else tuple(controllers)
+    axes = []
+    for key, values in (grid or {}).items():
+        if isinstance(values, str):
+            axes.append(GridAxis(key, tuple(split_values(values))))
+        elif isinstance(values, (tuple, list, np.ndarray)):
+            axes.append(GridAxis(key, tuple(values)))
+        else:
+            axes.append(GridAxis(key, (values,)))
+    rand = []
+    for key, rng in (random or {}).items():
+        if isinstance(rng, str):
+            rand.append(parse_random(f"{key}={rng}"))
+        elif isinstance(rng, (tuple, list)) and (len(rng) == 2 or (len(rng) == 3
+                                                                  and rng[2] == "log")):
+            rand.append(RandomAxis(key, float(rng[0]), float(rng[1]),
+                                   log=len(rng) == 3 and rng[2] == "log"))
+        else:
+            raise SweepError(f"random {key!r}: expected (lo, hi) or (lo, hi, 'log'), got {rng!r}")
+    return ParameterSpace(scenario, names, tuple(axes), tuple(rand), **kwargs)
+
+
+def prepare(space: ParameterSpace, *, out: str | Path | None = None, resume: bool = False,
+            force: bool = False, save_runs: str | Path | None = None,
+            ) -> tuple[list[RunPoint], ResultsTable, str | None]:
+    """Validate every point, open the table and make the recordings folder.
+
+    Everything that can be checked (keys, values, output file, recording
+    folder) is checked here, before a cluster starts.
+
+    Returns:
+        The points, the results table and the absolute recordings folder (or ``None``).
+    """
+    points = space.points()
+    if resume and force:
+        raise SweepError("resume and force exclude each other")
+    if resume and out is None:
+        raise SweepError("resume needs an output file (out=...)")
+    table = ResultsTable(out, resume=resume, force=force)
+    if save_runs is None:
+        return points, table, None
+    folder = Path(save_runs).resolve()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise SweepError(f"cannot create the recordings folder {folder}: {err}") from err
+    return points, table, str(folder)
 
 
 def run_sweep(space: ParameterSpace, *, out: str | Path | None = None,
               cluster: ClusterConfig | None = None, resume: bool = False, force: bool = False,
               save_runs: str | Path | None = None, quiet: bool = True,
               on_row: RowCallback | None = None) -> pd.DataFrame:
-    """Validate every point of ``space``, run the missing ones, return their rows.
-
-    Everything that can be checked (keys, values, output file, recording
-    folder) is checked before a cluster starts.
-
-    Returns:
-        One row per point of ``space``, in the order of its points.
-    """
-    cluster = cluster or ClusterConfig()
-    points: list[RunPoint] = space.points()
-    if resume and force:
-        raise SweepError("resume and force exclude each other")
-    if resume and out is None:
-        raise SweepError("resume needs an output file (out=...)")
-    table = ResultsTable(out, resume=resume, force=force)
-    runs_dir: str | None = None
-    if save_runs is not None:
-        folder = Path(save_runs).resolve()
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError as err:
-            raise SweepError(f"cannot create the recordings folder {folder}: {err}") from err
-        runs_dir = str(folder)
-    execute(points, table, cluster, save_runs=runs_dir, quiet=quiet, on_row=on_row)
+    """Run the points of ``space`` not yet in ``out``; one row per point, in point order."""
+    points, table, runs_dir = prepare(space, out=out, resume=resume, force=force,
+                                      save_runs=save_runs)
+    execute(points, table, cluster or ClusterConfig(), save_runs=runs_dir, quiet=quiet,
+            on_row=on_row)
     return table.frame(p.run_id for p in points)
 
 

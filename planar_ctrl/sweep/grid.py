@@ -1,4 +1,4 @@
-"""The parameter space of a sweep: grid and random axes, run points and run ids.
+"""The parameter space of a sweep: its run points and their run ids.
 
 Keys are the dotted ``run --set`` keys (:func:`planar_ctrl.run.valid_keys`).
 Every point is validated by resolving its :class:`~planar_ctrl.run.RunSpec`
@@ -13,8 +13,7 @@ import hashlib
 import itertools
 import json
 import math
-import numbers
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,117 +25,9 @@ from ..config import flatten, to_jsonable
 from ..controllers.registry import controller_class
 from ..errors import ConfigError, SweepError
 from ..run import SIM_KEYS, RunSpec, valid_keys
+from .axes import GridAxis, RandomAxis, to_text
 
-__all__ = [
-    "GridAxis",
-    "ParameterSpace",
-    "RandomAxis",
-    "RunPoint",
-    "parse_grid",
-    "parse_random",
-    "resolved_values",
-    "space_from_mappings",
-    "split_values",
-    "to_text",
-]
-
-
-def to_text(value: Any) -> str:
-    """``value`` in the ``--set`` text form that parses back to the same typed value."""
-    if isinstance(value, str):
-        return value
-    if value is None:
-        return "none"
-    if isinstance(value, (bool, np.bool_)):
-        return "true" if value else "false"
-    if isinstance(value, numbers.Integral):
-        return str(int(value))
-    if isinstance(value, numbers.Real):
-        return repr(float(value))  # repr round-trips a float exactly
-    if isinstance(value, (tuple, list, np.ndarray)):
-        return ",".join(to_text(v) for v in value)
-    raise SweepError(f"cannot use {value!r} ({type(value).__name__}) as a parameter value")
-
-
-def split_values(text: str) -> list[str]:
-    """``"1,2,[3,4,5]"`` -> ``["1", "2", "3,4,5"]``: commas inside brackets stay."""
-    items: list[str] = []
-    depth = 0
-    current: list[str] = []
-    for ch in text:
-        if ch == "[":
-            depth += 1
-        elif ch == "]":
-            depth -= 1
-            if depth < 0:
-                raise SweepError(f"unbalanced ']' in {text!r}")
-        if ch == "," and depth == 0:
-            items.append("".join(current))
-            current = []
-        else:
-            current.append(ch)
-    if depth != 0:
-        raise SweepError(f"unbalanced '[' in {text!r}")
-    items.append("".join(current))
-    out = []
-    for item in (i.strip() for i in items):
-        if not item:
-            raise SweepError(f"empty value in {text!r}")
-        out.append(item[1:-1].strip() if item.startswith("[") and item.endswith("]") else item)
-    return out
-
-
-@dataclass(frozen=True)
-class GridAxis:
-    """One grid dimension: a key and the values it takes (text or typed)."""
-
-    key: str
-    values: tuple[Any, ...]
-
-    def __post_init__(self) -> None:
-        if not self.key or self.key != self.key.strip():
-            raise SweepError(f"bad grid key {self.key!r}")
-        if not self.values:
-            raise SweepError(f"grid key {self.key!r} has no values")
-
-
-@dataclass(frozen=True)
-class RandomAxis:
-    """One random dimension: uniform (or log-uniform) on ``[lo, hi]``."""
-
-    key: str
-    lo: float
-    hi: float
-    log: bool = False
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.lo) and math.isfinite(self.hi) and self.lo < self.hi):
-            raise SweepError(f"random range of {self.key!r} must be finite with LO < HI, "
-                             f"got {self.lo}:{self.hi}")
-        if self.log and self.lo <= 0:
-            raise SweepError(f"log range of {self.key!r} needs LO > 0, got {self.lo}")
-
-
-def parse_grid(text: str) -> GridAxis:
-    """``KEY=V1,V2,...``; a tuple value is bracketed: ``kp=[31,45,15],[62,90,30]``."""
-    key, sep, values = text.partition("=")
-    if not sep or not key.strip():
-        raise SweepError(f"--grid expects KEY=V1,V2,..., got {text!r}")
-    return GridAxis(key.strip(), tuple(split_values(values)))
-
-
-def parse_random(text: str) -> RandomAxis:
-    """``KEY=LO:HI`` (uniform) or ``KEY=LO:HI:log`` (log-uniform)."""
-    key, sep, rng = text.partition("=")
-    parts = rng.split(":")
-    if not sep or not key.strip() or len(parts) not in (2, 3) or (
-            len(parts) == 3 and parts[2].strip() != "log"):
-        raise SweepError(f"--random expects KEY=LO:HI or KEY=LO:HI:log, got {text!r}")
-    try:
-        lo, hi = float(parts[0]), float(parts[1])
-    except ValueError as err:
-        raise SweepError(f"--random {text!r}: LO and HI must be numbers") from err
-    return RandomAxis(key.strip(), lo, hi, log=len(parts) == 3)
+__all__ = ["ParameterSpace", "RunPoint", "resolved_values"]
 
 
 def resolved_values(spec: RunSpec) -> dict[str, Any]:
@@ -240,10 +131,11 @@ class ParameterSpace:
         for name in self.controllers:
             controller_class(name)  # an unknown name lists the registered ones
             known[name] = valid_keys(self.scenario, name)
-            for axis in (*self.grid, *self.random):
-                if axis.key not in known[name]:
-                    value = axis.values[0] if isinstance(axis, GridAxis) else axis.lo
-                    raise ConfigError(axis.key, value, f"a known key for {self.scenario}/{name}: "
+            first: list[tuple[str, Any]] = [(a.key, a.values[0]) for a in self.grid]
+            first += [(a.key, a.lo) for a in self.random]
+            for key, value in first:
+                if key not in known[name]:
+                    raise ConfigError(key, value, f"a known key for {self.scenario}/{name}: "
                                       + ", ".join(sorted(known[name])))
         return known
 
@@ -308,29 +200,3 @@ class ParameterSpace:
         # The canonical text (not the user's spelling) is what the worker re-parses.
         canon = tuple((k, to_text(values[k])) for k in overrides)
         return RunPoint(run_id, self.scenario, controller, canon, params, urdf, self.tip_frame)
-
-
-def space_from_mappings(scenario: str, controllers: str | Sequence[str],
-                        grid: Mapping[str, Any] | None, random: Mapping[str, Any] | None,
-                        **kwargs: Any) -> ParameterSpace:
-    """A :class:`ParameterSpace` from Python mappings (the :func:`sweep` API)."""
-    names = (controllers,) if isinstance(controllers, str) else tuple(controllers)
-    axes = []
-    for key, values in (grid or {}).items():
-        if isinstance(values, str):
-            axes.append(GridAxis(key, tuple(split_values(values))))
-        elif isinstance(values, (tuple, list, np.ndarray)):
-            axes.append(GridAxis(key, tuple(values)))
-        else:
-            axes.append(GridAxis(key, (values,)))
-    rand = []
-    for key, rng in (random or {}).items():
-        if isinstance(rng, str):
-            rand.append(parse_random(f"{key}={rng}"))
-        elif isinstance(rng, (tuple, list)) and (len(rng) == 2 or (len(rng) == 3
-                                                                  and rng[2] == "log")):
-            rand.append(RandomAxis(key, float(rng[0]), float(rng[1]),
-                                   log=len(rng) == 3 and rng[2] == "log"))
-        else:
-            raise SweepError(f"random {key!r}: expected (lo, hi) or (lo, hi, 'log'), got {rng!r}")
-    return ParameterSpace(scenario, names, tuple(axes), tuple(rand), **kwargs)

@@ -1,0 +1,39 @@
+"""Meshcat replay of recorded runs: serve one to a browser or export one offline page.
+
+>>> from planar_ctrl.replay import replay, export_html
+>>> viewer = replay("runs/wall-pd.h5")          # doctest: +SKIP
+>>> print(viewer.url()); viewer.close()         # doctest: +SKIP
+>>> export_html("runs/wall-pd.h5", "wall.html")  # doctest: +SKIP
+
+The server listens on 127.0.0.1 only unless told otherwise; see
+:mod:`planar_ctrl.replay.server`.  The scene layout is described in
+:mod:`planar_ctrl.replay.scene`.
+"""
+
+from __future__ import annotations
+
+from .api import build_page, export_html, load, replay
+from .scene import ROOT, Scene, SceneInfo, build_scene
+from .server import DEFAULT_HOST, DEFAULT_PORT, ReplayServer
+from .timing import MAX_FPS, MAX_FRAMES, ReplayOptions, frame_rows
+from .viewer import ReplayViewer, ServerWindow
+
+__all__ = [
+    "replay",
+    "export_html",
+    "build_page",
+    "load",
+    "build_scene",
+    "Scene",
+    "SceneInfo",
+    "ROOT",
+    "ReplayOptions",
+    "frame_rows",
+    "MAX_FRAMES",
+    "MAX_FPS",
+    "ReplayServer",
+    "ReplayViewer",
+    "ServerWindow",
+    "DEFAULT_HOST",
+    "DEFAULT_PORT",
+]

@@ -1,0 +1,250 @@
+"""A Meshcat server bound to loopback, run on a thread of the calling process.
+
+meshcat-python 0.3.2's own server (``meshcat.servers.zmqserver``) listens for
+HTTP and websockets on every interface (``app.listen(port)``), so anyone on the
+network could watch, and it runs in a child process that outlives a crashed
+caller.  This one serves the same viewer bundle and speaks the same websocket
+protocol, but binds the address it is given (127.0.0.1 by default), rejects
+requests whose ``Host`` is not that address (DNS rebinding), and runs on a
+daemon thread that :meth:`ReplayServer.close` (or interpreter exit) stops:
+there is never a child process to orphan.  Commands go to it in-process, no
+ZeroMQ socket is opened.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import atexit
+import errno
+import ipaddress
+import os
+import socket
+import threading
+import warnings
+import weakref
+from collections.abc import Coroutine
+from concurrent.futures import TimeoutError as FutureTimeout
+from pathlib import Path
+from typing import Any, TypeVar
+
+import tornado.httpserver
+import tornado.netutil
+import tornado.web
+import tornado.websocket
+
+from ..errors import PlanarCtrlWarning, ReplayError
+from .log import SceneLog
+
+__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "PORT_ATTEMPTS", "is_loopback", "bind", "ReplayServer"]
+
+DEFAULT_HOST = "127.0.0.1"
+#: First port tried when none is given (meshcat's own default).
+DEFAULT_PORT = 7000
+#: Ports tried from DEFAULT_PORT upwards before giving up.
+PORT_ATTEMPTS = 100
+_T = TypeVar("_T")
+
+
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` names only this machine."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def _bind_one(host: str, port: int) -> list[socket.socket]:
+    return tornado.netutil.bind_sockets(port, address=host, family=socket.AF_UNSPEC)
+
+
+def bind(host: str, port: int | None) -> tuple[list[socket.socket], int]:
+    """Listening sockets on ``host``: ``port``, or the first free one from DEFAULT_PORT.
+
+    ``port=0`` lets the system pick a free port.
+
+    Raises:
+        ReplayError: An explicit port is busy, no port in the default range is
+            free, or ``host`` cannot be bound here.
+    """
+    if not is_loopback(host):
+        warnings.warn(f"replay: serving on {host}, not loopback: every machine that can reach "
+                      "it can watch the replay", PlanarCtrlWarning, stacklevel=3)
+    candidates = [port] if port is not None else list(range(DEFAULT_PORT,
+                                                            DEFAULT_PORT + PORT_ATTEMPTS))
+    for candidate in candidates:
+        try:
+            sockets = _bind_one(host, candidate)
+        except OSError as err:
+            if err.errno == errno.EADDRINUSE and port is None:
+                continue
+            if err.errno == errno.EADDRINUSE:
+                raise ReplayError(f"port {port} on {host} is already in use (pick another "
+                                  "--port, or omit it to use the first free one)") from err
+            raise ReplayError(f"cannot listen on {host}:{candidate}: {err}") from err
+        return sockets, int(sockets[0].getsockname()[1])
+    raise ReplayError(f"no free port on {host} in {DEFAULT_PORT}..{DEFAULT_PORT + PORT_ATTEMPTS - 1}")
+
+
+class _HostCheck:
+    """Mixin: 403 for a ``Host`` header not in the allowed set (None: any)."""
+
+    def prepare(self) -> None:
+        allowed = self.application.settings.get("allowed_hosts")  # type: ignore[attr-defined]
+        host = self.request.host  # type: ignore[attr-defined]
+        if allowed is not None and host not in allowed:
+            raise tornado.web.HTTPError(403, f"host {host!r} not served")
+
+
+class _StaticHandler(_HostCheck, tornado.web.StaticFileHandler):
+    def set_extra_headers(self, path: str) -> None:
+        self.set_header("Cache-Control", "no-store")  # a re-served bundle must not go stale
+
+
+class _SocketHandler(_HostCheck, tornado.websocket.WebSocketHandler):
+    def initialize(self, server: ReplayServer) -> None:
+        self.server = server
+
+    def open(self, *args: str, **kwargs: str) -> None:
+        self.server._clients.add(self)
+        for message in self.server._log.messages():
+            self.write_message(message, binary=True)
+        self.server._connected.set()
+
+    def on_message(self, message: str | bytes) -> None:
+        pass  # image captures are not supported
+
+    def on_close(self) -> None:
+        self.server._clients.discard(self)
+
+
+def _viewer_root() -> str:
+    import meshcat
+
+    return str(Path(meshcat.__file__).parent / "viewer" / "dist")
+
+
+class ReplayServer:
+    """Serve meshcat's viewer and a scene on ``host``: ``port`` from a daemon thread.
+
+    Args:
+        host: Address to bind; anything but loopback warns (PlanarCtrlWarning).
+        port: Port; None takes the first free one from DEFAULT_PORT, 0 any free one.
+
+    Raises:
+        ReplayError: See :func:`bind`.
+    """
+
+    def __init__(self, host: str = DEFAULT_HOST, port: int | None = None) -> None:
+        sockets, self.port = bind(host, port)
+        self.host = host
+        url_host = "127.0.0.1" if host in ("0.0.0.0", "") else "[::1]" if host == "::" else host
+        if ":" in url_host and not url_host.startswith("["):
+            url_host = f"[{url_host}]"
+        self.url = f"http://{url_host}:{self.port}/static/"
+        self._log = SceneLog()
+        self._clients: set[_SocketHandler] = set()
+        self._connected = threading.Event()
+        self._started = threading.Event()
+        self._closed = False
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._stop: asyncio.Event | None = None
+        self._error: BaseException | None = None
+        hosts = None
+        if is_loopback(host):
+            hosts = {f"{name}:{self.port}" for name in ("127.0.0.1", "localhost", "[::1]", host)}
+        self._thread = threading.Thread(target=self._run, args=(sockets, hosts), daemon=True,
+                                        name=f"planar-ctrl-replay-{self.port}")
+        self._thread.start()
+        self._started.wait(10.0)
+        if self._error is not None or self._loop is None:
+            for sock in sockets:
+                sock.close()
+            raise ReplayError(f"the replay server did not start: {self._error}")
+        ref = weakref.ref(self)
+        atexit.register(lambda: (srv := ref()) is not None and srv.close())
+
+    # ---------------------------------------------------------------- thread
+    def _run(self, sockets: list[socket.socket], hosts: set[str] | None) -> None:
+        try:
+            asyncio.run(self._serve(sockets, hosts))
+        except BaseException as err:  # reported to the starting thread
+            self._error = err
+            self._started.set()
+
+    async def _serve(self, sockets: list[socket.socket], hosts: set[str] | None) -> None:
+        app = tornado.web.Application(
+            [(r"/static/(.*)", _StaticHandler, {"path": _viewer_root(),
+                                                 "default_filename": "index.html"}),
+             (r"/", _SocketHandler, {"server": self})],
+            allowed_hosts=hosts, websocket_ping_interval=20)
+        http = tornado.httpserver.HTTPServer(app)
+        http.add_sockets(sockets)
+        self._loop = asyncio.get_running_loop()
+        self._stop = asyncio.Event()
+        self._started.set()
+        await self._stop.wait()
+        http.stop()  # closes the listening sockets: the port is free from here
+        for client in list(self._clients):
+            client.close()
+        try:
+            await asyncio.wait_for(http.close_all_connections(), 2.0)
+        except asyncio.TimeoutError:
+            pass
+
+    def _call(self, coro: Coroutine[Any, Any, _T], timeout: float = 10.0) -> _T:
+        if self._loop is None or self._closed:
+            coro.close()
+            raise ReplayError("the replay server is closed")
+        try:
+            return asyncio.run_coroutine_threadsafe(coro, self._loop).result(timeout)
+        except FutureTimeout as err:
+            raise ReplayError("the replay server did not answer") from err
+
+    async def _apply(self, kind: str, path: str, data: bytes) -> None:
+        self._log.apply(kind, path, data)
+        for client in list(self._clients):
+            try:
+                client.write_message(data, binary=True)
+            except tornado.websocket.WebSocketClosedError:
+                self._clients.discard(client)
+
+    async def _messages(self) -> list[bytes]:
+        return self._log.messages()
+
+    # ---------------------------------------------------------------- public
+    def send(self, kind: str, path: str, data: bytes) -> None:
+        """Apply one packed command to the scene and forward it to every open viewer."""
+        self._call(self._apply(kind, path, data))
+
+    def messages(self) -> list[bytes]:
+        """The commands rebuilding the current scene."""
+        return self._call(self._messages())
+
+    def wait_for_viewer(self, timeout: float | None = None) -> bool:
+        """Block until a browser has connected (and received the scene); False on timeout."""
+        return self._connected.wait(timeout)
+
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` ran."""
+        return self._closed
+
+    def close(self) -> None:
+        """Stop serving and join the thread; the port is free when this returns. Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        loop, stop = self._loop, self._stop
+        if loop is not None and stop is not None and not loop.is_closed():
+            try:
+                loop.call_soon_threadsafe(stop.set)
+            except RuntimeError:
+                pass  # the loop already ended
+        if threading.current_thread() is not self._thread:
+            self._thread.join(10.0)
+
+    def __repr__(self) -> str:
+        state = "closed" if self._closed else "serving"
+        return f"<ReplayServer {self.url} {state} pid={os.getpid()}>"

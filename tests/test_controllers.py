@@ -1,0 +1,165 @@
+"""Tests of the controller interface, composition, registry and the paper's controllers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from planar_ctrl.controllers import PD, PDGravity, Sum, controller_names, make_controller
+from planar_ctrl.controllers.base import ControlInput, Controller
+from planar_ctrl.controllers.fuzzy_pid import FuzzyPID, FuzzyPIDConfig
+from planar_ctrl.controllers.nn_pid import NNPID, NNPIDConfig
+from planar_ctrl.controllers.proposed import Proposed
+from planar_ctrl.controllers.registry import controller_class
+from planar_ctrl.errors import ConfigError, ControllerError, PlanarCtrlWarning
+from planar_ctrl.model import ArmModel
+from planar_ctrl.run import RunSpec, run
+
+PAPER_NAMES = {"pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid",
+               "fuzzy-pid", "proposed"}
+
+
+class Zero(Controller):
+    """No torque (the reference every controller must beat in free space)."""
+
+    name = "zero"
+
+    def compute(self, inp: ControlInput) -> np.ndarray:
+        return np.zeros(inp.q.shape[0])
+
+
+class NaNAt(Controller):
+    """Returns NaN torque from step 5 on."""
+
+    name = "nan-at-5"
+
+    def compute(self, inp: ControlInput) -> np.ndarray:
+        return np.full(3, np.nan) if inp.k >= 5 else np.zeros(3)
+
+
+def _input(arm: ArmModel, seed: int) -> ControlInput:
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-1, 1, 3)
+    J = arm.tip_jacobian(q)
+    return ControlInput(k=0, t=0.0, q=q, v=rng.normal(size=3), q_ref=q + 0.01,
+                        v_ref=np.zeros(3), a_ref=np.zeros(3), x=arm.tip_pose(q),
+                        xd=np.zeros(3), x_ref=arm.tip_pose(q), xd_ref=np.zeros(3),
+                        xdd_ref=np.zeros(3), J=J, force=np.array([-4.0, 0.0]), f_n=4.0,
+                        f_n_ref=10.0, normal=np.array([1.0, 0.0]))
+
+
+def test_registry_has_every_paper_and_baseline_name() -> None:
+    """All the names of the issue are registered."""
+    assert PAPER_NAMES <= set(controller_names())
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_sum_is_exactly_the_sum_of_its_parts(arm: ArmModel, seed: int) -> None:
+    """A Sum's torque equals the parts' torques added; parts' signals are prefixed."""
+    parts = [NNPID(), FuzzyPID()]
+    total = Sum([NNPID(), FuzzyPID()])
+    for c in (*parts, total):
+        c.reset(arm, 1e-3)
+    inp = _input(arm, seed)
+    expected = parts[0].compute(inp) + parts[1].compute(inp)
+    assert_allclose(total.compute(inp), expected, rtol=0, atol=0)
+    assert "fuzzy-pid/tau_f" in total.signals and "nn-pid/O" in total.signals
+
+
+def test_plus_operator_composes(arm: ArmModel) -> None:
+    """`PD() + PDGravity()` is a Sum of both with their names."""
+    both = PD() + PDGravity()
+    assert isinstance(both, Sum) and [p.name for p in both.parts] == ["pd", "pd-gravity"]
+    with pytest.raises(ControllerError, match="unique"):
+        Sum([PD(), PD()])
+
+
+def test_proposed_is_nn_pid_plus_fuzzy_pid() -> None:
+    """The paper's controller is the general Sum of its two parts."""
+    p = make_controller("proposed", {"fuzzy.gain": "40,30,20", "pid.alpha": "0.01"})
+    assert isinstance(p, Proposed) and isinstance(p, Sum)
+    assert p.config.fuzzy.gain == (40.0, 30.0, 20.0)
+    assert [type(x) for x in p.parts] == [NNPID, FuzzyPID]
+
+
+def test_user_class_loads_by_module_path() -> None:
+    """`package.module:ClassName` loads a user's controller class."""
+    assert controller_class("planar_ctrl.controllers.pd:PD") is PD
+    with pytest.raises(ConfigError, match="importable"):
+        controller_class("nowhere.module:Thing")
+    with pytest.raises(ConfigError, match="subclass"):
+        controller_class("planar_ctrl.errors:ConfigError")
+
+
+@pytest.mark.parametrize(
+    ("cfg", "kwargs", "match"),
+    [(NNPIDConfig, {"kp": (-1.0, 2.0, 3.0)}, "kp"),
+     (NNPIDConfig, {"kd": (float("nan"), 1.0, 1.0)}, "kd"),
+     (NNPIDConfig, {"alpha": 0.0}, "alpha"),
+     (NNPIDConfig, {"learning": "hebb"}, "gradient"),
+     (NNPIDConfig, {"o_min": (2.0, 2.0, 2.0)}, "o_max"),
+     (FuzzyPIDConfig, {"gain": (45.0, -35.0, 20.0)}, "gain"),
+     (FuzzyPIDConfig, {"structure": "mamdani"}, "pid-type"),
+     (FuzzyPIDConfig, {"k_derr": float("inf")}, "k_derr")],
+)
+def test_bad_controller_parameters_are_typed_errors(cfg: type, kwargs: dict[str, object],
+                                                    match: str) -> None:
+    """Negative, non-finite or unknown values raise ConfigError naming the key."""
+    with pytest.raises(ConfigError, match=match):
+        cfg(**kwargs)
+
+
+def test_wrong_gain_length_names_the_controller(other_arm: ArmModel) -> None:
+    """Gains with the wrong number of joints raise ControllerError at reset."""
+    pd = PD(PD.Config(kp=(1.0, 2.0), kd=(1.0, 2.0)))
+    with pytest.raises(ControllerError, match="pd: kp has 2 entries but the arm has 3"):
+        pd.reset(other_arm, 1e-3)
+
+
+def test_large_alpha_warns_with_the_bound() -> None:
+    """An LMS rate above the bound for the input scale warns and states the bound."""
+    with pytest.warns(PlanarCtrlWarning, match="stability bound"):
+        run(RunSpec(controller="nn-pid", duration=0.01, overrides={"alpha": "5"}))
+
+
+def test_nan_torque_is_caught_and_names_the_controller() -> None:
+    """A controller returning NaN stops the run with the controller named."""
+    outcome = run(RunSpec(controller="tests.test_controllers:NaNAt", duration=0.1))
+    assert outcome.error is not None and "nan-at-5" in str(outcome.error)
+
+
+@pytest.mark.parametrize("name", ["pd", "pd-gravity", "nn-pid", "proposed", "computed-torque",
+                                  "impedance", "hybrid"])
+def test_controllers_beat_zero_torque_in_free_space(name: str) -> None:
+    """Each tracking controller keeps the free-space error below zero torque's."""
+    spec = dict(scenario="free", duration=2.0)
+    zero = run(RunSpec(controller="tests.test_controllers:Zero", **spec))  # type: ignore[arg-type]
+    ours = run(RunSpec(controller=name, **spec))  # type: ignore[arg-type]
+    assert ours.error is None
+    assert max(ours.metrics["max_abs_joint_error"]) < 0.5 * max(zero.metrics["max_abs_joint_error"])
+
+
+def test_nn_pid_learns_during_the_first_10_s() -> None:
+    """Over the approach, learning moves O away from 1 and halves the RMS error of joint 1."""
+    learned = run(RunSpec(controller="nn-pid", duration=10.0))
+    frozen = run(RunSpec(controller="nn-pid", duration=10.0, overrides={"learn": "false"}))
+    O = learned.result.signals["O"]
+    assert np.abs(O[-1] - 1.0).max() > 0.1
+    assert_allclose(frozen.result.signals["O"], 1.0)
+    assert learned.metrics["rms_joint_error"][0] < 0.5 * frozen.metrics["rms_joint_error"][0]
+    cfg = NNPIDConfig()
+    assert np.all(O <= np.array(cfg.o_max) + 1e-12) and np.all(O >= np.array(cfg.o_min) - 1e-12)
+
+
+@pytest.mark.parametrize("structure", ["pid-type", "gain-updating"])
+def test_fuzzy_pid_pushes_into_the_surface_when_force_is_short(arm: ArmModel,
+                                                               structure: str) -> None:
+    """With F^d > f the force command is positive and tau_f = Gain J^T n U."""
+    c = FuzzyPID(FuzzyPIDConfig(structure=structure))
+    c.reset(arm, 1e-3)
+    inp = _input(arm, 0)
+    tau = c.compute(inp)
+    sig = c.signals
+    assert sig["e_f"] == pytest.approx(6.0) and sig["U"] > 0
+    assert_allclose(tau, np.array([45.0, 35.0, 20.0]) * inp.J[0] * sig["U"], rtol=1e-12)

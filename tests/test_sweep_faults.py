@@ -1,0 +1,82 @@
+"""Tests of sweeps under faults: killed workers, KilledWorker, Ctrl-C of the command."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from planar_ctrl.sweep import read_results, sweep
+
+# Runs of ~0.2 s, so that a worker is busy with one when it is killed.
+GRID = {"env.k_e": [250, 500, 750, 1000, 1250, 1500, 1750, 2000, 2250, 2500], "duration": 2.5}
+
+
+def _killer(after: int) -> tuple[list[dict[str, Any]], Any]:
+    rows: list[dict[str, Any]] = []
+
+    def on_row(row: dict[str, Any]) -> None:
+        rows.append(row)
+        if len(rows) == after:
+            # The worker that just returned a row has already started its next run.
+            os.kill(int(row["worker"].rsplit(":", 1)[1]), signal.SIGKILL)
+
+    return rows, on_row
+
+
+def test_killed_worker_loses_and_duplicates_no_row(tmp_path: Path) -> None:
+    """A worker killed mid-sweep: its runs go to another worker; every row once."""
+    out = tmp_path / "r.parquet"
+    rows, on_row = _killer(after=2)
+    df = sweep("wall", "pd", grid=GRID, out=out, workers=2, retries=3, on_row=on_row)
+    victim = rows[1]["worker"]
+    assert len(df) == 10 and set(df["status"]) == {"completed"}
+    stored = read_results(out)
+    assert len(stored) == 10 and stored["run_id"].is_unique
+    assert len(rows) == 10  # no run reported twice
+    assert any(r["worker"] != victim for r in rows[2:])
+
+
+def test_killed_worker_without_retries_is_a_failed_row(tmp_path: Path) -> None:
+    """With retries=0 a run whose worker dies is a `failed` row; resume runs it again."""
+    out = tmp_path / "r.parquet"
+    _, on_row = _killer(after=1)
+    df = sweep("wall", "pd", grid=GRID, out=out, workers=2, retries=0, on_row=on_row)
+    failed = df[df["status"] == "failed"]
+    assert len(df) == 10 and df["run_id"].is_unique and len(failed) >= 1
+    assert failed["error"].str.contains("KilledWorker").all()
+    rerun: list[str] = []
+    df2 = sweep("wall", "pd", grid=GRID, out=out, workers=2, resume=True,
+                on_row=lambda row: rerun.append(row["run_id"]))
+    assert sorted(rerun) == sorted(failed["run_id"])
+    assert set(df2["status"]) == {"completed"} and len(read_results(out)) == 10
+
+
+def test_ctrl_c_keeps_finished_rows_and_resume_completes(tmp_path: Path) -> None:
+    """SIGINT to `planar-ctrl sweep` leaves a readable table; --resume adds the rest."""
+    out = tmp_path / "r.parquet"
+    args = [sys.executable, "-m", "planar_ctrl", "sweep", "wall", "--grid",
+            "env.k_e=" + ",".join(str(100 * i) for i in range(1, 31)), "--grid",
+            "duration=2.5", "--out", str(out), "--workers", "2", "--quiet"]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not out.exists() and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    first = read_results(out)
+    assert 0 < len(first) < 30 and first["run_id"].is_unique
+    res = subprocess.run([*args, "--resume"], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert f"{len(first)} already done, {30 - len(first)} run" in res.stdout
+    final = read_results(out)
+    assert len(final) == 30 and final["run_id"].is_unique
+    assert set(first["run_id"]) <= set(final["run_id"])
