@@ -12,7 +12,6 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -143,108 +142,120 @@ def simulate(
     model, data, tip = arm.model, arm.data, arm.tip_id
     n = int(ref.t.shape[0])
     nv = arm.nv
-    dt = cfg.dt
+    h = cfg.dt
     q = np.array(ref.q[0] if q0 is None else q0, dtype=float)
     v = np.zeros(nv) if v0 is None else np.array(v0, dtype=float)
-    log = {name: np.zeros((n, w)) for name, w in
-           (("q", nv), ("v", nv), ("tau", nv), ("tau_ext", nv), ("x", 3), ("xd", 3),
-            ("force", 2))}
-    f_n_log = np.zeros(n)
+    L_q, L_v, L_tau, L_ext = (np.zeros((n, nv)) for _ in range(4))
+    L_x, L_xd, L_f = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 2))
+    L_fn = np.zeros(n)
     sig_log: dict[str, np.ndarray] = {}
+    sig_pairs: list[tuple[np.ndarray, str]] = []
     ctrl_name = controller.name
-    controller.reset(arm, dt)
+    controller.reset(arm, dt=h)
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    jac = pin.computeFrameJacobian
+    aba = pin.aba
     env_force = env.force
     env_normal = env.normal
     lim = arm.effort_limits if cfg.saturate else None
-    rows = (0, 1, 5)
+    vmax2 = cfg.max_speed**2
+    rk4 = cfg.integrator == "rk4"
+    hh, h6 = 0.5 * h, h / 6.0
+    atan2 = math.atan2
+    t_ref, qr, vr, ar = ref.t.tolist(), ref.q, ref.v, ref.a
+    xr, xdr, xddr, fnr = ref.x, ref.xd, ref.xdd, ref.f_n.tolist()
 
     def accel(qs: np.ndarray, vs: np.ndarray, tau: np.ndarray) -> np.ndarray:
         # Contact is part of the plant, so it is re-evaluated at every stage.
-        J6 = pin.computeFrameJacobian(model, data, qs, tip, lwa)
+        J6 = jac(model, data, qs, tip, lwa)
         p = data.oMf[tip].translation
         fx, fy, _ = env_force(p[0], p[1])
         if fx != 0.0 or fy != 0.0:
             tau = tau + J6[0] * fx + J6[1] * fy
-        return pin.aba(model, data, qs, vs, tau)
+        return aba(model, data, qs, vs, tau)
 
-    inp = ControlInput(0, 0.0, q, v, ref.q[0], ref.v[0], ref.a[0], np.zeros(3), np.zeros(3),
-                       ref.x[0], ref.xd[0], ref.xdd[0], np.zeros((3, nv)), np.zeros(2), 0.0,
-                       0.0, np.zeros(2))
-    h = dt
+    Jp = np.zeros((3, nv))  # planar rows (vx, vy, wz), refilled in place every step
+    inp = ControlInput(0, 0.0, q, v, qr[0], vr[0], ar[0], np.zeros(3), np.zeros(3),
+                       xr[0], xdr[0], xddr[0], Jp, np.zeros(2), 0.0, 0.0, np.zeros(2))
     start = time.perf_counter()
     done = 0  # rows fully logged
     try:
         for k in range(n):
-            J6 = pin.computeFrameJacobian(model, data, q, tip, lwa)
+            J6 = jac(model, data, q, tip, lwa)
             oMf = data.oMf[tip]
-            p = oMf.translation
+            px, py, _ = oMf.translation
             R = oMf.rotation
-            J = J6[rows, :]
-            pose = np.array((p[0], p[1], math.atan2(R[1, 0], R[0, 0])))
-            fx, fy, fn = env_force(p[0], p[1])
-            nx, ny = env_normal(p[0], p[1])
-            inp.k, inp.t, inp.q, inp.v = k, float(ref.t[k]), q, v
-            inp.q_ref, inp.v_ref, inp.a_ref = ref.q[k], ref.v[k], ref.a[k]
-            inp.x, inp.xd, inp.J = pose, J @ v, J
-            inp.x_ref, inp.xd_ref, inp.xdd_ref = ref.x[k], ref.xd[k], ref.xdd[k]
-            inp.force = np.array((fx, fy))
-            inp.f_n, inp.f_n_ref = fn, float(ref.f_n[k])
-            inp.normal = np.array((nx, ny))
+            Jp[0:2] = J6[0:2]
+            Jp[2] = J6[5]
+            pose = np.array((px, py, atan2(R[1, 0], R[0, 0])))
+            fx, fy, fn = env_force(px, py)
+            force = np.array((fx, fy))
+            inp.k, inp.t, inp.q, inp.v = k, t_ref[k], q, v
+            inp.q_ref, inp.v_ref, inp.a_ref = qr[k], vr[k], ar[k]
+            inp.x, inp.xd = pose, Jp @ v
+            inp.x_ref, inp.xd_ref, inp.xdd_ref = xr[k], xdr[k], xddr[k]
+            inp.force, inp.f_n, inp.f_n_ref = force, fn, fnr[k]
+            inp.normal = np.array(env_normal(px, py))
             tau = controller.compute(inp)
-            s = float(np.sum(tau))
+            s = float(tau @ tau)
             if s - s != 0.0:  # NaN or inf anywhere in tau
-                raise DivergenceError(float(ref.t[k]), k,
+                raise DivergenceError(t_ref[k], k,
                                       f"controller {ctrl_name!r} returned tau={tau.tolist()}")
             if lim is not None:
                 tau = np.clip(tau, -lim, lim)
-            log["q"][k] = q
-            log["v"][k] = v
-            log["tau"][k] = tau
-            log["tau_ext"][k] = J6[0] * fx + J6[1] * fy
-            log["x"][k] = pose
-            log["xd"][k] = inp.xd
-            log["force"][k] = inp.force
-            f_n_log[k] = fn
+            L_q[k] = q
+            L_v[k] = v
+            L_tau[k] = tau
+            L_x[k] = pose
+            L_xd[k] = inp.xd
+            if fn != 0.0:
+                L_ext[k] = J6[0] * fx + J6[1] * fy
+                L_f[k] = force
+                L_fn[k] = fn
+            if not sig_pairs:
+                for key, val in controller.signals.items():
+                    sig_log[key] = np.zeros((n, *np.shape(val)))
+                    sig_pairs.append((sig_log[key], key))
+            sig = controller.signals
+            for arr, key in sig_pairs:
+                arr[k] = sig[key]
             done = k + 1
-            for key, val in controller.signals.items():
-                arr = sig_log.get(key)
-                if arr is None:
-                    arr = sig_log[key] = np.zeros((n, *np.shape(val)))
-                arr[k] = val
-            if cfg.integrator == "rk4":
+            if rk4:
                 a1 = accel(q, v, tau)
-                a2 = accel(q + 0.5 * h * v, v + 0.5 * h * a1, tau)
-                v2 = v + 0.5 * h * a1
-                a3 = accel(q + 0.5 * h * v2, v + 0.5 * h * a2, tau)
-                v3 = v + 0.5 * h * a2
-                a4 = accel(q + h * v3, v + h * a3, tau)
+                v2 = v + hh * a1
+                a2 = accel(q + hh * v, v2, tau)
+                v3 = v + hh * a2
+                a3 = accel(q + hh * v2, v3, tau)
                 v4 = v + h * a3
-                q = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
-                v = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+                a4 = accel(q + h * v3, v4, tau)
+                q = q + h6 * (v + 2.0 * (v2 + v3) + v4)
+                v = v + h6 * (a1 + 2.0 * (a2 + a3) + a4)
             else:
                 v = v + h * accel(q, v, tau)
                 q = q + h * v
-            sq = float(np.sum(q)) + float(np.sum(v))
-            if sq - sq != 0.0:
-                raise DivergenceError(float(ref.t[k]) + h, k + 1, "non-finite joint state")
-            vmax = float(np.max(np.abs(v)))
-            if vmax > cfg.max_speed:
-                raise DivergenceError(float(ref.t[k]) + h, k + 1,
-                                      f"joint speed {vmax:.3g} rad/s above max_speed "
-                                      f"{cfg.max_speed:g} (controller {ctrl_name!r})")
+            sv, sq = float(v @ v), float(q @ q)
+            if not (sv < vmax2 and sq - sq == 0.0):  # catches NaN/inf and the speed bound
+                if (sv + sq) - (sv + sq) != 0.0:
+                    raise DivergenceError(t_ref[k] + h, k + 1, "non-finite joint state")
+                vmax = float(np.max(np.abs(v)))
+                if vmax > cfg.max_speed:
+                    raise DivergenceError(t_ref[k] + h, k + 1,
+                                          f"joint speed {vmax:.3g} rad/s above max_speed "
+                                          f"{cfg.max_speed:g} (controller {ctrl_name!r})")
             if progress is not None and k % 1000 == 0:
                 progress(k, n)
     except DivergenceError as err:
-        err.result = _result(ref, log, f_n_log, sig_log, done, str(err),
-                             time.perf_counter() - start)
+        err.result = _result(ref, L_q, L_v, L_tau, L_ext, L_x, L_xd, L_f, L_fn, sig_log, done,
+                             str(err), time.perf_counter() - start)
         raise
-    return _result(ref, log, f_n_log, sig_log, n, "completed", time.perf_counter() - start)
+    return _result(ref, L_q, L_v, L_tau, L_ext, L_x, L_xd, L_f, L_fn, sig_log, n, "completed",
+                   time.perf_counter() - start)
 
 
-def _result(ref: Reference, log: dict[str, np.ndarray], f_n: np.ndarray,
+def _result(ref: Reference, q: np.ndarray, v: np.ndarray, tau: np.ndarray, ext: np.ndarray,
+            x: np.ndarray, xd: np.ndarray, f: np.ndarray, fn: np.ndarray,
             sig: dict[str, np.ndarray], n: int, status: str, wall: float) -> SimResult:
-    cut: dict[str, Any] = {key: arr[:n] for key, arr in log.items()}
-    return SimResult(reference=ref.truncated(n), t=ref.t[:n].copy(), f_n=f_n[:n],
+    return SimResult(reference=ref.truncated(n), t=ref.t[:n].copy(), q=q[:n], v=v[:n],
+                     tau=tau[:n], tau_ext=ext[:n], x=x[:n], xd=xd[:n], force=f[:n], f_n=fn[:n],
                      signals={key: arr[:n] for key, arr in sig.items()}, status=status,
-                     wall_seconds=wall, **cut)
+                     wall_seconds=wall)

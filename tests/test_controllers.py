@@ -163,3 +163,15 @@ def test_fuzzy_pid_pushes_into_the_surface_when_force_is_short(arm: ArmModel,
     sig = c.signals
     assert sig["e_f"] == pytest.approx(6.0) and sig["U"] > 0
     assert_allclose(tau, np.array([45.0, 35.0, 20.0]) * inp.J[0] * sig["U"], rtol=1e-12)
+
+
+def test_nn_pid_margin_default_o_max_is_stable_along_the_paths(arm: ArmModel) -> None:
+    """dt M^-1 diag(o_max) K_D stays below 2 on the wall and circle references."""
+    from planar_ctrl.audit import sampled_damping_margin
+    from planar_ctrl.scenarios import build_task
+
+    cfg = NNPIDConfig()
+    kd = np.array(cfg.kd) * np.array(cfg.o_max)
+    qs = np.vstack([build_task(name, arm, 1e-3).reference.q[::50] for name in ("wall", "circle")])
+    margin = sampled_damping_margin(arm, kd, 1e-3, qs)
+    assert margin.max_eigenvalue < 2.0

@@ -78,9 +78,10 @@ def _broken(path: tuple[Any, ...], value: Any, delete: bool = False) -> dict[str
      (_broken(("output", "terms", "PB", "params"), [1, 0, 2, 3]), r"a=1\.0 > b=0\.0"),
      (_broken(("rules", 3, "then"), "XX"), r"rule #3: unknown term 'XX' for variable 'u'"),
      (_broken(("rules", 0), {"if": ["NB", "NB"]}), r"rules\[0\]: missing key 'then'"),
-     (_broken(("output", "name"), 7), r"output\.name has the wrong type")],
+     (_broken(("output", "name"), 7), r"output\.name has the wrong type"),
+     ([1, 2], r"must be an object, got list")],
 )
-def test_from_json_rejects_malformed(data: dict[str, Any], match: str) -> None:
+def test_from_json_rejects_malformed(data: Any, match: str) -> None:
     """from_json raises FuzzyError naming the offending key or value."""
     with pytest.raises(FuzzyError, match=match):
         from_json(data)

@@ -118,15 +118,17 @@ class Sum(Controller):
     """``tau = sum_i tau_i``: a general composition of controllers.
 
     Each part's signals are published under ``"<part name>/<signal>"``, plus
-    ``"<part name>/tau"``, so the recording keeps every contribution.
+    ``"<part name>/tau"`` (unless ``publish_tau`` is off, for parts that publish
+    their own torque), so the recording keeps every contribution.
 
     Args:
         parts: The controllers to add; names must be unique.
+        publish_tau: Also record each part's torque.
     """
 
     name = "sum"
 
-    def __init__(self, parts: Sequence[Controller]) -> None:
+    def __init__(self, parts: Sequence[Controller], publish_tau: bool = True) -> None:
         super().__init__(None)
         if not parts:
             raise ControllerError("sum: needs at least one controller")
@@ -134,9 +136,12 @@ class Sum(Controller):
         if len(set(names)) != len(names):
             raise ControllerError(f"sum: part names must be unique, got {names}")
         self.parts = tuple(parts)
+        self.publish_tau = publish_tau
+        self._keys: dict[str, list[tuple[str, str]]] = {}
 
     def reset(self, arm: ArmModel, dt: float) -> None:
         super().reset(arm, dt)
+        self._keys = {}
         for part in self.parts:
             part.reset(arm, dt)
 
@@ -145,12 +150,18 @@ class Sum(Controller):
         sig = self._signals
         for part in self.parts:
             tau = part.compute(inp)
-            total = tau.copy() if total is None else total + tau
+            total = tau if total is None else total + tau
             pname = part.name
-            sig[pname + "/tau"] = tau
-            for key, value in part.signals.items():
-                sig[pname + "/" + key] = value
-        return total  # type: ignore[return-value]
+            if self.publish_tau:
+                sig[pname + "/tau"] = tau
+            psig = part.signals
+            keys = self._keys.get(pname)
+            if keys is None or len(keys) != len(psig):
+                # Prefixed names are built once, not every step.
+                keys = self._keys[pname] = [(k, pname + "/" + k) for k in psig]
+            for key, full in keys:
+                sig[full] = psig[key]
+        return total.copy() if len(self.parts) == 1 else total  # type: ignore[union-attr]
 
     def __repr__(self) -> str:
         return " + ".join(repr(p) for p in self.parts)

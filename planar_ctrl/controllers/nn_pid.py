@@ -141,6 +141,5 @@ class NNPID(Controller):
         sig = self._signals
         sig["O"] = O
         sig["tau_theta"] = tau
-        sig["e"] = e
         sig["e_int"] = integ.copy()
         return tau

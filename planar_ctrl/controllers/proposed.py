@@ -35,7 +35,8 @@ class Proposed(Sum):
         if not isinstance(config, ProposedConfig):
             raise ControllerError(f"proposed: config must be a ProposedConfig, got "
                                   f"{type(config).__name__}")
-        super().__init__([NNPID(config.pid), FuzzyPID(config.fuzzy)])
+        # The parts publish tau_theta and tau_f themselves.
+        super().__init__([NNPID(config.pid), FuzzyPID(config.fuzzy)], publish_tau=False)
         self.config = config
 
     def __repr__(self) -> str:

@@ -33,11 +33,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planar_ctrl.errors import FuzzyError, PlanarCtrlWarning
-from planar_ctrl.fuzzy.membership import Variable, clipped_union_centroid
+from planar_ctrl.fuzzy.membership import Variable, _segments, clipped_union_centroid
 
 __all__ = ["FuzzySystem", "Rule"]
 
-_Piece = tuple[float, float]  # (origin, signed width): mu = (x - origin) / width; width 0 => 1
 _Geom = tuple[float, float, float, float, float]  # area/moment polynomial coefficients
 _Pair = tuple[int, int, float, float]  # (left, right, overlap width, overlap centre - c0)
 _Cell = tuple[tuple[tuple[float, float, float, float, int], ...], tuple[_Geom, ...],
@@ -57,33 +56,6 @@ class Rule:
         for t in (*self.antecedent, self.consequent):
             if not isinstance(t, str) or not t:
                 raise FuzzyError(f"rule terms must be non-empty strings, got {t!r} in {self!r}")
-
-
-def _segments(var: Variable) -> tuple[list[float], list[tuple[tuple[int, _Piece], ...]], bool]:
-    """Interior breakpoints, the active pieces on each segment, and a "needs care" flag.
-
-    Segment ``i`` is ``[bp[i-1], bp[i])`` (the last closed at ``hi``), so one
-    ``bisect_right`` finds it.  The pieces use the very formulas of
-    ``mf(x)``, so memberships match the vectorised path bit for bit, except at
-    an interior vertical falling edge (c == d), where the value at the edge is
-    1 but the right-hand segment says 0; the flag reports such edges.
-    """
-    lo, hi = var.universe
-    corners = [t.mf.corners for t in var.terms]
-    bp = sorted({x for cr in corners for x in cr if lo < x < hi})
-    segs = []
-    for s0, s1 in itertools.pairwise([lo, *bp, hi]):
-        m = 0.5 * (s0 + s1)
-        act: list[tuple[int, _Piece]] = []
-        for k, (a, b, c, d) in enumerate(corners):
-            if a < m < b:
-                act.append((k, (a, b - a)))
-            elif b <= m <= c:
-                act.append((k, (0.0, 0.0)))
-            elif c < m < d:
-                act.append((k, (d, c - d)))
-        segs.append(tuple(act))
-    return bp, segs, any(lo < c == d < hi for _, _, c, d in corners)
 
 
 def _fast_geometry(var: Variable) -> tuple[list[int], list[_Geom], list[tuple[int, float, float]]]:

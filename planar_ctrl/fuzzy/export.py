@@ -72,9 +72,14 @@ def _var_from_json(d: Any, where: str) -> Variable:
 
 
 def from_json(data: Mapping[str, Any]) -> FuzzySystem:
-    """Rebuild a system from :func:`to_json` output; FuzzyError on any malformed part."""
+    """Rebuild a system from :func:`to_json` output; FuzzyError on any malformed part.
+
+    The operator keys may be omitted; they default to the only values supported.
+    """
+    if not isinstance(data, Mapping):
+        raise FuzzyError(f"a fuzzy system JSON must be an object, got {type(data).__name__}")
     for key, want in _OPERATORS.items():
-        got = data.get(key, want) if isinstance(data, Mapping) else None
+        got = data.get(key, want)
         if got != want:
             raise FuzzyError(f"unsupported {key}={got!r}: this engine implements only {want!r}")
     inputs = tuple(_var_from_json(v, f"inputs[{i}]")

@@ -44,14 +44,11 @@ def _check_params(kind: str, names: str, values: Sequence[object]) -> tuple[floa
         out.append(float(v))
     for i in range(len(out) - 1):
         if out[i] > out[i + 1]:
-            raise FuzzyError(
-                f"{kind} breakpoints must satisfy {' <= '.join(names)}: "
-                f"{names[i]}={out[i]!r} > {names[i + 1]}={out[i + 1]!r}"
-            )
+            raise FuzzyError(f"{kind} breakpoints must satisfy {' <= '.join(names)}: "
+                             f"{names[i]}={out[i]!r} > {names[i + 1]}={out[i + 1]!r}")
     if out[0] == out[-1]:
-        raise FuzzyError(
-            f"{kind} has zero-width support: {names[0]}={out[0]!r} == {names[-1]}={out[-1]!r}"
-        )
+        raise FuzzyError(f"{kind} has zero-width support: "
+                         f"{names[0]}={out[0]!r} == {names[-1]}={out[-1]!r}")
     return tuple(out)
 
 
@@ -81,9 +78,8 @@ class _MFBase:
         """Membership of every element of ``x`` (same formulas as the scalar call)."""
         xa = np.asarray(x, dtype=np.float64)
         a, b, c, d = self.corners
-        with np.errstate(divide="ignore", invalid="ignore"):
-            rise = (xa - a) / (b - a) if b > a else np.ones_like(xa)
-            fall = (xa - d) / (c - d) if d > c else np.ones_like(xa)
+        rise = (xa - a) / (b - a) if b > a else np.ones_like(xa)  # unused where a == b
+        fall = (xa - d) / (c - d) if d > c else np.ones_like(xa)
         out = np.where(xa < b, rise, np.where(xa <= c, 1.0, fall))
         return np.where((xa < a) | (xa > d), 0.0, out)
 
@@ -196,14 +192,11 @@ class Variable:
         try:
             lo, hi = (float(v) for v in self.universe)
         except (TypeError, ValueError) as exc:
-            raise FuzzyError(
-                f"variable {self.name!r}: universe must be (lo, hi), got {self.universe!r}"
-            ) from exc
+            raise FuzzyError(f"variable {self.name!r}: universe must be (lo, hi), "
+                             f"got {self.universe!r}") from exc
         if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
-            raise FuzzyError(
-                f"variable {self.name!r}: universe {self.universe!r} is empty or not finite "
-                "(need finite lo < hi)"
-            )
+            raise FuzzyError(f"variable {self.name!r}: universe {self.universe!r} is empty or "
+                             "not finite (need finite lo < hi)")
         object.__setattr__(self, "universe", (lo, hi))
         terms = tuple(self.terms)
         object.__setattr__(self, "terms", terms)
@@ -218,10 +211,8 @@ class Variable:
             seen.add(t.name)
             a, _, _, d = t.mf.corners
             if min(d, hi) - max(a, lo) <= 0.0:
-                raise FuzzyError(
-                    f"variable {self.name!r}: term {t.name!r} support [{a!r}, {d!r}] does not "
-                    f"overlap the universe [{lo!r}, {hi!r}]"
-                )
+                raise FuzzyError(f"variable {self.name!r}: term {t.name!r} support [{a!r}, "
+                                 f"{d!r}] does not overlap the universe [{lo!r}, {hi!r}]")
 
     @property
     def term_names(self) -> tuple[str, ...]:
@@ -232,9 +223,8 @@ class Variable:
         for i, t in enumerate(self.terms):
             if t.name == term:
                 return i
-        raise FuzzyError(
-            f"variable {self.name!r} has no term {term!r}: known terms {list(self.term_names)}"
-        )
+        raise FuzzyError(f"variable {self.name!r} has no term {term!r}: "
+                         f"known terms {list(self.term_names)}")
 
     def term(self, name: str) -> Term:
         """The term called ``name``; FuzzyError if unknown."""
@@ -242,6 +232,7 @@ class Variable:
 
 
 _Corners = tuple[float, float, float, float]
+_Piece = tuple[float, float]  # (origin, signed width): mu = (x - origin) / width; width 0 => 1
 
 
 def _line_at(corner: _Corners, alpha: float, m: float) -> tuple[float, float]:
@@ -298,3 +289,30 @@ def clipped_union_centroid(
     if not area > 0.0:
         return None
     return c0 + mom / area
+
+
+def _segments(var: Variable) -> tuple[list[float], list[tuple[tuple[int, _Piece], ...]], bool]:
+    """Interior breakpoints, the active pieces on each segment, and a "needs care" flag.
+
+    Segment ``i`` is ``[bp[i-1], bp[i])`` (the last closed at ``hi``), so one
+    ``bisect_right`` finds it.  The pieces use the very formulas of
+    ``mf(x)``, so memberships match the vectorised path bit for bit, except at
+    an interior vertical falling edge (c == d), where the value at the edge is
+    1 but the right-hand segment says 0; the flag reports such edges.
+    """
+    lo, hi = var.universe
+    corners = [t.mf.corners for t in var.terms]
+    bp = sorted({x for cr in corners for x in cr if lo < x < hi})
+    segs = []
+    for s0, s1 in itertools.pairwise([lo, *bp, hi]):
+        m = 0.5 * (s0 + s1)
+        act: list[tuple[int, _Piece]] = []
+        for k, (a, b, c, d) in enumerate(corners):
+            if a < m < b:
+                act.append((k, (a, b - a)))
+            elif b <= m <= c:
+                act.append((k, (0.0, 0.0)))
+            elif c < m < d:
+                act.append((k, (d, c - d)))
+        segs.append(tuple(act))
+    return bp, segs, any(lo < c == d < hi for _, _, c, d in corners)

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import umsgpack
 
-__all__ = ["Track", "CompactAnimation", "prune_constant", "continuous_quaternions"]
+__all__ = ["CompactAnimation", "Track", "continuous_quaternions", "prune_constant"]
 
 _FLOAT32_EXT = 0x17  # msgpack-lite's Float32Array extension, as in meshcat.geometry
 _JSTYPES = {"vector3": 3, "quaternion": 4, "number": 1}

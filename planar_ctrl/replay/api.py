@@ -13,11 +13,11 @@ from .server import DEFAULT_HOST
 from .timing import ReplayOptions
 from .viewer import ReplayViewer, ServerWindow, can_open_browser
 
-__all__ = ["load", "replay", "export_html", "build_page"]
+__all__ = ["build_page", "export_html", "load", "replay"]
 
 
 def load(recording_or_path: Recording | str | Path) -> Recording:
-    """The recording itself, or the one read from a path (typed errors of :func:`read_recording`)."""
+    """The recording itself, or the one read from a path (with :func:`read_recording`'s errors)."""
     if isinstance(recording_or_path, Recording):
         return recording_or_path
     return read_recording(recording_or_path)

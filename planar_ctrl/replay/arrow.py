@@ -18,8 +18,15 @@ import numpy as np
 
 from .animation import Track, continuous_quaternions
 
-__all__ = ["ARROW_COLOR", "HEAD_LENGTH", "FORCE_EPS", "TINY", "ArrowGeometry", "arrow_scale",
-           "arrow_tracks"]
+__all__ = [
+    "ARROW_COLOR",
+    "FORCE_EPS",
+    "HEAD_LENGTH",
+    "TINY",
+    "ArrowGeometry",
+    "arrow_scale",
+    "arrow_tracks",
+]
 
 ARROW_COLOR = 0xD62728
 #: Length of the cone head at full size [m].

@@ -116,7 +116,8 @@ def environment_mesh(env: Mapping[str, Any], y_range: tuple[float, float]
         placement = np.eye(4)
         placement[:3, 3] = (cx, cy, 0.0)
         r = radius + _THICKNESS
-        return EnvironmentMesh("bore", ring_mesh(radius), placement, (cx - r, cy - r, cx + r, cy + r))
+        return EnvironmentMesh("bore", ring_mesh(radius), placement,
+                               (cx - r, cy - r, cx + r, cy + r))
     if kind != "none":
         warnings.warn(f"replay: environment kind {kind!r} is not drawn", PlanarCtrlWarning,
                       stacklevel=3)

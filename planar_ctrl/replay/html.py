@@ -22,16 +22,19 @@ from typing import Any
 
 from ..errors import ReplayError
 
-__all__ = ["viewer_js", "render_html", "check_target", "write_html"]
+__all__ = ["CSP", "check_target", "render_html", "viewer_js", "write_html"]
 
 _TEMPLATE = """<!DOCTYPE html>
 <html lang="en">
 <head>
 <meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
-<meta http-equiv="Content-Security-Policy" content="default-src 'none'; script-src 'unsafe-inline' 'unsafe-eval'; style-src 'unsafe-inline'; img-src data: blob:; worker-src blob:">
+<meta http-equiv="Content-Security-Policy" content="{csp}">
 <title>{title}</title>
-<style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}</style>
+<style>
+body {{ margin: 0; }}
+#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+</style>
 </head>
 <body>
 <div id="meshcat-pane"></div>
@@ -57,6 +60,10 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 </html>
 """
 
+#: The page may run its own inline code and nothing from anywhere else: no fetch, no socket.
+CSP = ("default-src 'none'; script-src 'unsafe-inline' 'unsafe-eval'; "
+       "style-src 'unsafe-inline'; img-src data: blob:; worker-src blob:")
+
 
 @cache
 def viewer_js() -> str:
@@ -81,9 +88,9 @@ def _json_in_script(obj: Any) -> str:
 
 
 def render_html(messages: Sequence[bytes], info: Mapping[str, Any], title: str) -> str:
-    """The page text: viewer, scene commands and ``info`` (exposed as ``window.planarCtrlReplay``)."""
+    """The page: viewer, scene commands and ``info`` (exposed as ``window.planarCtrlReplay``)."""
     commands = [base64.b64encode(m).decode("ascii") for m in messages]
-    return _TEMPLATE.format(title=escape(title), viewer_js=viewer_js(),
+    return _TEMPLATE.format(title=escape(title), csp=CSP, viewer_js=viewer_js(),
                             info=_json_in_script(dict(info)), commands=_json_in_script(commands))
 
 

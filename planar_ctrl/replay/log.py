@@ -14,7 +14,7 @@ from typing import Any
 
 import umsgpack
 
-__all__ = ["pack", "SceneLog"]
+__all__ = ["SceneLog", "pack"]
 
 
 def pack(command: Any) -> tuple[str, str, bytes]:

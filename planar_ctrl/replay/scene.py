@@ -36,16 +36,17 @@ from .environment import environment_mesh
 from .timing import ReplayOptions, frame_rows
 from .visuals import parse_urdf
 
-__all__ = ["ROOT", "LINE_Z", "MAX_PATH_POINTS", "SceneInfo", "Scene", "build_scene"]
+__all__ = ["CAMERA_FOV", "LINE_Z", "MAX_PATH_POINTS", "ROOT", "Scene", "SceneInfo", "build_scene"]
 
 ROOT: tuple[str, ...] = ("meshcat", "planar_ctrl")
 #: Height of the path lines and the force arrow above the plane of motion [m].
 LINE_Z = 0.05
 #: Most points per path line.
 MAX_PATH_POINTS = 4000
-_DESIRED_COLOR, _ACTUAL_COLOR, _PAYLOAD_COLOR = 0xFFD700, 0xE41A1C, 0x6A3D9A
+_DESIRED_COLOR, _ACTUAL_COLOR, _PAYLOAD_COLOR = 0xFFD700, 0xFF4FD8, 0x6A3D9A
 _CAMERA = ("Cameras", "default", "rotated", "<object>")
-_FOV = math.radians(75.0)  # meshcat's default camera
+#: Camera field of view [deg]; narrower than meshcat's 75 so the planar scene looks nearly flat.
+CAMERA_FOV = 30.0
 _ASPECT = 1.4  # assumed window aspect when framing
 
 
@@ -203,7 +204,8 @@ def build_scene(rec: Recording, options: ReplayOptions | None = None, *,
         hi = np.maximum(hi, env.extent[2:])
     center = (lo + hi) / 2
     half = (hi - lo) / 2 + 0.15
-    distance = max(float(half[1]), float(half[0]) / _ASPECT) / math.tan(_FOV / 2) + LINE_Z
+    distance = (max(float(half[1]), float(half[0]) / _ASPECT)
+                / math.tan(math.radians(CAMERA_FOV) / 2) + LINE_Z)
 
     base = Path(root)
     cmds: list[Any] = [Delete(base), SetTransform(_translation(-center[0], -center[1]), base)]
@@ -211,6 +213,7 @@ def build_scene(rec: Recording, options: ReplayOptions | None = None, *,
         cmds.append(SetTransform(_translation(-center[0], -center[1]), Path((helper,))))
     # Straight down from +z (tilted 1e-3 rad, since orbit controls cannot sit on their pole):
     # the plane of motion faces the viewer, x to the right and y up.
+    cmds.append(SetProperty("fov", CAMERA_FOV, Path(_CAMERA)))
     cmds.append(SetProperty("position", [0.0, distance, 1e-3 * distance], Path(_CAMERA)))
 
     arm_path = base.append("arm")

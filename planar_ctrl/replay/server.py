@@ -35,7 +35,7 @@ import tornado.websocket
 from ..errors import PlanarCtrlWarning, ReplayError
 from .log import SceneLog
 
-__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "PORT_ATTEMPTS", "is_loopback", "bind", "ReplayServer"]
+__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "PORT_ATTEMPTS", "ReplayServer", "bind", "is_loopback"]
 
 DEFAULT_HOST = "127.0.0.1"
 #: First port tried when none is given (meshcat's own default).
@@ -84,7 +84,8 @@ def bind(host: str, port: int | None) -> tuple[list[socket.socket], int]:
                                   "--port, or omit it to use the first free one)") from err
             raise ReplayError(f"cannot listen on {host}:{candidate}: {err}") from err
         return sockets, int(sockets[0].getsockname()[1])
-    raise ReplayError(f"no free port on {host} in {DEFAULT_PORT}..{DEFAULT_PORT + PORT_ATTEMPTS - 1}")
+    last = DEFAULT_PORT + PORT_ATTEMPTS - 1
+    raise ReplayError(f"no free port on {host} in {DEFAULT_PORT}..{last}")
 
 
 class _HostCheck:
@@ -190,7 +191,7 @@ class ReplayServer:
             client.close()
         try:
             await asyncio.wait_for(http.close_all_connections(), 2.0)
-        except asyncio.TimeoutError:
+        except TimeoutError:
             pass
 
     def _call(self, coro: Coroutine[Any, Any, _T], timeout: float = 10.0) -> _T:

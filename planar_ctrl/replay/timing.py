@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import ConfigError
 
-__all__ = ["MAX_FRAMES", "MAX_FPS", "ReplayOptions", "frame_rows"]
+__all__ = ["MAX_FPS", "MAX_FRAMES", "ReplayOptions", "frame_rows"]
 
 #: Most keyframes an animation holds (10 minutes of playback at 30 fps).
 MAX_FRAMES = 18_000

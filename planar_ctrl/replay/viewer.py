@@ -23,7 +23,7 @@ from .html import render_html
 from .log import pack
 from .server import DEFAULT_HOST, ReplayServer
 
-__all__ = ["ServerWindow", "ReplayViewer", "can_open_browser"]
+__all__ = ["ReplayViewer", "ServerWindow", "can_open_browser"]
 
 
 def can_open_browser() -> bool:
@@ -88,7 +88,7 @@ class ServerWindow:
         return f"<ServerWindow {self.server!r}>"
 
 
-class ReplayViewer(meshcat.Visualizer):  # type: ignore[misc]
+class ReplayViewer(meshcat.Visualizer):
     """A ``meshcat.Visualizer`` that owns its server: ``close()`` or ``with`` stops it."""
 
     __slots__ = ()

@@ -19,7 +19,7 @@ from lxml import etree
 
 from ..errors import PlanarCtrlWarning, URDFError
 
-__all__ = ["Visual", "UrdfTree", "parse_urdf", "rpy_matrix"]
+__all__ = ["UrdfTree", "Visual", "parse_urdf", "rpy_matrix"]
 
 _DEFAULT_RGBA = (0.6, 0.6, 0.6, 1.0)
 # three.js cylinders run along y, URDF cylinders along z.
@@ -45,7 +45,7 @@ class Visual:
     def material(self) -> mg.MeshPhongMaterial:
         """A Phong material of this visual's colour."""
         r, g, b, a = (min(max(c, 0.0), 1.0) for c in self.rgba)
-        color = (int(round(r * 255)) << 16) | (int(round(g * 255)) << 8) | int(round(b * 255))
+        color = (round(r * 255) << 16) | (round(g * 255) << 8) | round(b * 255)
         return mg.MeshPhongMaterial(color=color, opacity=a)
 
 

@@ -1,0 +1,79 @@
+"""Figures across recordings: the Fig. 5 ablation and every controller on one task."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from ..errors import ConfigError
+from ..recording import Recording
+from ._common import DESIRED, mark_events, save_figure, thin
+
+__all__ = ["COMPARE_QUANTITIES", "ablation_figure", "controllers_figure"]
+
+#: What :func:`controllers_figure` can draw.
+COMPARE_QUANTITIES: tuple[str, ...] = ("force", "tip_error")
+
+
+def _events(rec: Recording) -> dict[str, float]:
+    return {str(k): float(v) for k, v in (rec.scenario.get("events") or {}).items()}
+
+
+def ablation_figure(nn_pid: Recording, proposed: Recording, path: str | Path) -> Path:
+    """|q_ref - q| per joint of nn-pid alone (Fig. 5) and proposed (Figs. 6-8), log scale."""
+    nv = proposed.data["q"].shape[1]
+    fig = Figure(figsize=(7.0, 2.2 * nv + 0.8), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(nv, 1, sharex=True))
+    for j, ax in enumerate(axes):
+        for rec, name, color in ((nn_pid, "nn-pid (PID tuned by NN alone)", "tab:orange"),
+                                 (proposed, "proposed (+ fuzzy PID force part)", "tab:blue")):
+            t = rec.data["t"]
+            err = np.abs(rec.data["q_ref"][:, j] - rec.data["q"][:, j])
+            ax.semilogy(*thin(t, np.maximum(err, 1e-9)), color=color, linewidth=1.0, label=name)
+        ax.set_ylabel(f"joint {j + 1} |error| [rad]")
+        mark_events(ax, _events(proposed), proposed.data["t"])
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time t [s]")
+    fig.suptitle("Fig. 5 vs Figs. 6-8 analogue: joint errors on the wall, nn-pid alone vs "
+                 "proposed", fontsize=10)
+    return save_figure(fig, Path(path))
+
+
+def controllers_figure(recs: Mapping[str, Recording], task: str, quantity: str,
+                       path: str | Path) -> Path:
+    """Every controller's normal force (``"force"``) or |tip error| (``"tip_error"``) on a task.
+
+    Raises:
+        ConfigError: ``quantity`` is not one of :data:`COMPARE_QUANTITIES`.
+    """
+    if quantity not in COMPARE_QUANTITIES:
+        raise ConfigError("quantity", quantity, f"one of {list(COMPARE_QUANTITIES)}")
+    fig = Figure(figsize=(7.5, 5.0), layout="constrained")
+    ax = fig.subplots()
+    first: Recording | None = None
+    for i, (name, rec) in enumerate(recs.items()):
+        d, t = rec.data, rec.data["t"]
+        first = first or rec
+        style = {"color": f"C{i % 10}", "linewidth": 1.0,
+                 "linestyle": "-" if i < 10 else ":"}
+        if quantity == "force":
+            ax.plot(*thin(t, d["f_n"]), label=name, **style)
+        else:
+            err = np.hypot(*(d["x_ref"][:, :2] - d["x"][:, :2]).T) * 1e3
+            ax.semilogy(*thin(t, np.maximum(err, 1e-6)), label=name, **style)
+    if first is not None:
+        t = first.data["t"]
+        if quantity == "force":
+            ax.plot(*thin(t, first.data["f_n_ref"]), label="desired $F^d$", **DESIRED)
+        mark_events(ax, _events(first), t)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("normal force f [N]" if quantity == "force" else "|tip error| [mm]")
+    ax.legend(loc="best", fontsize=8, ncol=2)
+    ref = {"wall": "Figs. 9, 14", "circle": "Figs. 15-17"}.get(task, "")
+    what = "normal contact force" if quantity == "force" else "tip position error"
+    fig.suptitle(f"All controllers, {task} task: {what}" + (f" (cf. the paper's {ref})"
+                                                             if ref else ""), fontsize=10)
+    return save_figure(fig, Path(path))

@@ -1,0 +1,231 @@
+"""The paper's published numbers, and Markdown tables that put ours next to them.
+
+Every error is signed *desired minus actual* like the paper's; the metrics
+themselves come from :mod:`planar_ctrl.metrics` (Tables 3 and 4 analogues) or
+are computed here from a recording's datasets (ablation statistics, the force
+error over the last 10 s of either task).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..metrics import row_at
+
+__all__ = [
+    "PAPER_ABLATION",
+    "PAPER_TABLE3",
+    "PAPER_TABLE4",
+    "ablation_markdown",
+    "ablation_stats",
+    "comparison_markdown",
+    "comparison_row",
+    "fmt",
+    "max_force_error_last",
+    "md_table",
+    "run_summary_markdown",
+    "table3_markdown",
+    "table4_markdown",
+]
+
+#: Table 3 of the paper (wall task, proposed controller), SI units.
+PAPER_TABLE3: dict[str, Any] = {
+    "joint_error_start": [0.00039, 0.00057, -0.00096],
+    "joint_error_stop": [0.00039, 0.00042, -0.0008],
+    "torque_error_start": [0.0033, 0.0086, 0.0003],
+    "torque_error_stop": [0.0037, 0.0065, 0.0002],
+    "max_force_error_last_10s": 5.795e-3,
+}
+#: Table 4 of the paper (circle task), SI units; the paper prints them x 1e3.
+PAPER_TABLE4: dict[str, Any] = {
+    "position_error_start": [1.067e-3, 1.371e-3],
+    "position_error_stop": [0.901e-3, 1.157e-3],
+    "force_error_start": [7.394e-3, 8.261e-3],
+    "force_error_stop": [6.303e-3, 9.866e-3],
+}
+#: Section 4 / 5: joint errors [rad] of the PID tuned by NN alone ("minimum
+#: error", Fig. 5) and of the proposed controller (Table 3's start row).
+PAPER_ABLATION: dict[str, list[float]] = {
+    "nn-pid": [0.2768, 0.0272, 0.0177],
+    "proposed": [0.00039, 0.00057, -0.00096],
+}
+
+
+def fmt(value: Any, digits: int = 3) -> str:
+    """A number (or a list of them, joined by " / ") with ``digits`` significant digits."""
+    if value is None:
+        return "–"
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return " / ".join(fmt(v, digits) for v in value)
+    v = float(value)
+    return "n/a" if not math.isfinite(v) else f"{v:.{digits}g}"
+
+
+def md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """A GitHub-flavoured Markdown table; ``|`` inside cells is escaped."""
+    def line(cells: Sequence[str]) -> str:
+        return "| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |"
+
+    sep = "|" + "|".join("---" for _ in header) + "|"
+    return "\n".join([line(header), sep, *(line(r) for r in rows)])
+
+
+def max_force_error_last(data: Mapping[str, np.ndarray], events: Mapping[str, float],
+                         last: float = 10.0) -> float | None:
+    """max |F^d - f| [N] over the ``last`` seconds before the stop instant (or the run's end)."""
+    t = data["t"]
+    if t.size == 0:
+        return None
+    stop = min(float(events.get("stop", t[-1])), float(t[-1]))
+    w = (t >= stop - last - 1e-12) & (t <= stop + 1e-12)
+    return float(np.max(np.abs(data["f_n_ref"][w] - data["f_n"][w])))
+
+
+def table3_markdown(ours: Mapping[str, Any] | None) -> str:
+    """Table 3, paper vs ours, per joint; ``ours`` is ``metrics["table3"]`` (or ``None``)."""
+    head = ["Results", "Location"]
+    for j in (1, 2, 3):
+        head += [f"Joint {j} paper", f"Joint {j} ours"]
+    rows = []
+    for quantity, label in (("joint_error", "Angular position (rad)"),
+                            ("torque_error", "Torques (N m)")):
+        for loc in ("start", "stop"):
+            key = f"{quantity}_{loc}"
+            row = [label if loc == "start" else "", loc.capitalize()]
+            mine = ours.get(key) if ours else None
+            for j in range(3):
+                row += [f"{PAPER_TABLE3[key][j]:g}",
+                        fmt(mine[j]) if mine is not None and j < len(mine) else "–"]
+            rows.append(row)
+    force = md_table(["Max force error, last 10 s (N)", "Paper", "Ours"],
+                     [["|F^d − f|", f"{PAPER_TABLE3['max_force_error_last_10s']:g}",
+                       fmt(ours.get("max_force_error_last_10s") if ours else None)]])
+    return md_table(head, rows) + "\n\n" + force
+
+
+def table4_markdown(ours: Mapping[str, Any] | None) -> str:
+    """Table 4, paper vs ours, x and y, both x 1e3 as the paper prints them."""
+    head = ["Results", "Location", "x paper ×10⁻³", "x ours ×10⁻³", "y paper ×10⁻³",
+            "y ours ×10⁻³"]
+    rows = []
+    for quantity, label in (("position_error", "Position (m)"), ("force_error", "Force (N)")):
+        for loc in ("start", "stop"):
+            key = f"{quantity}_{loc}"
+            mine = ours.get(key) if ours else None
+            row = [label if loc == "start" else "", loc.capitalize()]
+            for c in range(2):
+                row += [f"{PAPER_TABLE4[key][c] * 1e3:.4g}",
+                        fmt(mine[c] * 1e3, 4) if mine is not None else "–"]
+            rows.append(row)
+    return md_table(head, rows)
+
+
+def ablation_stats(data: Mapping[str, np.ndarray],
+                   events: Mapping[str, float]) -> dict[str, list[float]]:
+    """Joint-error statistics [rad] of a wall run for the Fig. 5 ablation.
+
+    ``error_start``/``error_stop``: q_ref - q at the events; ``min_abs_wall``,
+    ``max_abs_wall``, ``rms_wall``: over the wall segment [start, stop];
+    ``max_abs_run``: over the whole run.
+    """
+    t = data["t"]
+    e = data["q_ref"] - data["q"]  # (N, nq)
+    k0, k1 = row_at(t, events["start"]), row_at(t, events["stop"])
+    seg = np.abs(e[k0:k1 + 1])
+    return {"error_start": e[k0].tolist(), "error_stop": e[k1].tolist(),
+            "min_abs_wall": seg.min(axis=0).tolist(), "max_abs_wall": seg.max(axis=0).tolist(),
+            "rms_wall": np.sqrt((seg**2).mean(axis=0)).tolist(),
+            "max_abs_run": np.abs(e).max(axis=0).tolist()}
+
+
+_ABLATION_ROWS = (("error_start", "error at the start instant"),
+                  ("error_stop", "error at the stop instant"),
+                  ("min_abs_wall", "min |error| on the wall segment"),
+                  ("max_abs_wall", "max |error| on the wall segment"),
+                  ("rms_wall", "RMS error on the wall segment"),
+                  ("max_abs_run", "max |error| over the whole run"))
+
+
+def ablation_markdown(ours: Mapping[str, Mapping[str, list[float]] | None]) -> str:
+    """The Fig. 5 ablation: nn-pid alone vs proposed on the wall, paper vs ours."""
+    rows = [["nn-pid", "paper (\"minimum error\", Fig. 5)", *(f"{v:g}" for v in
+                                                              PAPER_ABLATION["nn-pid"])]]
+    for name, paper_label in (("nn-pid", None), ("proposed", "paper (Table 3, start)")):
+        if paper_label is not None:
+            rows.append([name, paper_label, *(f"{v:g}" for v in PAPER_ABLATION[name])])
+        stats = ours.get(name)
+        for key, label in _ABLATION_ROWS:
+            vals = stats[key] if stats else [None] * 3
+            rows.append([name, f"ours: {label}", *(fmt(v) for v in vals)])
+    paper_ratio = [abs(a / b) for a, b in zip(PAPER_ABLATION["nn-pid"],
+                                              PAPER_ABLATION["proposed"], strict=True)]
+    rows.append(["nn-pid ÷ proposed", "paper", *(fmt(r) for r in paper_ratio)])
+    nn, pr = ours.get("nn-pid"), ours.get("proposed")
+    if nn and pr:
+        for key in ("error_start", "max_abs_wall", "rms_wall"):
+            ratio = [abs(a) / abs(b) if b else math.inf
+                     for a, b in zip(nn[key], pr[key], strict=True)]
+            label = dict(_ABLATION_ROWS)[key]
+            rows.append(["nn-pid ÷ proposed", f"ours: {label}", *(fmt(r) for r in ratio)])
+    return md_table(["Controller", "Statistic", "Joint 1 (rad)", "Joint 2 (rad)",
+                     "Joint 3 (rad)"], rows)
+
+
+def comparison_row(metrics: Mapping[str, Any], data: Mapping[str, np.ndarray],
+                   events: Mapping[str, float]) -> dict[str, Any]:
+    """The JSON row of one run in the comparison of all controllers."""
+    keys = ("status", "max_abs_joint_error", "rms_joint_error", "max_tip_error",
+            "rms_force_error_contact", "contact_fraction", "peak_abs_tau", "tau_energy", "rtf")
+    row = {k: metrics.get(k) for k in keys}
+    row["max_force_error_last_10s"] = max_force_error_last(data, events)
+    return row
+
+
+def _status(text: str | None) -> str:
+    if not text or text == "completed":
+        return "completed" if text else "–"
+    return text.split(":")[0][:48]
+
+
+def comparison_markdown(rows: Mapping[str, Mapping[str, Any]]) -> str:
+    """Every controller on one task: a row per controller (``rows``: name -> row)."""
+    head = ["Controller", "Status", "max |e_q| (rad) j1/j2/j3", "RMS e_q (rad) j1/j2/j3",
+            "max tip error (mm)", "RMS F^d−f in contact (N)", "max |F^d−f|, last 10 s (N)",
+            "peak |τ| (N m) j1/j2/j3", "∫τᵀτ dt (N² m² s)", "RTF"]
+    body = []
+    for name, r in rows.items():
+        tip = r.get("max_tip_error")
+        body.append([f"`{name}`", _status(r.get("status")), fmt(r.get("max_abs_joint_error")),
+                     fmt(r.get("rms_joint_error")), fmt(None if tip is None else tip * 1e3),
+                     fmt(r.get("rms_force_error_contact")),
+                     fmt(r.get("max_force_error_last_10s")), fmt(r.get("peak_abs_tau")),
+                     fmt(r.get("tau_energy")), fmt(r.get("rtf"))])
+    return md_table(head, body)
+
+
+def run_summary_markdown(metrics: Mapping[str, Any], scenario: Mapping[str, Any]) -> str:
+    """The metric tables of one recording (``planar-ctrl report``)."""
+    name, ctrl = scenario.get("name", "?"), scenario.get("controller", "?")
+    items = [("status", metrics.get("status")), ("steps", metrics.get("steps")),
+             ("real-time factor", fmt(metrics.get("rtf"))),
+             ("max |joint error| [rad]", fmt(metrics.get("max_abs_joint_error"))),
+             ("RMS joint error [rad]", fmt(metrics.get("rms_joint_error"))),
+             ("max tip error [m]", fmt(metrics.get("max_tip_error"))),
+             ("max |force error| [N]", fmt(metrics.get("max_abs_force_error"))),
+             ("RMS force error in contact [N]", fmt(metrics.get("rms_force_error_contact"))),
+             ("contact fraction", fmt(metrics.get("contact_fraction"))),
+             ("peak |tau| [N m]", fmt(metrics.get("peak_abs_tau"))),
+             ("∫ tauᵀ tau dt [N² m² s]", fmt(metrics.get("tau_energy")))]
+    parts = [f"## {name} task, controller `{ctrl}`", "",
+             md_table(["Metric", "Value"], [[k, str(v)] for k, v in items])]
+    if "table3" in metrics:
+        parts += ["", "### Table 3 analogue (desired − actual; the paper's values are for "
+                  "`proposed`)", "", table3_markdown(metrics["table3"])]
+    if "table4" in metrics:
+        parts += ["", "### Table 4 analogue (desired − actual; the paper's values are for "
+                  "`proposed`)", "", table4_markdown(metrics["table4"])]
+    return "\n".join(parts)

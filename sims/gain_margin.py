@@ -1,0 +1,61 @@
+"""How large a gain multiplier O can each joint's PID loop take at dt = 1 ms?
+
+For each joint j, the paper's PID gains of that joint are scaled by m (the
+others kept) and the wall task is run with the multiplier frozen; bisection
+finds the largest m that completes without divergence.  Beside it, the
+linearised estimate of planar_ctrl.audit.sampled_damping_margin.  The NN-PID's
+``o_max`` default must sit below these numbers (docs/paper-notes.md).
+
+    python sims/gain_margin.py [--quick] [--urdf PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from planar_ctrl.audit import sampled_damping_margin
+from planar_ctrl.controllers.nn_pid import NNPIDConfig
+from planar_ctrl.run import RunSpec, load_arm, run
+from planar_ctrl.scenarios import build_task
+
+
+def survives(j: int, m: float, urdf: str | None, duration: float | None) -> bool:
+    """True if the wall task completes with joint j's PID gains scaled by m."""
+    base = NNPIDConfig()
+    scaled = {}
+    for key in ("kp", "ki", "kd"):
+        g = np.array(getattr(base, key))
+        g[j] *= m
+        scaled[key] = ",".join(f"{x:.9g}" for x in g)
+    spec = RunSpec(controller="nn-pid", urdf=urdf, duration=duration,
+                   overrides={"learn": "false", **scaled})
+    return run(spec).error is None
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="2 s of the task, 4 bisection steps")
+    parser.add_argument("--urdf", default=None)
+    args = parser.parse_args()
+    duration = 2.0 if args.quick else None
+    steps = 4 if args.quick else 8
+    arm = load_arm(args.urdf)
+    task = build_task("wall", arm, 1e-3)
+    lin = sampled_damping_margin(arm, NNPIDConfig().kd, 1e-3, task.reference.q[::50])
+    print("joint  simulated max multiplier  linearised (others at 1)")
+    for j in range(arm.nv):
+        lo, hi = 1.0, 64.0
+        if not survives(j, lo, args.urdf, duration):
+            print(f"{j + 1:5d}  < 1 (the base gains already diverge)")
+            continue
+        for _ in range(steps):
+            mid = np.sqrt(lo * hi) if hi / lo > 2 else 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if survives(j, mid, args.urdf, duration) else (lo, mid)
+        print(f"{j + 1:5d}  {lo:24.3f}  {lin.per_joint_multiplier[j]:.3f}")
+    print(f"linearised common multiplier (all joints): {lin.max_gain_multiplier:.3f}")
+
+
+if __name__ == "__main__":
+    main()
