@@ -34,7 +34,7 @@ from .simulator import SimConfig, SimResult, simulate
 __all__ = ["DEFAULT_CONTROLLER", "SIM_KEYS", "RunSpec", "RunOutcome", "valid_keys", "run",
            "load_arm"]
 
-DEFAULT_CONTROLLER = "pd"
+DEFAULT_CONTROLLER = "proposed"
 #: RunSpec fields reachable as top-level ``--set`` keys.
 SIM_KEYS: tuple[str, ...] = ("payload", "dt", "integrator", "duration", "saturate", "max_speed")
 

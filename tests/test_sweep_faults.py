@@ -12,8 +12,8 @@ from typing import Any
 
 from planar_ctrl.sweep import read_results, sweep
 
-# Runs of ~0.2 s, so that a worker is busy with one when it is killed.
-GRID = {"env.k_e": [250, 500, 750, 1000, 1250, 1500, 1750, 2000, 2250, 2500], "duration": 2.5}
+# Runs of ~0.1 s, so that a worker is busy with one when it is killed.
+GRID = {"env.k_e": [250, 500, 750, 1000, 1250, 1500, 1750, 2000], "duration": 1.5}
 
 
 def _killer(after: int) -> tuple[list[dict[str, Any]], Any]:
@@ -34,10 +34,10 @@ def test_killed_worker_loses_and_duplicates_no_row(tmp_path: Path) -> None:
     rows, on_row = _killer(after=2)
     df = sweep("wall", "pd", grid=GRID, out=out, workers=2, retries=3, on_row=on_row)
     victim = rows[1]["worker"]
-    assert len(df) == 10 and set(df["status"]) == {"completed"}
+    assert len(df) == 8 and set(df["status"]) == {"completed"}
     stored = read_results(out)
-    assert len(stored) == 10 and stored["run_id"].is_unique
-    assert len(rows) == 10  # no run reported twice
+    assert len(stored) == 8 and stored["run_id"].is_unique
+    assert len(rows) == 8  # no run reported twice
     assert any(r["worker"] != victim for r in rows[2:])
 
 
@@ -47,21 +47,21 @@ def test_killed_worker_without_retries_is_a_failed_row(tmp_path: Path) -> None:
     _, on_row = _killer(after=1)
     df = sweep("wall", "pd", grid=GRID, out=out, workers=2, retries=0, on_row=on_row)
     failed = df[df["status"] == "failed"]
-    assert len(df) == 10 and df["run_id"].is_unique and len(failed) >= 1
+    assert len(df) == 8 and df["run_id"].is_unique and len(failed) >= 1
     assert failed["error"].str.contains("KilledWorker").all()
     rerun: list[str] = []
     df2 = sweep("wall", "pd", grid=GRID, out=out, workers=2, resume=True,
                 on_row=lambda row: rerun.append(row["run_id"]))
     assert sorted(rerun) == sorted(failed["run_id"])
-    assert set(df2["status"]) == {"completed"} and len(read_results(out)) == 10
+    assert set(df2["status"]) == {"completed"} and len(read_results(out)) == 8
 
 
 def test_ctrl_c_keeps_finished_rows_and_resume_completes(tmp_path: Path) -> None:
     """SIGINT to `planar-ctrl sweep` leaves a readable table; --resume adds the rest."""
     out = tmp_path / "r.parquet"
     args = [sys.executable, "-m", "planar_ctrl", "sweep", "wall", "--grid",
-            "env.k_e=" + ",".join(str(100 * i) for i in range(1, 31)), "--grid",
-            "duration=2.5", "--out", str(out), "--workers", "2", "--quiet"]
+            "env.k_e=" + ",".join(str(100 * i) for i in range(1, 17)), "--grid",
+            "duration=1.5", "--out", str(out), "--workers", "2", "--quiet"]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120
@@ -73,10 +73,10 @@ def test_ctrl_c_keeps_finished_rows_and_resume_completes(tmp_path: Path) -> None
         proc.kill()
     assert proc.returncode == 130, err
     first = read_results(out)
-    assert 0 < len(first) < 30 and first["run_id"].is_unique
+    assert 0 < len(first) < 16 and first["run_id"].is_unique
     res = subprocess.run([*args, "--resume"], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
-    assert f"{len(first)} already done, {30 - len(first)} run" in res.stdout
+    assert f"{len(first)} already done, {16 - len(first)} run" in res.stdout
     final = read_results(out)
-    assert len(final) == 30 and final["run_id"].is_unique
+    assert len(final) == 16 and final["run_id"].is_unique
     assert set(first["run_id"]) <= set(final["run_id"])

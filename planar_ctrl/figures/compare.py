@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from ..errors import ConfigError
@@ -26,7 +28,7 @@ def ablation_figure(nn_pid: Recording, proposed: Recording, path: str | Path) ->
     """|q_ref - q| per joint of nn-pid alone (Fig. 5) and proposed (Figs. 6-8), log scale."""
     nv = proposed.data["q"].shape[1]
     fig = Figure(figsize=(7.0, 2.2 * nv + 0.8), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(nv, 1, sharex=True))
+    axes: list[Axes] = list(fig.subplots(nv, 1, sharex=True, squeeze=False)[:, 0])
     for j, ax in enumerate(axes):
         for rec, name, color in ((nn_pid, "nn-pid (PID tuned by NN alone)", "tab:orange"),
                                  (proposed, "proposed (+ fuzzy PID force part)", "tab:blue")):
@@ -57,7 +59,7 @@ def controllers_figure(recs: Mapping[str, Recording], task: str, quantity: str,
     for i, (name, rec) in enumerate(recs.items()):
         d, t = rec.data, rec.data["t"]
         first = first or rec
-        style = {"color": f"C{i % 10}", "linewidth": 1.0,
+        style: dict[str, Any] = {"color": f"C{i % 10}", "linewidth": 1.0,
                  "linestyle": "-" if i < 10 else ":"}
         if quantity == "force":
             ax.plot(*thin(t, d["f_n"]), label=name, **style)

@@ -179,13 +179,13 @@ def _draw_tau_f(fig: Figure, ctx: _Ctx, j: int) -> str | None:
 def _draw_tau(fig: Figure, ctx: _Ctx) -> str | None:
     t = ctx.data["t"]
     tau = ctx.data["tau"]
-    axes = fig.subplots(tau.shape[1], 1, sharex=True)
-    for j, ax in enumerate(np.atleast_1d(axes)):
+    axes: list[Axes] = list(fig.subplots(tau.shape[1], 1, sharex=True, squeeze=False)[:, 0])
+    for j, ax in enumerate(axes):
         ax.plot(*thin(t, tau[:, j]), color=f"C{j}", linewidth=1.0, label=f"$\\tau_{j + 1}$")
         ax.set_ylabel(f"joint {j + 1} [N m]")
         ax.legend(loc="upper right", fontsize=8)
         mark_events(ax, ctx.events, t)
-    np.atleast_1d(axes)[-1].set_xlabel("time t [s]")
+    axes[-1].set_xlabel("time t [s]")
     return None
 
 
