@@ -165,10 +165,12 @@ def simulate(
     t_ref, qr, vr, ar = ref.t.tolist(), ref.q, ref.v, ref.a
     xr, xdr, xddr, fnr = ref.x, ref.xd, ref.xdd, ref.f_n.tolist()
 
+    oMf_all = data.oMf  # Pinocchio's vector, bound once: indexing it is cheaper
+
     def accel(qs: np.ndarray, vs: np.ndarray, tau: np.ndarray) -> np.ndarray:
         # Contact is part of the plant, so it is re-evaluated at every stage.
         J6 = jac(model, data, qs, tip, lwa)
-        p = data.oMf[tip].translation
+        p = oMf_all[tip].translation
         fx, fy, _ = env_force(p[0], p[1])
         if fx != 0.0 or fy != 0.0:
             tau = tau + J6[0] * fx + J6[1] * fy
@@ -182,7 +184,7 @@ def simulate(
     try:
         for k in range(n):
             J6 = jac(model, data, q, tip, lwa)
-            oMf = data.oMf[tip]
+            oMf = oMf_all[tip]
             px, py, _ = oMf.translation
             R = oMf.rotation
             Jp[0:2] = J6[0:2]

@@ -204,7 +204,7 @@ def test_cli_csv_local_cluster_save_runs(tmp_path: Path,
             assert "t" in h5
     capsys.readouterr()
     assert main([*args, "--resume"]) == 0
-    assert "4 already done, 0 run" in capsys.readouterr().out
+    assert "4 runs: all already done" in capsys.readouterr().out
     assert main(args) == 2  # exists without --resume/--force
     assert main(["sweep-report", str(out), "--y", "max_tip_error", "--hue", "kp",
                  "--figures", str(tmp_path / "fig")]) == 0

@@ -108,6 +108,9 @@ def _sweep(args: argparse.Namespace) -> int:
     with _sigterm_as_interrupt():
         stats = execute(points, table, cluster, save_runs=runs_dir, quiet=args.quiet)
     ran = stats.completed + stats.diverged + stats.failed
+    if ran == 0:
+        print(f"{stats.total} runs: all already done in {args.out}")
+        return 0
     print(f"{stats.total} runs: {stats.skipped} already done, {ran} run "
           f"({stats.completed} completed, {stats.diverged} diverged, {stats.failed} failed) "
           f"on {stats.workers} workers in {stats.seconds:.1f} s -> {args.out}")

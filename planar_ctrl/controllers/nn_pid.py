@@ -97,15 +97,16 @@ class NNPID(Controller):
     def reset(self, arm: ArmModel, dt: float) -> None:
         super().reset(arm, dt)
         c, n = self.config, arm.nv
-        self._kp = gain_vector(self.name, "kp", c.kp, n)
-        self._ki = gain_vector(self.name, "ki", c.ki, n)
-        self._kd = gain_vector(self.name, "kd", c.kd, n)
-        self._omin = gain_vector(self.name, "o_min", c.o_min, n)
-        self._omax = gain_vector(self.name, "o_max", c.o_max, n)
+        self._kp = gain_vector(self.name, "kp", c.kp, n).tolist()
+        self._ki = gain_vector(self.name, "ki", c.ki, n).tolist()
+        self._kd = gain_vector(self.name, "kd", c.kd, n).tolist()
+        self._omin = gain_vector(self.name, "o_min", c.o_min, n).tolist()
+        self._omax = gain_vector(self.name, "o_max", c.o_max, n).tolist()
         n_sig = 2 * n if c.inputs == "desired_actual" else 3 * n
         self.line = TappedDelayLine(n_sig, c.delays)
         self.net = Adaline(self.line.size, n, c.alpha, bias0=1.0)
-        self._integral = np.zeros(n)  # (nv,)
+        self._integral = [0.0] * n  # (nv,)
+        self._O, self._tau, self._E = [1.0] * n, [0.0] * n, [0.0] * n
         self._started = False
         self._scale = 1.0 / c.input_scale
         self._norm = 1.0 / (c.e_scale * c.u_scale)
@@ -117,29 +118,42 @@ class NNPID(Controller):
 
     def compute(self, inp: ControlInput) -> np.ndarray:
         c = self.config
-        e = inp.q_ref - inp.q  # (nv,)
-        de = inp.v_ref - inp.v  # (nv,)
+        dt = self.dt
+        # Per-joint arithmetic on 2-3 joints is cheaper in Python floats than in numpy.
+        e = (inp.q_ref - inp.q).tolist()
+        de = (inp.v_ref - inp.v).tolist()
+        lim = c.integral_limit
         integ = self._integral
-        integ += e * self.dt
-        np.clip(integ, -c.integral_limit, c.integral_limit, out=integ)
+        for j in range(len(e)):
+            integ[j] = min(lim, max(-lim, integ[j] + e[j] * dt))
         if not self._started:
             self.net.check_rate(self.line.fill(self._sample(inp)), where=f"{self.name}.alpha")
             self._started = True
         P = self.line.push(self._sample(inp))  # (R,)
-        o = self.net.output(P)
-        O = np.minimum(np.maximum(o, self._omin), self._omax)  # (nv,)
-        u = self._kp * e + self._ki * integ + self._kd * de  # base PID torque (nv,)
-        tau = O * u
-        if c.learn:
-            if c.learning == "gradient":
-                E = (e * u) * self._norm
+        o = self.net.output(P).tolist()
+        kp, ki, kd, omin, omax = self._kp, self._ki, self._kd, self._omin, self._omax
+        O, tau, E = self._O, self._tau, self._E
+        gradient = c.learning == "gradient"
+        for j in range(len(e)):
+            oj = o[j]
+            Oj = omin[j] if oj < omin[j] else (omax[j] if oj > omax[j] else oj)
+            u = kp[j] * e[j] + ki[j] * integ[j] + kd[j] * de[j]  # base PID torque
+            O[j] = Oj
+            tau[j] = Oj * u
+            if gradient:
+                Ej = e[j] * u * self._norm
             else:
-                E = np.abs(e) * (1.0 / c.e_scale) - c.leak * (O - 1.0)
+                Ej = abs(e[j]) / c.e_scale - c.leak * (Oj - 1.0)
             # Do not push a neuron further into its bound: the weights would drift.
-            E = np.where(((o >= self._omax) & (E > 0)) | ((o <= self._omin) & (E < 0)), 0.0, E)
-            self.net.update(P, E)
+            if (oj >= omax[j] and Ej > 0.0) or (oj <= omin[j] and Ej < 0.0):
+                Ej = 0.0
+            E[j] = Ej
+        if c.learn:
+            self.net.update(P, np.array(E))
+        O_arr = np.array(O)
+        tau_arr = np.array(tau)
         sig = self._signals
-        sig["O"] = O
-        sig["tau_theta"] = tau
-        sig["e_int"] = integ.copy()
-        return tau
+        sig["O"] = O_arr
+        sig["tau_theta"] = tau_arr
+        sig["e_int"] = np.array(integ)
+        return tau_arr

@@ -75,10 +75,14 @@ class Adaline:
         Raises:
             LearningDivergedError: The weights became non-finite or exceeded ``max_norm``.
         """
-        g = 2.0 * self.alpha
-        self.W += g * np.outer(E, P)
-        self.b += g * E
+        gE = (2.0 * self.alpha) * E
+        self.W += np.multiply.outer(gE, P)
+        self.b += gE
         self.updates += 1
+        # The norm is checked every 16 updates: cheap, and a blow-up (which reaches
+        # inf/NaN, caught too) is still stopped within a few milliseconds of control.
+        if self.updates & 15 and self.updates > 16:
+            return
         norm = float(np.abs(self.W).max() + np.abs(self.b).max())
         if not norm < self.max_norm:  # also catches NaN
             raise LearningDivergedError(self.updates, norm,

@@ -12,6 +12,7 @@ The server listens on 127.0.0.1 only unless told otherwise; see
 
 from __future__ import annotations
 
+from . import _meshcat  # noqa: F401  (first: silences meshcat's import-time warning)
 from .api import build_page, export_html, load, replay
 from .scene import ROOT, Scene, SceneInfo, build_scene
 from .server import DEFAULT_HOST, DEFAULT_PORT, ReplayServer

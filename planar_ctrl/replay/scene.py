@@ -218,13 +218,15 @@ def build_scene(rec: Recording, options: ReplayOptions | None = None, *,
 
     arm_path = base.append("arm")
     cmds.append(SetTransform(np.eye(4), arm_path.append(bodies[0])))  # joints 1.. are keyed
-    for k, vis in enumerate(tree.visuals):
+    counts: dict[str, int] = {}
+    for vis in tree.visuals:
         fid = model.getFrameId(vis.link, pin.FrameType.BODY)
         if fid >= len(model.frames):
-            continue  # a link Pinocchio merged away has no frame of its own
+            continue  # not in Pinocchio's model (e.g. a link outside the kinematic tree)
         frame = model.frames[fid]
         link_path = arm_path.append(bodies[frame.parentJoint]).append("visuals").append(
             _name(vis.link))
+        k = counts[vis.link] = counts.get(vis.link, -1) + 1
         cmds.append(SetTransform(frame.placement.homogeneous, link_path))
         cmds.append(_mesh(vis.geometry, vis.material(), link_path.append(str(k))))
         cmds.append(SetTransform(vis.origin, link_path.append(str(k))))

@@ -15,6 +15,7 @@ import os
 import sys
 import time
 import uuid
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -103,8 +104,11 @@ def open_client(cfg: ClusterConfig, n_runs: int) -> Iterator[Any]:
             client.close()
         return
     n = min(cfg.workers or default_workers(), max(n_runs, 1))
-    # The scheduler reads allowed-failures when it starts, inside LocalCluster().
-    with dask.config.set({"distributed.scheduler.allowed-failures": cfg.retries}):
+    # The scheduler reads allowed-failures when it starts, inside LocalCluster().  Its
+    # HTTP routes (no dashboard) move off 8787 when another cluster holds it: not news.
+    with dask.config.set({"distributed.scheduler.allowed-failures": cfg.retries}), \
+            warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Port .* is already in use")
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=None, host="127.0.0.1")
     try:
@@ -124,14 +128,22 @@ def _prepare_workers(client: Any, points: Sequence[RunPoint], timeout: float) ->
         client.wait_for_workers(1, timeout=timeout)
     except TimeoutError as err:
         raise SweepError(f"no worker joined the scheduler within {timeout:g} s") from err
-    try:
-        names = sorted({p.controller for p in points})
-        infos = client.run(worker_info, points[0].scenario, names, points[0].urdf,
-                           points[0].tip_frame)
-    except Exception as err:  # whatever the workers raised, e.g. ModuleNotFoundError
-        raise SweepError(f"workers cannot run planar-ctrl ({type(err).__name__}: {err}); "
-                         "install the same planar-ctrl on every worker") from err
-    stale = sorted(a for a, info in infos.items() if info["version"] != __version__)
+    names = sorted({p.controller for p in points})
+    infos = client.run(worker_info, points[0].scenario, names, points[0].urdf,
+                       points[0].tip_frame, on_error="return")
+    ok: dict[str, dict[str, Any]] = {}
+    for address, info in infos.items():
+        # OSError (CommClosedError) is a worker that went away meanwhile: its nanny
+        # restarts it and it takes runs without the warm-up.  Anything else is the
+        # worker's environment, and would fail every run.
+        if isinstance(info, OSError):
+            continue
+        if isinstance(info, BaseException):
+            raise SweepError(f"worker {address} cannot run planar-ctrl "
+                             f"({type(info).__name__}: {info}); install the same planar-ctrl "
+                             "on every worker") from info
+        ok[address] = info
+    stale = sorted(a for a, info in ok.items() if info["version"] != __version__)
     if stale:
         raise SweepError(f"workers {', '.join(stale)} run another planar-ctrl version than "
                          f"{__version__}; install the same version everywhere")

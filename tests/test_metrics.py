@@ -1,0 +1,173 @@
+"""Run metrics on hand-built data with known answers (planar_ctrl.metrics, figures.tables)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from planar_ctrl.figures.tables import ablation_stats, max_force_error_last
+from planar_ctrl.kinematics import inverse_kinematics
+from planar_ctrl.metrics import impedance_torque, recording_metrics, row_at, run_metrics, table4
+from planar_ctrl.model import ArmModel
+from planar_ctrl.recording import Recording
+from planar_ctrl.run import load_arm
+
+DT = 0.01
+N = 2001  # 20 s at DT
+EVENTS = {"start": 10.0, "stop": 20.0}
+E0 = np.array([1e-3, -2e-3, 4e-3])  # constant joint error q_ref - q [rad]
+TIP_OFFSET = np.array([3e-3, -4e-3])  # constant tip error x_ref - x [m]: 5 mm
+TAU = np.array([1.0, -2.0, 3.0])  # constant torque [N m]
+
+
+@pytest.fixture(scope="module")
+def arm() -> ArmModel:
+    """The bundled paper arm with its 0.1 kg payload."""
+    return load_arm(None)
+
+
+def synthetic(arm: ArmModel) -> dict[str, np.ndarray]:
+    """Datasets of a 20 s 'wall run' with constant, known errors.
+
+    The force error F^d - f is 0.5 N before t = 10 s (outside the last 10 s),
+    0 inside except one 0.1 N sample at t = 15 s; contact begins at t = 5 s.
+    """
+    t = np.arange(N) * DT
+    q = np.tile(inverse_kinematics(arm, (1.95, 0.05, 0.0)), (N, 1))
+    x = np.tile([1.95, 0.05, 0.0], (N, 1))
+    x_ref = x.copy()
+    x_ref[:, :2] += TIP_OFFSET
+    f_n_ref = np.where(t >= 5.0 - 1e-9, 10.0, 0.0)
+    f_n = f_n_ref - np.where(t < 10.0 - 1e-9, 0.5, 0.0) * (f_n_ref > 0)
+    f_n[row_at(t, 15.0)] = 9.9
+    force = np.zeros((N, 2))
+    force[:, 0] = -f_n  # the wall pushes the tip along -x
+    force_ref = np.zeros((N, 2))
+    force_ref[:, 0] = -f_n_ref
+    z3 = np.zeros((N, 3))
+    return {"t": t, "q": q, "v": z3, "tau": np.tile(TAU, (N, 1)), "tau_ext": z3,
+            "q_ref": q + E0, "v_ref": z3, "a_ref": z3, "x": x, "xd": z3, "x_ref": x_ref,
+            "xd_ref": z3, "force": force, "force_ref": force_ref, "f_n": f_n, "f_n_ref": f_n_ref}
+
+
+@pytest.mark.parametrize(("instant", "expected"),
+                         [(0.0, 0), (10.0, 1000), (20.0, 2000), (-5.0, 0), (99.0, 2000)])
+def test_row_at_exact_and_clipped(instant: float, expected: int) -> None:
+    """row_at finds the row of a sampled instant and clips outside the run."""
+    assert row_at(np.arange(N) * DT, instant) == expected
+
+
+@pytest.mark.xfail(strict=True, reason="row_at takes the first row at or after the instant, "
+                   "not the nearest one its docstring promises")
+def test_row_at_between_samples_is_nearest() -> None:
+    """Between two samples, row_at picks the nearer one."""
+    assert row_at(np.array([0.0, 1.0, 2.0]), 1.2) == 1
+
+
+def test_constant_errors_give_known_summary(arm: ArmModel) -> None:
+    """Constant joint/tip errors, torques: max = RMS = the constant; energy = sum tau^2 T."""
+    m = run_metrics(synthetic(arm), arm, "wall", EVENTS, wall_seconds=2.0, status="completed")
+    assert_allclose(m["max_abs_joint_error"], np.abs(E0), rtol=1e-12)
+    assert_allclose(m["rms_joint_error"], np.abs(E0), rtol=1e-12)
+    assert_allclose(m["max_tip_error"], 5e-3, rtol=1e-12)
+    assert_allclose(m["peak_abs_tau"], np.abs(TAU), rtol=1e-12)
+    assert_allclose(m["tau_energy"], float(TAU @ TAU) * N * DT, rtol=1e-12)
+    assert_allclose(m["rtf"], N * DT / 2.0, rtol=1e-12)
+    assert m["steps"] == N
+    assert m["status"] == "completed"
+
+
+def test_force_errors_and_contact(arm: ArmModel) -> None:
+    """Force error: 0.5 N overall, 0.1 N in the last 10 s; contact from t = 5 s."""
+    m = run_metrics(synthetic(arm), arm, "wall", EVENTS, wall_seconds=1.0, status="completed")
+    assert_allclose(m["max_abs_force_error"], 0.5, rtol=1e-12)
+    assert_allclose(m["table3"]["max_force_error_last_10s"], 0.1, rtol=1e-12)
+    n_contact = N - 500  # rows with t >= 5 s
+    assert_allclose(m["contact_fraction"], n_contact / N, rtol=1e-12)
+    # 500 rows at 0.5 N (5 s <= t < 10 s), one at 0.1 N, the rest 0.
+    expected = np.sqrt((500 * 0.25 + 0.01) / n_contact)
+    assert_allclose(m["rms_force_error_contact"], expected, rtol=1e-12)
+
+
+def test_table3_joint_and_torque_errors(arm: ArmModel) -> None:
+    """Table 3: e at both events; torque error = J_x^T (F^d - f) with a 0.5 N error at start."""
+    data = synthetic(arm)
+    t3 = run_metrics(data, arm, "wall", EVENTS, wall_seconds=1.0, status="ok")["table3"]
+    for label in ("start", "stop"):
+        assert_allclose(t3[f"joint_error_{label}"], E0, rtol=1e-12)
+    J = arm.tip_jacobian(data["q"][0])
+    # At t = 10 s the 0.5 N error has just ended: force error is 0 at both events...
+    assert_allclose(t3["torque_error_stop"], 0.0, atol=1e-12)
+    # ... so put a known 0.2 N error (tip pressing too little) at the start row.
+    k = row_at(data["t"], EVENTS["start"])
+    data["force"][k, 0] += 0.2  # the tip is pushed back 0.2 N less: f = F^d - 0.2
+    t3 = run_metrics(data, arm, "wall", EVENTS, wall_seconds=1.0, status="ok")["table3"]
+    assert_allclose(t3["torque_error_start"], J[0] * 0.2, rtol=1e-12, atol=1e-15)
+
+
+def test_table4_componentwise(arm: ArmModel) -> None:
+    """Table 4: x_ref - x and force - force_ref (tip-exerted F^d - f) per axis."""
+    data = synthetic(arm)
+    data["force"][:, 1] = -0.3  # the surface pushes the tip 0.3 N along -y
+    t4 = table4(data, EVENTS)
+    for label in ("start", "stop"):
+        assert_allclose(t4[f"position_error_{label}"], TIP_OFFSET, rtol=1e-12)
+    assert_allclose(t4["force_error_stop"], [0.0, -0.3], atol=1e-12)
+
+
+def test_incomplete_run_has_no_table(arm: ArmModel) -> None:
+    """A run that stops before the stop instant gets no Table 3."""
+    data = {k: v[:1500] for k, v in synthetic(arm).items()}
+    m = run_metrics(data, arm, "wall", EVENTS, wall_seconds=1.0, status="diverged")
+    assert "table3" not in m
+    assert m["steps"] == 1500
+
+
+@pytest.mark.parametrize(("signals", "expected"), [
+    ({"fuzzy-pid/tau_f": np.ones((4, 3)), "nn-pid/tau": np.zeros((4, 3))}, 1.0),
+    ({"tau_f": 2.0 * np.ones((4, 3))}, 2.0),
+    ({"nn-pid/tau_theta": np.ones((4, 3))}, 0.0),
+])
+def test_impedance_torque_lookup(signals: dict[str, np.ndarray], expected: float) -> None:
+    """The tau_f signal is found bare or under a part's prefix; zeros when absent."""
+    assert_allclose(impedance_torque(signals, (4, 3)), expected, rtol=0)
+
+
+def test_recording_metrics_match_run_metrics(arm: ArmModel) -> None:
+    """Metrics recomputed from a Recording alone equal those of the data."""
+    data = synthetic(arm)
+    rec = Recording(data=data, signals={}, scenario={"name": "wall", "events": EVENTS},
+                    urdf=arm.urdf_text, tip_frame=arm.tip_frame, payload_mass=arm.payload,
+                    gravity=arm.gravity, dt=DT, integrator="rk4", status="completed",
+                    metrics={"wall_seconds": 2.0})
+    direct = run_metrics(data, arm, "wall", EVENTS, wall_seconds=2.0, status="completed")
+    again = recording_metrics(rec)
+    assert again.keys() == direct.keys()
+    assert_allclose(again["table3"]["torque_error_start"], direct["table3"]["torque_error_start"],
+                    rtol=1e-12, atol=1e-15)
+    assert_allclose(again["max_tip_error"], direct["max_tip_error"], rtol=1e-12)
+
+
+def test_last_window_helper_matches_table3(arm: ArmModel) -> None:
+    """The reproduction's last-10-s force error equals Table 3's on a wall run."""
+    data = synthetic(arm)
+    t3 = run_metrics(data, arm, "wall", EVENTS, wall_seconds=1.0, status="ok")["table3"]
+    assert_allclose(max_force_error_last(data, EVENTS), t3["max_force_error_last_10s"],
+                    rtol=1e-12)
+    # A run cut at 12 s uses the 10 s before its end.
+    cut = {k: v[:1201] for k, v in data.items()}
+    assert_allclose(max_force_error_last(cut, EVENTS), 0.5, rtol=1e-12)
+
+
+def test_ablation_stats_known(arm: ArmModel) -> None:
+    """Ablation statistics of a constant error are that error (min = max = RMS)."""
+    data = synthetic(arm)
+    data["q"][1500] -= np.array([0.01, 0.0, 0.0])  # one bigger joint-1 error at t = 15 s
+    s = ablation_stats(data, EVENTS)
+    assert_allclose(s["error_start"], E0, rtol=1e-12)
+    assert_allclose(s["min_abs_wall"], np.abs(E0), rtol=1e-12)
+    assert_allclose(s["max_abs_wall"], [0.011, 2e-3, 4e-3], rtol=1e-12)
+    wall_rows = 1001
+    rms1 = np.sqrt(((wall_rows - 1) * 1e-6 + 0.011**2) / wall_rows)
+    assert_allclose(s["rms_wall"], [rms1, 2e-3, 4e-3], rtol=1e-12)
