@@ -17,7 +17,7 @@ from .errors import ConfigError
 from .kinematics import jacobian_transpose_corrected, jacobian_transpose_printed
 from .model import ArmModel
 
-__all__ = ["JacobianCheck", "jacobian_check", "DampingMargin", "sampled_damping_margin"]
+__all__ = ["DampingMargin", "JacobianCheck", "jacobian_check", "sampled_damping_margin"]
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from typing import Any
 
 from .errors import ConfigError
 
-__all__ = ["flatten", "apply_overrides", "parse_value", "parse_assignments", "to_jsonable"]
+__all__ = ["apply_overrides", "flatten", "parse_assignments", "parse_value", "to_jsonable"]
 
 _TRUE = {"1", "true", "yes", "on"}
 _FALSE = {"0", "false", "no", "off"}
@@ -45,15 +45,15 @@ def parse_value(key: str, text: str, hint: Any) -> Any:
     """Parse ``text`` as type ``hint`` (float, int, bool, str, tuple, optional)."""
     origin = typing.get_origin(hint)
     if origin in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        members = [a for a in typing.get_args(hint) if a is not type(None)]
         if text.strip().lower() in ("none", "null", ""):
             return None
-        return parse_value(key, text, args[0])
+        return parse_value(key, text, members[0])
     if origin is tuple:
         args = typing.get_args(hint)
         item = args[0] if args else float
-        parts = [p for p in text.replace(";", ",").split(",") if p.strip()]
-        values = tuple(parse_value(key, p.strip(), item) for p in parts)
+        items = [p for p in text.replace(";", ",").split(",") if p.strip()]
+        values = tuple(parse_value(key, p.strip(), item) for p in items)
         if args and args[-1] is not Ellipsis and len(values) != len(args):
             raise ConfigError(key, text, f"{len(args)} comma-separated values")
         return values

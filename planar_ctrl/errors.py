@@ -11,20 +11,20 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = [
-    "PlanarCtrlError",
-    "PlanarCtrlWarning",
     "ConfigError",
-    "URDFError",
-    "UnreachableError",
-    "RecordingError",
-    "RecordingNotFoundError",
-    "RecordingExistsError",
+    "ControllerError",
     "DivergenceError",
     "FuzzyError",
-    "ControllerError",
     "LearningDivergedError",
+    "PlanarCtrlError",
+    "PlanarCtrlWarning",
+    "RecordingError",
+    "RecordingExistsError",
+    "RecordingNotFoundError",
     "ReplayError",
     "SweepError",
+    "URDFError",
+    "UnreachableError",
 ]
 
 
@@ -79,7 +79,8 @@ class UnreachableError(PlanarCtrlError, ValueError):
         r_max: Outer radius of the reachable annulus of the wrist [m].
     """
 
-    def __init__(self, target: tuple[float, ...], r_min: float, r_max: float, detail: str = "") -> None:
+    def __init__(self, target: tuple[float, ...], r_min: float, r_max: float,
+                 detail: str = "") -> None:
         self.target = tuple(float(t) for t in target)
         self.r_min = r_min
         self.r_max = r_max

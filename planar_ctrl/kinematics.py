@@ -17,12 +17,12 @@ from .errors import ConfigError, UnreachableError
 from .model import ArmModel, LinkGeometry
 
 __all__ = [
-    "Elbow",
     "ELBOWS",
+    "Elbow",
     "ik_geometric",
     "inverse_kinematics",
-    "jacobian_transpose_printed",
     "jacobian_transpose_corrected",
+    "jacobian_transpose_printed",
     "wrist_annulus",
 ]
 
@@ -111,7 +111,8 @@ def inverse_kinematics(arm: ArmModel, target: Sequence[float], elbow: Elbow = "u
         # Eq. 5 works with link 3's direction, which differs from the tip frame's
         # yaw by the URDF offsets (zero on the bundled arm).
         link3 = phi - geo.tip_yaw + geo.link_angles[2]
-        theta = ik_geometric(x, y, link3, *geo.lengths, elbow=elbow)
+        a1, a2, a3 = geo.lengths
+        theta = ik_geometric(x, y, link3, a1, a2, a3, elbow=elbow)
         return _from_geometric(theta, geo)
     if n == 2:
         theta = ik_geometric(x, y, 0.0, geo.lengths[0], geo.lengths[1], 0.0, elbow=elbow)[:2]

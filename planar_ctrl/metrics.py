@@ -17,7 +17,7 @@ import numpy as np
 
 from .model import ArmModel
 
-__all__ = ["run_metrics", "table3", "table4", "row_at", "impedance_torque", "recording_metrics"]
+__all__ = ["impedance_torque", "recording_metrics", "row_at", "run_metrics", "table3", "table4"]
 
 
 def row_at(t: np.ndarray, instant: float) -> int:

@@ -19,7 +19,7 @@ import pinocchio as pin
 from .errors import ConfigError, URDFError
 from .urdf_check import validate_urdf
 
-__all__ = ["ArmModel", "LinkGeometry", "bundled_urdf_path", "BUNDLED_URDFS"]
+__all__ = ["BUNDLED_URDFS", "ArmModel", "LinkGeometry", "bundled_urdf_path"]
 
 #: Names of the URDFs shipped with the package (``planar_ctrl.urdf``).
 BUNDLED_URDFS = ("planar_3dof.urdf", "planar_3dof_rods.urdf")

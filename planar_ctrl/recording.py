@@ -24,14 +24,14 @@ from .errors import RecordingError, RecordingExistsError, RecordingNotFoundError
 from .simulator import SimResult
 
 __all__ = [
+    "DATASETS",
     "FORMAT",
     "FORMAT_VERSION",
-    "DATASETS",
     "Recording",
-    "write_recording",
-    "read_recording",
     "check_writable",
     "package_versions",
+    "read_recording",
+    "write_recording",
 ]
 
 FORMAT = "planar-ctrl-recording"

@@ -31,8 +31,15 @@ from .recording import Recording, check_writable, write_recording
 from .scenarios import SCENARIOS, Task, build_task
 from .simulator import SimConfig, SimResult, simulate
 
-__all__ = ["DEFAULT_CONTROLLER", "SIM_KEYS", "RunSpec", "RunOutcome", "valid_keys", "run",
-           "load_arm"]
+__all__ = [
+    "DEFAULT_CONTROLLER",
+    "SIM_KEYS",
+    "RunOutcome",
+    "RunSpec",
+    "load_arm",
+    "run",
+    "valid_keys",
+]
 
 DEFAULT_CONTROLLER = "proposed"
 #: RunSpec fields reachable as top-level ``--set`` keys.

@@ -20,11 +20,11 @@ from .simulator import Reference
 from .trajectory import DIFF_METHODS, CartesianPath, CircleSegment, Segment, joint_reference
 
 __all__ = [
-    "WallTaskConfig",
+    "SCENARIOS",
     "CircleTaskConfig",
     "ScenarioSpec",
-    "SCENARIOS",
     "Task",
+    "WallTaskConfig",
     "build_task",
 ]
 
@@ -182,12 +182,12 @@ def build_task(
         raise ConfigError("scenario", name, f"one of {sorted(SCENARIOS)}")
     spec = SCENARIOS[name]
     cfg = task_config if task_config is not None else spec.task()
-    env = spec.env(env_config if env_config is not None else spec.env_config())
+    env = spec.env(env_config if env_config is not None else spec.env_config())  # type: ignore[call-arg]
     path = cfg.path()
     total = path.duration if duration is None else float(duration)
     if not (math.isfinite(total) and total > 0):
         raise ConfigError("duration", duration, "a finite duration > 0 [s]")
-    n = int(round(total / dt)) + 1
+    n = round(total / dt) + 1
     t = np.arange(n) * dt  # (N,)
     cart = path.sample(t)
     for label, pose in (("home", cfg.home), ("end of path", path.segments[-1].end)):

@@ -18,10 +18,10 @@ import pinocchio as pin
 
 from .controllers.base import ControlInput, Controller
 from .environments.base import Environment
-from .errors import ConfigError, DivergenceError
+from .errors import ConfigError, DivergenceError, PlanarCtrlError
 from .model import ArmModel
 
-__all__ = ["INTEGRATORS", "SimConfig", "Reference", "SimResult", "simulate"]
+__all__ = ["INTEGRATORS", "Reference", "SimConfig", "SimResult", "simulate"]
 
 INTEGRATORS: tuple[str, ...] = ("rk4", "euler")
 
@@ -198,7 +198,12 @@ def simulate(
             inp.x_ref, inp.xd_ref, inp.xdd_ref = xr[k], xdr[k], xddr[k]
             inp.force, inp.f_n, inp.f_n_ref = force, fn, fnr[k]
             inp.normal = np.array(env_normal(px, py))
-            tau = controller.compute(inp)
+            try:
+                tau = controller.compute(inp)
+            except (PlanarCtrlError, ArithmeticError) as err:
+                # A learning law that blew up or NaN fed to the fuzzy engine is a
+                # divergence of this run, not bad input: keep the rows so far.
+                raise DivergenceError(t_ref[k], k, f"controller {ctrl_name!r}: {err}") from err
             s = float(tau @ tau)
             if s - s != 0.0:  # NaN or inf anywhere in tau
                 raise DivergenceError(t_ref[k], k,

@@ -20,15 +20,15 @@ from .kinematics import Elbow, inverse_kinematics
 from .model import ArmModel
 
 __all__ = [
-    "quintic_coefficients",
-    "quintic_profile",
-    "Segment",
-    "CircleSegment",
+    "DIFF_METHODS",
     "CartesianPath",
     "CartesianSample",
+    "CircleSegment",
     "JointReference",
+    "Segment",
     "joint_reference",
-    "DIFF_METHODS",
+    "quintic_coefficients",
+    "quintic_profile",
 ]
 
 DIFF_METHODS: tuple[str, ...] = ("numerical", "jacobian")
@@ -218,22 +218,17 @@ def joint_reference(
         q[k] = inverse_kinematics(arm, cart.x[k], elbow=elbow)
     q = np.unwrap(q, axis=0)  # keep the branch continuous across +-pi
     if method == "numerical":
-        v = np.gradient(q, dt, axis=0, edge_order=2)
-        a = np.gradient(v, dt, axis=0, edge_order=2)
+        v = np.asarray(np.gradient(q, dt, axis=0, edge_order=2))
+        a = np.asarray(np.gradient(v, dt, axis=0, edge_order=2))
         return JointReference(q, v, a)
-    rows = slice(0, arm.nq)  # x, y, phi rows for a 3R arm; x, y for 2R
+    rows = [0, 1, 2] if arm.nq == 3 else [0, 1]  # (x, y, phi) for 3R; (x, y) for 2R
     v = np.empty_like(q)
     Js = np.empty((n, arm.nq, arm.nv))
     for k in range(n):
-        Js[k] = arm.tip_jacobian(q[k])[_rows(arm.nq)]
-        v[k] = np.linalg.solve(Js[k], cart.xd[k][rows] if arm.nq == 3 else cart.xd[k][:2])
-    Jdot = np.gradient(Js, dt, axis=0, edge_order=2)
+        Js[k] = arm.tip_jacobian(q[k])[rows]
+        v[k] = np.linalg.solve(Js[k], cart.xd[k][rows])
+    Jdot = np.asarray(np.gradient(Js, dt, axis=0, edge_order=2))
     a = np.empty_like(q)
     for k in range(n):
-        xdd = cart.xdd[k][:3] if arm.nq == 3 else cart.xdd[k][:2]
-        a[k] = np.linalg.solve(Js[k], xdd - Jdot[k] @ v[k])
+        a[k] = np.linalg.solve(Js[k], cart.xdd[k][rows] - Jdot[k] @ v[k])
     return JointReference(q, v, a)
-
-
-def _rows(nq: int) -> list[int]:
-    return [0, 1, 2] if nq == 3 else [0, 1]

@@ -39,7 +39,6 @@ class UrdfSummary:
 
 def _parse(text: str, source: str):  # -> yourdfpy.URDF
     import yourdfpy  # local: importing it costs ~0.3 s and only loading needs it
-
     from lxml import etree
 
     try:

@@ -144,12 +144,13 @@ def test_nn_pid_learns_during_the_first_10_s() -> None:
     """Over the approach, learning moves O away from 1 and halves the RMS error of joint 1."""
     learned = run(RunSpec(controller="nn-pid", duration=10.0))
     frozen = run(RunSpec(controller="nn-pid", duration=10.0, overrides={"learn": "false"}))
-    O = learned.result.signals["O"]
-    assert np.abs(O[-1] - 1.0).max() > 0.1
+    gains = learned.result.signals["O"]
+    assert np.abs(gains[-1] - 1.0).max() > 0.1
     assert_allclose(frozen.result.signals["O"], 1.0)
     assert learned.metrics["rms_joint_error"][0] < 0.5 * frozen.metrics["rms_joint_error"][0]
     cfg = NNPIDConfig()
-    assert np.all(O <= np.array(cfg.o_max) + 1e-12) and np.all(O >= np.array(cfg.o_min) - 1e-12)
+    assert np.all(gains <= np.array(cfg.o_max) + 1e-12)
+    assert np.all(gains >= np.array(cfg.o_min) - 1e-12)
 
 
 @pytest.mark.parametrize("structure", ["pid-type", "gain-updating"])

@@ -27,7 +27,7 @@ def test_bundled_urdf_resolves_through_importlib_resources() -> None:
 
 def test_unknown_bundled_name_lists_the_valid_ones() -> None:
     """Asking for a bundled URDF that does not exist names the valid ones."""
-    with pytest.raises(ConfigError, match="planar_3dof_rods.urdf"):
+    with pytest.raises(ConfigError, match=r"planar_3dof_rods\.urdf"):
         bundled_urdf_path("nope.urdf")
 
 
@@ -113,7 +113,8 @@ def test_double_pendulum_is_rejected_with_reason() -> None:
     from example_robot_data.robots_loader import DoublePendulumLoader, getModelPath
 
     loader = DoublePendulumLoader
-    path = Path(getModelPath(loader.path)) / loader.path / loader.urdf_subpath / loader.urdf_filename
+    folder = Path(getModelPath(loader.path)) / loader.path / loader.urdf_subpath
+    path = folder / loader.urdf_filename
     assert erd is not None and path.is_file()
     with pytest.raises(URDFError, match=r"joint1.*about \+z"):
         ArmModel.from_urdf(path, tip_frame="link2")

@@ -487,7 +487,7 @@ def test_websocket_sends_scene_to_late_viewer(runs: dict[str, Path]) -> None:
             conn = await tornado.websocket.websocket_connect(url)
             got = [await conn.read_message() for _ in expected]
             conn.close()
-            return [bytes(m) for m in got if m is not None]
+            return [m for m in got if isinstance(m, bytes)]  # binary frames only
 
         got = asyncio.run(receive())
     assert got == expected

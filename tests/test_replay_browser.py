@@ -25,7 +25,9 @@ from planar_ctrl.run import RunSpec, run
 
 pytestmark = pytest.mark.browser
 
-CHROMIUM = "/usr/bin/chromium"
+# PLANAR_CTRL_CHROMIUM points at another build (or, set to a missing path, checks the skip).
+CHROMIUM = os.environ.get("PLANAR_CTRL_CHROMIUM") or (
+    "/usr/bin/chromium" if os.path.exists("/usr/bin/chromium") else shutil.which("chromium"))
 ARGS = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader",
         "--disable-background-networking", "--disable-component-update", "--disable-sync",
         "--no-first-run"]
@@ -93,17 +95,16 @@ def browser() -> Iterator[Any]:
             pytest.fail(f"CI is set but {why}")
         pytest.skip(why)
 
-    if not (os.path.exists(CHROMIUM) or shutil.which("chromium")):
-        missing(f"chromium is not installed ({CHROMIUM})")
+    if not CHROMIUM or not os.path.exists(CHROMIUM):
+        missing(f"chromium is not installed ({CHROMIUM or '/usr/bin/chromium'})")
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
         missing("playwright is not installed")
-    executable = CHROMIUM if os.path.exists(CHROMIUM) else shutil.which("chromium")
     with tempfile.TemporaryDirectory(prefix="planar-ctrl-chromium-") as profile, \
             sync_playwright() as pw:
         context = pw.chromium.launch_persistent_context(
-            profile, executable_path=executable, args=ARGS, headless=True,
+            profile, executable_path=CHROMIUM, args=ARGS, headless=True,
             viewport={"width": 1280, "height": 720})
         try:
             yield context

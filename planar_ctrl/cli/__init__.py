@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 from ..errors import PlanarCtrlError
 
-__all__ = ["main", "build_parser"]
+__all__ = ["build_parser", "main"]
 
 _COMMANDS = ("run", "kin", "fuzzy", "report", "reproduce", "replay", "sweep")
 

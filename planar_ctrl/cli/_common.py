@@ -10,7 +10,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["positive_float", "nonneg_float", "positive_int", "Progress", "print_json"]
+__all__ = ["Progress", "nonneg_float", "positive_float", "positive_int", "print_json"]
 
 
 def _number(text: str, ok: Callable[[float], bool], what: str) -> float:

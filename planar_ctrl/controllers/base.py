@@ -83,7 +83,8 @@ class Controller(ABC):
             config = cfg_type() if config is None else config
             if not isinstance(config, cfg_type):
                 raise ControllerError(
-                    f"{self.name}: config must be a {cfg_type.__name__}, got {type(config).__name__}"
+                    f"{self.name}: config must be a {cfg_type.__name__}, "
+                    f"got {type(config).__name__}"
                 )
         self.config = config
         self.arm: ArmModel | None = None
@@ -161,7 +162,8 @@ class Sum(Controller):
                 keys = self._keys[pname] = [(k, pname + "/" + k) for k in psig]
             for key, full in keys:
                 sig[full] = psig[key]
-        return total.copy() if len(self.parts) == 1 else total  # type: ignore[union-attr]
+        assert total is not None  # parts is non-empty (checked in __init__)
+        return total.copy() if len(self.parts) == 1 else total
 
     def __repr__(self) -> str:
         return " + ".join(repr(p) for p in self.parts)

@@ -27,7 +27,7 @@ from ..model import ArmModel
 from ._params import check_gains, check_scalar, gain_vector
 from .base import ControlInput, Controller
 
-__all__ = ["FuzzyPIDConfig", "FuzzyPID", "STRUCTURES"]
+__all__ = ["STRUCTURES", "FuzzyPID", "FuzzyPIDConfig"]
 
 STRUCTURES: tuple[str, ...] = ("pid-type", "gain-updating")
 
@@ -97,11 +97,13 @@ class FuzzyPID(Controller):
         self._prev = math.nan
         self._rate = 0.0
         self._integral = 0.0
+        self._int_ef = 0.0
         self._lim = c.universe
 
     def compute(self, inp: ControlInput) -> np.ndarray:
         c = self.config
         ef = inp.f_n_ref - inp.f_n
+        self._int_ef += ef * self.dt
         raw = 0.0 if self._prev != self._prev else (ef - self._prev) / self.dt
         self._prev = ef
         if c.rate_filter > 0.0:
@@ -132,7 +134,8 @@ class FuzzyPID(Controller):
         sig["de_f"] = self._rate
         sig["u_F"] = uF
         sig["gain"] = g
-        sig["e_f_int"] = self._integral
+        sig["int_e_f"] = self._int_ef  # plain integral of the force error [N s]
+        sig["e_f_int"] = self._integral  # the controller's integral state
         sig["U"] = U
         sig["tau_f"] = tau
         return tau

@@ -18,7 +18,7 @@ from ..nn import Adaline, TappedDelayLine
 from ._params import check_gains, check_scalar, gain_vector
 from .base import ControlInput, Controller
 
-__all__ = ["NNPIDConfig", "NNPID", "NN_INPUTS", "LEARNING_RULES"]
+__all__ = ["LEARNING_RULES", "NNPID", "NN_INPUTS", "NNPIDConfig"]
 
 NN_INPUTS: tuple[str, ...] = ("desired_actual", "desired_actual_error")
 LEARNING_RULES: tuple[str, ...] = ("gradient", "magnitude")
@@ -132,13 +132,13 @@ class NNPID(Controller):
         P = self.line.push(self._sample(inp))  # (R,)
         o = self.net.output(P).tolist()
         kp, ki, kd, omin, omax = self._kp, self._ki, self._kd, self._omin, self._omax
-        O, tau, E = self._O, self._tau, self._E
+        gains, tau, E = self._O, self._tau, self._E
         gradient = c.learning == "gradient"
         for j in range(len(e)):
             oj = o[j]
             Oj = omin[j] if oj < omin[j] else (omax[j] if oj > omax[j] else oj)
             u = kp[j] * e[j] + ki[j] * integ[j] + kd[j] * de[j]  # base PID torque
-            O[j] = Oj
+            gains[j] = Oj
             tau[j] = Oj * u
             if gradient:
                 Ej = e[j] * u * self._norm
@@ -150,7 +150,7 @@ class NNPID(Controller):
             E[j] = Ej
         if c.learn:
             self.net.update(P, np.array(E))
-        O_arr = np.array(O)
+        O_arr = np.array(gains)
         tau_arr = np.array(tau)
         sig = self._signals
         sig["O"] = O_arr

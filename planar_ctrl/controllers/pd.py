@@ -11,7 +11,7 @@ from ..model import ArmModel
 from ._params import check_gains, gain_vector
 from .base import ControlInput, Controller
 
-__all__ = ["PDConfig", "PD", "PDGravity"]
+__all__ = ["PD", "PDConfig", "PDGravity"]
 
 
 @dataclass(frozen=True)

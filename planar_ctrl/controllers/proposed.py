@@ -9,7 +9,7 @@ from .base import Sum
 from .fuzzy_pid import FuzzyPID, FuzzyPIDConfig
 from .nn_pid import NNPID, NNPIDConfig
 
-__all__ = ["ProposedConfig", "Proposed"]
+__all__ = ["Proposed", "ProposedConfig"]
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ from ..config import apply_overrides
 from ..errors import ConfigError, ControllerError
 from .base import Controller
 
-__all__ = ["REGISTRY", "register", "controller_class", "make_controller", "controller_names"]
+__all__ = ["REGISTRY", "controller_class", "controller_names", "make_controller", "register"]
 
 #: Registry name -> controller class.
 REGISTRY: dict[str, type[Controller]] = {}
@@ -70,7 +70,8 @@ def make_controller(name: str, overrides: Mapping[str, Any] | None = None) -> Co
     if overrides:
         if config is None:
             key = next(iter(overrides))
-            raise ConfigError(key, overrides[key], f"no keys: controller {name!r} has no parameters")
+            raise ConfigError(key, overrides[key],
+                              f"no keys: controller {name!r} has no parameters")
         config = apply_overrides(config, overrides)
     try:
         return cls(config) if cls.Config is not None else cls()

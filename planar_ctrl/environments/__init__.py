@@ -7,4 +7,4 @@ from .circle import Bore, BoreConfig
 from .free import FreeConfig, FreeSpace
 from .wall import Wall, WallConfig
 
-__all__ = ["Environment", "Wall", "WallConfig", "Bore", "BoreConfig", "FreeSpace", "FreeConfig"]
+__all__ = ["Bore", "BoreConfig", "Environment", "FreeConfig", "FreeSpace", "Wall", "WallConfig"]

@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import ConfigError
 from .base import Environment
 
-__all__ = ["BoreConfig", "Bore"]
+__all__ = ["Bore", "BoreConfig"]
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import ConfigError
 from .base import Environment
 
-__all__ = ["WallConfig", "Wall"]
+__all__ = ["Wall", "WallConfig"]
 
 
 @dataclass(frozen=True)

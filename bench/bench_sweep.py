@@ -1,0 +1,134 @@
+"""Sweep throughput and scaling on local Dask workers.
+
+    python bench/bench_sweep.py                      # 100 wall runs of 5 s, 1 and 2 workers
+    python bench/bench_sweep.py --duration 20 --runs 40 --workers 1,2,4
+
+Each row is one sweep of ``--runs`` distinct wall runs with ``pd`` (env.k_e
+100 N/m-10 kN/m x payload 0.1-1 kg; 0 kg diverges under pd, which would
+shorten those runs) on a fresh LocalCluster, timed from submitting to the
+last row (cluster start-up is its own column: it is paid once per sweep,
+not per run).
+``serial`` is the same runs in this process without Dask.
+
+* runs/s and steps/s are over the timed span;
+* speedup is runs/s relative to the 1-worker sweep;
+* overhead % is ``(workers x seconds - sum of in-worker run time) / sum of
+  in-worker run time``: scheduling, serialisation, result handling and idle
+  workers, as a fraction of the runs themselves.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from planar_ctrl.run import run
+from planar_ctrl.sweep.axes import GridAxis
+from planar_ctrl.sweep.engine import ClusterConfig, execute, open_client
+from planar_ctrl.sweep.grid import ParameterSpace, RunPoint
+from planar_ctrl.sweep.table import ResultsTable
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of the table."""
+
+    workers: str
+    runs: int
+    startup: float
+    seconds: float
+    steps: int
+    run_seconds: float
+    n_workers: int
+
+    @property
+    def rate(self) -> float:
+        return self.runs / self.seconds
+
+    @property
+    def overhead(self) -> float:
+        return (self.n_workers * self.seconds - self.run_seconds) / self.run_seconds
+
+
+def points(n: int, duration: float) -> list[RunPoint]:
+    """``n`` distinct wall runs: a k_e x payload grid (n must factor as a x b, a <= 10)."""
+    a = min(10, n)
+    while n % a:
+        a -= 1
+    k_e = tuple(float(v) for v in np.geomspace(100.0, 10_000.0, a))
+    payload = tuple(round(float(v), 6) for v in np.linspace(0.1, 1.0, n // a))
+    space = ParameterSpace("wall", ("pd",), (GridAxis("env.k_e", k_e),
+                                            GridAxis("payload", payload),
+                                            GridAxis("duration", (duration,))))
+    return space.points()
+
+
+def serial(pts: Sequence[RunPoint]) -> Row:
+    """The runs one after the other in this process."""
+    run(pts[0].spec())  # imports and model loading, as a worker's warm-up
+    start = time.perf_counter()
+    steps = 0
+    for p in pts:
+        steps += run(p.spec()).metrics["steps"]
+    seconds = time.perf_counter() - start
+    return Row("serial", len(pts), 0.0, seconds, steps, seconds, 1)
+
+
+def on_cluster(pts: Sequence[RunPoint], workers: int) -> Row:
+    """The runs on a fresh local cluster of ``workers`` processes."""
+    start = time.perf_counter()
+    with open_client(ClusterConfig(workers=workers), len(pts)) as client:
+        address = client.scheduler.address
+        client.run(lambda: __import__("planar_ctrl.run"))  # workers' imports: start-up
+        startup = time.perf_counter() - start
+        table = ResultsTable(None)
+        t0 = time.perf_counter()
+        execute(pts, table, ClusterConfig(scheduler=address), quiet=True)
+        seconds = time.perf_counter() - t0
+    rows = table.rows()
+    assert len(rows) == len(pts) and all(r["status"] == "completed" for r in rows)
+    return Row(str(workers), len(rows), startup, seconds, sum(int(r["steps"]) for r in rows),
+               sum(float(r["worker_seconds"]) for r in rows), workers)
+
+
+def table(rows: Sequence[Row]) -> str:
+    """The results as a markdown table."""
+    base = next((r.rate for r in rows if r.workers == "1"), None)
+    out = ["| workers | runs | start-up s | seconds | runs/s | steps/s | speedup | overhead % |",
+           "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        speedup = f"{r.rate / base:.2f}x" if base and r.workers != "serial" else ""
+        out.append(f"| {r.workers} | {r.runs} | {r.startup:.1f} | {r.seconds:.2f} | "
+                   f"{r.rate:.2f} | {r.steps / r.seconds:,.0f} | {speedup} | "
+                   f"{100 * r.overhead:.1f} |")
+    return "\n".join(out)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the benchmark and print its table."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--runs", type=int, default=100)
+    parser.add_argument("--duration", type=float, default=5.0,
+                        help="simulated seconds per run (the full wall task is 20)")
+    parser.add_argument("--workers", default="1,2", help="comma-separated worker counts")
+    parser.add_argument("--no-serial", action="store_true", help="skip the in-process baseline")
+    args = parser.parse_args(argv)
+    pts = points(args.runs, args.duration)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"# {len(pts)} wall runs of {args.duration:g} s simulated (dt 1 ms, rk4, pd); "
+          f"{os.cpu_count()} cores, {platform.python_implementation()} "
+          f"{platform.python_version()}, load average {load:.2f} at start")
+    rows = [] if args.no_serial else [serial(pts)]
+    rows += [on_cluster(pts, int(w)) for w in args.workers.split(",")]
+    print(table(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
