@@ -33,6 +33,7 @@ from planar_ctrl.sweep.axes import GridAxis
 from planar_ctrl.sweep.engine import ClusterConfig, execute, open_client
 from planar_ctrl.sweep.grid import ParameterSpace, RunPoint
 from planar_ctrl.sweep.table import ResultsTable
+from planar_ctrl.sweep.task import worker_info
 
 
 @dataclass(frozen=True)
@@ -85,7 +86,8 @@ def on_cluster(pts: Sequence[RunPoint], workers: int) -> Row:
     start = time.perf_counter()
     with open_client(ClusterConfig(workers=workers), len(pts)) as client:
         address = client.scheduler.address
-        client.run(lambda: __import__("planar_ctrl.run"))  # workers' imports: start-up
+        # The engine warms workers up on connecting; doing it here charges it to start-up.
+        client.run(worker_info, "wall", ["pd"], None, "tip")
         startup = time.perf_counter() - start
         table = ResultsTable(None)
         t0 = time.perf_counter()

@@ -39,11 +39,13 @@ from .recording import Recording
 from .run import RunSpec, run
 
 __all__ = [
+    "ABLATION_VARIANTS",
     "PAPER_RUNS",
     "QUICK_OVERRIDES",
     "TASKS",
     "ReproduceConfig",
     "ReproduceResult",
+    "RunItem",
     "RunRecord",
     "default_doc",
     "plan",
@@ -56,6 +58,12 @@ QUICK_OVERRIDES: dict[str, dict[str, float]] = {
     "wall": {"scenario.t_approach": 1.0, "scenario.t_wall": 1.0},
     "circle": {"scenario.t_approach": 1.0, "scenario.t_circle": 2.0},
 }
+#: Fig. 5 ablation under the other reading of eq. 9's gains: no integral action
+#: (section 4 gives only "the PD gains"); (label, controller, file tag, overrides).
+ABLATION_VARIANTS: tuple[tuple[str, str, str, dict[str, str]], ...] = (
+    ("nn-pid (K_I = 0)", "nn-pid", "ki0", {"ki": "0,0,0"}),
+    ("proposed (K_I = 0)", "proposed", "ki0", {"pid.ki": "0,0,0"}),
+)
 #: The runs the paper shows figures of.
 PAPER_RUNS: tuple[tuple[str, str], ...] = (("wall", "proposed"), ("circle", "proposed"),
                                            ("wall", "nn-pid"))
@@ -89,11 +97,28 @@ class ReproduceConfig:
     quiet: bool = False
 
 
+class RunItem(NamedTuple):
+    """One planned run: a registry controller on a task, possibly with overrides."""
+
+    task: str
+    label: str  # the controller's name, or a variant's ("nn-pid (K_I = 0)")
+    controller: str
+    overrides: dict[str, Any]
+    stem: str  # file name stem
+
+    @property
+    def variant(self) -> bool:
+        """True for an ablation variant (not a registry default)."""
+        return bool(self.overrides)
+
+
 class RunRecord(NamedTuple):
     """One run of the reproduction."""
 
     task: str
+    label: str
     controller: str
+    variant: bool
     path: Path | None
     status: str  # "completed", the divergence, or "error: ..." if it could not run
     metrics: dict[str, Any]
@@ -115,8 +140,8 @@ class ReproduceResult(NamedTuple):
         return [r for r in self.runs if r.status.startswith("error")]
 
 
-def plan(controllers: tuple[str, ...] | None = None) -> list[tuple[str, str]]:
-    """(task, controller) pairs: the paper's controllers first, then the rest, on both tasks.
+def plan(controllers: tuple[str, ...] | None = None) -> list[RunItem]:
+    """Every controller on both tasks (the paper's first), then the ablation variants.
 
     Raises:
         ConfigError: An unknown controller name.
@@ -126,11 +151,15 @@ def plan(controllers: tuple[str, ...] | None = None) -> list[tuple[str, str]]:
         controller_class(name)  # validates
     first = [n for n in ("proposed", "nn-pid") if n in names]
     order = first + [n for n in names if n not in first]
-    return [(task, name) for name in order for task in TASKS]
+    items = [RunItem(task, name, name, {}, _stem(task, name)) for name in order
+             for task in TASKS]
+    items += [RunItem("wall", label, name, dict(over), _stem("wall", f"{name}-{tag}"))
+              for label, name, tag, over in ABLATION_VARIANTS if name in names]
+    return items
 
 
-def _stem(task: str, controller: str) -> str:
-    return f"{task}-{re.sub(r'[^A-Za-z0-9_.-]+', '_', controller)}"
+def _stem(task: str, name: str) -> str:
+    return f"{task}-{re.sub(r'[^A-Za-z0-9_.-]+', '_', name)}"
 
 
 def default_doc(out: Path) -> Path | None:
@@ -162,16 +191,18 @@ def update_doc(doc: Path, blocks: Mapping[str, str]) -> Path:
     return doc
 
 
-def _run_one(task: str, name: str, cfg: ReproduceConfig, path: Path, bar: tqdm,
+def _run_one(item: RunItem, cfg: ReproduceConfig, path: Path, bar: tqdm,
              index: int) -> tuple[RunRecord, Recording | None]:
     def progress(k: int, n: int) -> None:
         # Absolute positions: summed float increments overshoot the total.
         bar.n = index + k / max(n, 1)
         bar.refresh()
 
-    spec = RunSpec(scenario=task, controller=name,
-                   overrides=QUICK_OVERRIDES[task] if cfg.quick else {})
+    task, name = item.task, item.label
+    overrides = {**(QUICK_OVERRIDES[task] if cfg.quick else {}), **item.overrides}
+    spec = RunSpec(scenario=task, controller=item.controller, overrides=overrides)
     bar.set_description(f"{task}/{name}")
+    row = (task, name, item.controller, item.variant)
     try:
         outcome = run(spec, out=path, force=cfg.force, progress=progress)
     except RecordingExistsError:
@@ -179,17 +210,17 @@ def _run_one(task: str, name: str, cfg: ReproduceConfig, path: Path, bar: tqdm,
     except Exception as err:  # a broken controller is reported in the tables, not skipped
         bar.write(f"reproduce: {task}/{name} could not run: {type(err).__name__}: {err}",
                   file=sys.stderr)
-        return RunRecord(task, name, None, f"error: {type(err).__name__}: {err}", {}), None
+        return RunRecord(*row, None, f"error: {type(err).__name__}: {err}", {}), None
     finally:
         bar.n = index + 1
         bar.refresh()
     status = outcome.metrics.get("status", "completed")
-    return RunRecord(task, name, outcome.path, status, outcome.metrics), outcome.recording
+    return RunRecord(*row, outcome.path, status, outcome.metrics), outcome.recording
 
 
 def _figures(cfg: ReproduceConfig, runs: list[RunRecord],
              recs: Mapping[tuple[str, str], Recording], fig_dir: Path) -> list[Path]:
-    wanted = [(r.task, r.controller) for r in runs] if cfg.all_figures else list(PAPER_RUNS)
+    wanted = [(r.task, r.label) for r in runs] if cfg.all_figures else list(PAPER_RUNS)
     paths: list[Path] = []
     for key in wanted:
         if key in recs:
@@ -197,11 +228,13 @@ def _figures(cfg: ReproduceConfig, runs: list[RunRecord],
             paths += [f.path for f in files]
     cmp_dir = fig_dir / "compare"
     cmp_dir.mkdir(parents=True, exist_ok=True)
-    nn, prop = recs.get(("wall", "nn-pid")), recs.get(("wall", "proposed"))
-    if nn is not None and prop is not None:
-        paths.append(ablation_figure(nn, prop, cmp_dir / "ablation_joint_errors.png"))
+    labels = ["nn-pid", "proposed"] + [label for label, *_ in ABLATION_VARIANTS]
+    ablation = {label: recs[("wall", label)] for label in labels if ("wall", label) in recs}
+    if ablation:
+        paths.append(ablation_figure(ablation, cmp_dir / "ablation_joint_errors.png"))
     for task in TASKS:
-        group = {c: rec for (t, c), rec in recs.items() if t == task}
+        group = {r.label: recs[(r.task, r.label)] for r in runs
+                 if r.task == task and not r.variant and (r.task, r.label) in recs}
         if group:
             for quantity in ("force", "tip_error"):
                 paths.append(controllers_figure(group, task, quantity,
@@ -220,9 +253,9 @@ def reproduce(cfg: ReproduceConfig) -> ReproduceResult:
     items = plan(cfg.controllers)
     runs_dir = cfg.runs_dir or cfg.out / "runs"
     doc = cfg.doc or (default_doc(cfg.out) if cfg.auto_doc else None)
-    paths = {key: runs_dir / f"{_stem(*key)}.h5" for key in items}
+    paths = [runs_dir / f"{item.stem}.h5" for item in items]
     if not cfg.force:
-        taken = [str(p) for p in paths.values() if p.exists()]
+        taken = [str(p) for p in paths if p.exists()]
         if taken:
             raise RecordingExistsError(f"{taken[0]} (and {len(taken) - 1} more)" if
                                        len(taken) > 1 else taken[0])
@@ -237,11 +270,11 @@ def reproduce(cfg: ReproduceConfig) -> ReproduceResult:
     fmt = "{desc:<28}{percentage:3.0f}%|{bar}| {n:.1f}/{total:.0f} runs [{elapsed}<{remaining}]"
     with tqdm(total=float(len(items)), file=sys.stderr, disable=cfg.quiet,
               bar_format=fmt) as bar:
-        for index, (task, name) in enumerate(items):
-            record, rec = _run_one(task, name, cfg, paths[(task, name)], bar, index)
+        for index, item in enumerate(items):
+            record, rec = _run_one(item, cfg, paths[index], bar, index)
             runs.append(record)
             if rec is not None:
-                recs[(task, name)] = rec
+                recs[(item.task, item.label)] = rec
     figures = _figures(cfg, runs, recs, cfg.out / "figures")
     tables = build_tables(runs, recs, QUICK_OVERRIDES if cfg.quick else None)
     tables["meta"]["seconds"] = round(time.perf_counter() - start, 1)

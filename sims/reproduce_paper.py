@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     print(result.tables_md.read_text())
     for r in result.runs:
-        print(f"{r.task:7s} {r.controller:16s} {r.status[:70]}")
+        print(f"{r.task:7s} {r.label:20s} {r.status[:70]}")
     return 1 if result.failed else 0
 
 

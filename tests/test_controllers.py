@@ -176,3 +176,21 @@ def test_nn_pid_margin_default_o_max_is_stable_along_the_paths(arm: ArmModel) ->
     qs = np.vstack([build_task(name, arm, 1e-3).reference.q[::50] for name in ("wall", "circle")])
     margin = sampled_damping_margin(arm, kd, 1e-3, qs)
     assert margin.max_eigenvalue < 2.0
+
+
+class NaNForce(FuzzyPID):
+    """The fuzzy PID fed a NaN force measurement from step 3 on."""
+
+    name = "fuzzy-nan"
+
+    def compute(self, inp: ControlInput) -> np.ndarray:
+        if inp.k >= 3:
+            inp.f_n = float("nan")
+        return super().compute(inp)
+
+
+def test_nan_into_the_fuzzy_engine_is_a_named_divergence() -> None:
+    """NaN reaching the fuzzy engine stops the run naming the controller; rows are kept."""
+    outcome = run(RunSpec(controller="tests.test_controllers:NaNForce", duration=0.1))
+    assert outcome.error is not None and "fuzzy-nan" in str(outcome.error)
+    assert outcome.result.steps == 3

@@ -55,6 +55,7 @@ def _size(n: int) -> str:
 def _replay(args: argparse.Namespace) -> int:
     from ..errors import PlanarCtrlWarning
     from ..replay import export_html, load, replay
+    from ..replay.viewer import can_open_browser
 
     # Our own warnings (non-loopback host, undrawable geometry) must reach the user every time.
     warnings.simplefilter("always", PlanarCtrlWarning)
@@ -71,6 +72,9 @@ def _replay(args: argparse.Namespace) -> int:
         print(f"replaying {Path(args.recording).name} ({name}, {info.run_duration:.3g} s): "
               f"{info.frames} frames at {info.fps:.3g} fps, speed {info.speed:g}")
         print(f"Meshcat viewer: {viewer.url()}", flush=True)
+        if not args.no_open and not can_open_browser():
+            print("no display here: open that URL in a browser (ssh -L forwards it)",
+                  file=sys.stderr)
         print("press Ctrl-C to stop", file=sys.stderr, flush=True)
         threading.Event().wait()  # until Ctrl-C
     except KeyboardInterrupt:

@@ -61,7 +61,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     if result.doc is not None:
         print(f"rewrote the generated tables of {result.doc}")
     for r in diverged:
-        print(f"note: {r.task}/{r.controller} stopped early: {r.status}", file=sys.stderr)
+        print(f"note: {r.task}/{r.label} stopped early: {r.status}", file=sys.stderr)
     for r in result.failed:
-        print(f"planar-ctrl: {r.task}/{r.controller}: {r.status}", file=sys.stderr)
+        print(f"planar-ctrl: {r.task}/{r.label}: {r.status}", file=sys.stderr)
     return 1 if result.failed else 0

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, FuzzyError
 from ..fuzzy import table1_system, table2_system
 from ..model import ArmModel
 from ._params import check_gains, check_scalar, gain_vector
@@ -79,7 +79,13 @@ class FuzzyPIDConfig:
 
 
 class FuzzyPID(Controller):
-    """The paper's impedance-force controller: fuzzy PID on F^d - f, mapped by Gain J^T."""
+    """The paper's impedance-force controller: fuzzy PID on F^d - f, mapped by Gain J^T.
+
+    Signals: ``e_f`` force error [N], ``de_f`` its rate [N/s], ``u_F`` Table 1
+    output [-], ``gain`` Table 2 output [-], ``e_f_int`` the integral state [s],
+    ``int_e_f`` the plain integral of e_f [N s], ``U`` the command [-] and
+    ``tau_f`` the joint torque [N m] (nv,).
+    """
 
     name = "fuzzy-pid"
     Config = FuzzyPIDConfig
@@ -103,6 +109,9 @@ class FuzzyPID(Controller):
     def compute(self, inp: ControlInput) -> np.ndarray:
         c = self.config
         ef = inp.f_n_ref - inp.f_n
+        if ef - ef != 0.0:  # min/max clipping below would silently swallow NaN
+            raise FuzzyError(f"{self.name}: force error e_f={ef!r} (F^d={inp.f_n_ref!r}, "
+                             f"f={inp.f_n!r}) is not finite")
         self._int_ef += ef * self.dt
         raw = 0.0 if self._prev != self._prev else (ef - self._prev) / self.dt
         self._prev = ef

@@ -88,7 +88,11 @@ class NNPIDConfig:
 
 
 class NNPID(Controller):
-    """The paper's trajectory controller: PID tuned online by an ADALINE (tau_theta)."""
+    """The paper's trajectory controller: PID tuned online by an ADALINE (tau_theta).
+
+    Signals: ``O`` gain multipliers [-] (nv,), ``tau_theta`` torque [N m] (nv,),
+    ``e_int`` the integral of the joint error [rad s] (nv,).
+    """
 
     name = "nn-pid"
     Config = NNPIDConfig

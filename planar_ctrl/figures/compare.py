@@ -24,23 +24,26 @@ def _events(rec: Recording) -> dict[str, float]:
     return {str(k): float(v) for k, v in (rec.scenario.get("events") or {}).items()}
 
 
-def ablation_figure(nn_pid: Recording, proposed: Recording, path: str | Path) -> Path:
-    """|q_ref - q| per joint of nn-pid alone (Fig. 5) and proposed (Figs. 6-8), log scale."""
-    nv = proposed.data["q"].shape[1]
+def ablation_figure(recs: Mapping[str, Recording], path: str | Path) -> Path:
+    """|q_ref - q| per joint of each labelled wall run (nn-pid alone: Fig. 5), log scale."""
+    first = next(iter(recs.values()))
+    nv = first.data["q"].shape[1]
     fig = Figure(figsize=(7.0, 2.2 * nv + 0.8), layout="constrained")
     axes: list[Axes] = list(fig.subplots(nv, 1, sharex=True, squeeze=False)[:, 0])
     for j, ax in enumerate(axes):
-        for rec, name, color in ((nn_pid, "nn-pid (PID tuned by NN alone)", "tab:orange"),
-                                 (proposed, "proposed (+ fuzzy PID force part)", "tab:blue")):
+        for i, (label, rec) in enumerate(recs.items()):
             t = rec.data["t"]
             err = np.abs(rec.data["q_ref"][:, j] - rec.data["q"][:, j])
-            ax.semilogy(*thin(t, np.maximum(err, 1e-9)), color=color, linewidth=1.0, label=name)
+            # Variants (K_I = 0) dashed, in the colour of their default.
+            style = "-" if i < 2 else "--"
+            ax.semilogy(*thin(t, np.maximum(err, 1e-9)), color=f"C{i % 2 + 1}",
+                        linestyle=style, linewidth=1.0, label=label)
         ax.set_ylabel(f"joint {j + 1} |error| [rad]")
-        mark_events(ax, _events(proposed), proposed.data["t"])
-    axes[0].legend(loc="upper right", fontsize=8)
+        mark_events(ax, _events(first), first.data["t"])
+    axes[0].legend(loc="lower left", fontsize=8, ncol=2)
     axes[-1].set_xlabel("time t [s]")
-    fig.suptitle("Fig. 5 vs Figs. 6-8 analogue: joint errors on the wall, nn-pid alone vs "
-                 "proposed", fontsize=10)
+    fig.suptitle("Fig. 5 vs Figs. 6-8 analogue: joint errors on the wall, the PID tuned by "
+                 "NN alone vs proposed", fontsize=10)
     return save_figure(fig, Path(path))
 
 

@@ -34,7 +34,11 @@ class RunLike(Protocol):
     @property
     def task(self) -> str: ...
     @property
+    def label(self) -> str: ...
+    @property
     def controller(self) -> str: ...
+    @property
+    def variant(self) -> bool: ...
     @property
     def path(self) -> Path | None: ...
     @property
@@ -54,13 +58,16 @@ def build_tables(runs: Sequence[RunLike], recs: Mapping[tuple[str, str], Recordi
     """
     wall, circle = recs.get(("wall", "proposed")), recs.get(("circle", "proposed"))
     ablation: dict[str, Any] = {}
-    for name in ("nn-pid", "proposed"):
-        rec = recs.get(("wall", name))
-        ablation[name] = ablation_stats(rec.data, rec.scenario["events"]) if rec else None
+    labels = ["nn-pid", "proposed"] + [r.label for r in runs if r.variant and r.task == "wall"]
+    for label in labels:
+        rec = recs.get(("wall", label))
+        ablation[label] = ablation_stats(rec.data, rec.scenario["events"]) if rec else None
     comparison: dict[str, dict[str, Any]] = {task: {} for task in TASKS}
     for r in runs:
-        rec = recs.get((r.task, r.controller))
-        comparison[r.task][r.controller] = (
+        if r.variant:
+            continue
+        rec = recs.get((r.task, r.label))
+        comparison[r.task][r.label] = (
             comparison_row(r.metrics, rec.data, rec.scenario["events"]) if rec is not None
             else {"status": r.status})
     versions = next(iter(recs.values())).package_versions if recs else package_versions()
@@ -74,7 +81,8 @@ def build_tables(runs: Sequence[RunLike], recs: Mapping[tuple[str, str], Recordi
                    "ours": circle.metrics.get("table4") if circle else None},
         "ablation": {"task": "wall", "paper": PAPER_ABLATION, "ours": ablation},
         "comparison": comparison,
-        "runs": [{"task": r.task, "controller": r.controller, "status": r.status,
+        "runs": [{"task": r.task, "label": r.label, "controller": r.controller,
+                  "variant": r.variant, "status": r.status,
                   "recording": str(r.path) if r.path else None} for r in runs],
     }
 
@@ -102,5 +110,5 @@ def render_markdown(tables: Mapping[str, Any], level: int = 2) -> str:
     failed = [r for r in tables["runs"] if str(r["status"]).startswith("error")]
     if failed:
         parts += ["", "Runs that could not run: " + "; ".join(
-            f"{r['task']}/{r['controller']} ({r['status']})" for r in failed)]
+            f"{r['task']}/{r['label']} ({r['status']})" for r in failed)]
     return "\n".join(parts) + "\n"

@@ -20,6 +20,7 @@ __all__ = [
     "PAPER_ABLATION",
     "PAPER_TABLE3",
     "PAPER_TABLE4",
+    "RATIO_PAIRS",
     "ablation_markdown",
     "ablation_stats",
     "comparison_markdown",
@@ -146,31 +147,35 @@ _ABLATION_ROWS = (("error_start", "error at the start instant"),
                   ("error_stop", "error at the stop instant"),
                   ("min_abs_wall", "min |error| on the wall segment"),
                   ("max_abs_wall", "max |error| on the wall segment"),
-                  ("rms_wall", "RMS error on the wall segment"),
-                  ("max_abs_run", "max |error| over the whole run"))
+                  ("rms_wall", "RMS error on the wall segment"))
+_PAPER_ROWS = {"nn-pid": "paper (\"minimum error\", Fig. 5)",
+               "proposed": "paper (Table 3, start)"}
+#: (without, with the force part) pairs whose error ratios the ablation prints.
+RATIO_PAIRS: tuple[tuple[str, str], ...] = (("nn-pid", "proposed"),
+                                            ("nn-pid (K_I = 0)", "proposed (K_I = 0)"))
 
 
 def ablation_markdown(ours: Mapping[str, Mapping[str, list[float]] | None]) -> str:
-    """The Fig. 5 ablation: nn-pid alone vs proposed on the wall, paper vs ours."""
-    rows = [["nn-pid", "paper (\"minimum error\", Fig. 5)", *(f"{v:g}" for v in
-                                                              PAPER_ABLATION["nn-pid"])]]
-    for name, paper_label in (("nn-pid", None), ("proposed", "paper (Table 3, start)")):
-        if paper_label is not None:
-            rows.append([name, paper_label, *(f"{v:g}" for v in PAPER_ABLATION[name])])
-        stats = ours.get(name)
-        for key, label in _ABLATION_ROWS:
+    """The Fig. 5 ablation on the wall, paper vs ours; ``ours``: label -> :func:`ablation_stats`."""
+    rows = []
+    for label, stats in ours.items():
+        if label in _PAPER_ROWS:
+            rows.append([label, _PAPER_ROWS[label], *(f"{v:g}" for v in PAPER_ABLATION[label])])
+        for key, text in _ABLATION_ROWS:
             vals = stats[key] if stats else [None] * 3
-            rows.append([name, f"ours: {label}", *(fmt(v) for v in vals)])
+            rows.append([label, f"ours: {text}", *(fmt(v) for v in vals)])
     paper_ratio = [abs(a / b) for a, b in zip(PAPER_ABLATION["nn-pid"],
                                               PAPER_ABLATION["proposed"], strict=True)]
     rows.append(["nn-pid ÷ proposed", "paper", *(fmt(r) for r in paper_ratio)])
-    nn, pr = ours.get("nn-pid"), ours.get("proposed")
-    if nn and pr:
+    for without, with_force in RATIO_PAIRS:
+        a, b = ours.get(without), ours.get(with_force)
+        if not (a and b):
+            continue
         for key in ("error_start", "max_abs_wall", "rms_wall"):
-            ratio = [abs(a) / abs(b) if b else math.inf
-                     for a, b in zip(nn[key], pr[key], strict=True)]
-            label = dict(_ABLATION_ROWS)[key]
-            rows.append(["nn-pid ÷ proposed", f"ours: {label}", *(fmt(r) for r in ratio)])
+            ratio = [abs(x) / abs(y) if y else math.inf
+                     for x, y in zip(a[key], b[key], strict=True)]
+            rows.append([f"{without} ÷ {with_force}", f"ours: {dict(_ABLATION_ROWS)[key]}",
+                         *(fmt(r) for r in ratio)])
     return md_table(["Controller", "Statistic", "Joint 1 (rad)", "Joint 2 (rad)",
                      "Joint 3 (rad)"], rows)
 

@@ -6,6 +6,7 @@ installed (the same version: :func:`worker_info` lets the driver check it).
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import socket
@@ -88,16 +89,19 @@ def run_point(point: RunPoint, save_runs: str | None = None) -> dict[str, Any]:
 
 def worker_info(scenario: str, controllers: list[str], urdf: str | None,
                 tip_frame: str) -> dict[str, Any]:
-    """Import the package, the controllers and the arm (cached per process); report version.
+    """Warm a worker up and report its version, host and pid.
 
-    Called once on every worker before the runs, so that imports and model
-    loading are not charged to the first run of each worker.
+    Called once on every worker before the runs: a few steps of each
+    controller import every module a run needs and load the arm (cached per
+    process), so that none of this is charged to the worker's first run.
     """
-    from ..controllers.registry import controller_class
-    from ..run import load_arm
+    from ..run import RunSpec, run
 
     for name in controllers:
-        controller_class(name)
-    load_arm(urdf, tip_frame)
+        spec = RunSpec(scenario=scenario, controller=name, urdf=urdf, tip_frame=tip_frame,
+                       duration=0.005)
+        # A warm-up that fails is not a result: the real run reports its own failure.
+        with contextlib.suppress(Exception):
+            run(spec)
     return {"version": __version__, "host": socket.gethostname(), "pid": os.getpid(),
             "scenario": scenario}
