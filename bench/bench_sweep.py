@@ -1,14 +1,16 @@
 """Sweep throughput and scaling on local Dask workers.
 
-    python bench/bench_sweep.py                      # 100 wall runs of 5 s, 1 and 2 workers
+    python bench/bench_sweep.py                      # 100 wall runs of 2 s, 1 and 2 workers
     python bench/bench_sweep.py --duration 20 --runs 40 --workers 1,2,4
 
-Each row is one sweep of ``--runs`` distinct wall runs with ``pd`` (env.k_e
-100 N/m-10 kN/m x payload 0.1-1 kg; 0 kg diverges under pd, which would
-shorten those runs) on a fresh LocalCluster, timed from submitting to the
-last row (cluster start-up is its own column: it is paid once per sweep,
-not per run).
-``serial`` is the same runs in this process without Dask.
+Each row is ``--runs`` distinct wall runs with ``pd`` (env.k_e 100 N/m-10 kN/m
+x payload 0.1-1 kg; 0 kg diverges under pd, which would shorten those runs).
+A cluster row starts one LocalCluster (its start-up, workers' imports and
+model loading included, is its own column: paid once per sweep, not per run)
+and times ``--repeat`` whole sweeps on it, each from calling the engine
+(connect, worker check, submit) to the last row; the fastest is kept, since
+on a shared machine the noise only ever adds time.  ``serial`` is the same
+runs in this process without Dask.
 
 * runs/s and steps/s are over the timed span;
 * speedup is runs/s relative to the 1-worker sweep;
@@ -70,33 +72,43 @@ def points(n: int, duration: float) -> list[RunPoint]:
     return space.points()
 
 
-def serial(pts: Sequence[RunPoint]) -> Row:
-    """The runs one after the other in this process."""
+def serial(pts: Sequence[RunPoint], repeat: int) -> Row:
+    """The runs one after the other in this process (fastest of ``repeat``)."""
     run(pts[0].spec())  # imports and model loading, as a worker's warm-up
-    start = time.perf_counter()
-    steps = 0
-    for p in pts:
-        steps += run(p.spec()).metrics["steps"]
-    seconds = time.perf_counter() - start
-    return Row("serial", len(pts), 0.0, seconds, steps, seconds, 1)
+    best: Row | None = None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        steps = sum(run(p.spec()).metrics["steps"] for p in pts)
+        seconds = time.perf_counter() - start
+        if best is None or seconds < best.seconds:
+            best = Row("serial", len(pts), 0.0, seconds, steps, seconds, 1)
+    assert best is not None
+    return best
 
 
-def on_cluster(pts: Sequence[RunPoint], workers: int) -> Row:
-    """The runs on a fresh local cluster of ``workers`` processes."""
+def on_cluster(pts: Sequence[RunPoint], workers: int, repeat: int) -> Row:
+    """The runs on a fresh local cluster of ``workers`` processes (fastest of ``repeat``)."""
     start = time.perf_counter()
+    best: Row | None = None
     with open_client(ClusterConfig(workers=workers), len(pts)) as client:
         address = client.scheduler.address
         # The engine warms workers up on connecting; doing it here charges it to start-up.
         client.run(worker_info, "wall", ["pd"], None, "tip")
         startup = time.perf_counter() - start
-        table = ResultsTable(None)
-        t0 = time.perf_counter()
-        execute(pts, table, ClusterConfig(scheduler=address), quiet=True)
-        seconds = time.perf_counter() - t0
-    rows = table.rows()
-    assert len(rows) == len(pts) and all(r["status"] == "completed" for r in rows)
-    return Row(str(workers), len(rows), startup, seconds, sum(int(r["steps"]) for r in rows),
-               sum(float(r["worker_seconds"]) for r in rows), workers)
+        for _ in range(repeat):
+            table = ResultsTable(None)
+            t0 = time.perf_counter()
+            execute(pts, table, ClusterConfig(scheduler=address), quiet=True)
+            seconds = time.perf_counter() - t0
+            rows = table.rows()
+            assert len(rows) == len(pts) and all(r["status"] == "completed" for r in rows)
+            row = Row(str(workers), len(rows), startup, seconds,
+                      sum(int(r["steps"]) for r in rows),
+                      sum(float(r["worker_seconds"]) for r in rows), workers)
+            if best is None or seconds < best.seconds:
+                best = row
+    assert best is not None
+    return best
 
 
 def table(rows: Sequence[Row]) -> str:
@@ -116,18 +128,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the benchmark and print its table."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", type=int, default=100)
-    parser.add_argument("--duration", type=float, default=5.0,
+    parser.add_argument("--repeat", type=int, default=3, help="keep the fastest of N sweeps")
+    parser.add_argument("--duration", type=float, default=2.0,
                         help="simulated seconds per run (the full wall task is 20)")
     parser.add_argument("--workers", default="1,2", help="comma-separated worker counts")
     parser.add_argument("--no-serial", action="store_true", help="skip the in-process baseline")
     args = parser.parse_args(argv)
     pts = points(args.runs, args.duration)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"# {len(pts)} wall runs of {args.duration:g} s simulated (dt 1 ms, rk4, pd); "
+    print(f"# {len(pts)} wall runs of {args.duration:g} s simulated (dt 1 ms, rk4, pd), "
+          f"fastest of {args.repeat}; "
           f"{os.cpu_count()} cores, {platform.python_implementation()} "
           f"{platform.python_version()}, load average {load:.2f} at start")
-    rows = [] if args.no_serial else [serial(pts)]
-    rows += [on_cluster(pts, int(w)) for w in args.workers.split(",")]
+    rows = [] if args.no_serial else [serial(pts, args.repeat)]
+    rows += [on_cluster(pts, int(w), args.repeat) for w in args.workers.split(",")]
     print(table(rows))
     return 0
 

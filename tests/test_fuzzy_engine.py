@@ -238,7 +238,7 @@ def test_non_numeric_inputs_raise(e: object, match: str) -> None:
 
 def test_numpy_and_int_scalars_match_floats() -> None:
     """NumPy scalars and ints give the same result as the equivalent Python floats."""
-    assert T1.evaluate(np.float64(0.3), np.float32(-0.5)) == T1.evaluate(0.3, -0.5)
+    assert T1.evaluate(np.float64(0.3), np.float32(-0.5)) == T1.evaluate(0.3, -0.5)  # type: ignore[arg-type]
     assert T2.evaluate(0, 1) == T2.evaluate(0.0, 1.0)
 
 

@@ -547,3 +547,40 @@ def test_no_warnings_for_bundled_arm(runs: dict[str, Path]) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error", PlanarCtrlWarning)
         build_scene(read_recording(runs["circle"]))
+
+
+_STL = """solid t
+facet normal 0 0 1
+outer loop
+vertex 0 0 0
+vertex 1 0 0
+vertex 0 1 0
+endloop
+endfacet
+endsolid t
+"""
+
+
+def test_urdf_visuals_meshes_and_materials(tmp_path: Path) -> None:
+    """Meshes load relative to the URDF's folder; a missing one warns; colours resolve."""
+    from planar_ctrl.replay.visuals import parse_urdf
+
+    (tmp_path / "part.stl").write_text(_STL)
+    urdf = """<robot name="r">
+      <material name="red"><color rgba="1 0 0 1"/></material>
+      <link name="a">
+        <visual><geometry><mesh filename="part.stl" scale="2 2 2"/></geometry>
+          <material name="red"/></visual>
+        <visual><geometry><mesh filename="package://gone/part.stl"/></geometry></visual>
+        <visual><geometry><sphere radius="0.1"/></geometry>
+          <material name="x"><color rgba="0 0 1 0.5"/></material></visual>
+      </link>
+      <link name="b"/>
+      <joint name="j" type="revolute"><parent link="a"/><child link="b"/></joint>
+    </robot>"""
+    with pytest.warns(PlanarCtrlWarning, match="package://gone/part.stl"):
+        tree = parse_urdf(urdf, base_dir=tmp_path)
+    assert tree.root == "a" and tree.child_of_joint == {"j": "b"}
+    assert [type(v.geometry).__name__ for v in tree.visuals] == ["MeshGeometry", "Sphere"]
+    assert np.allclose(np.diag(tree.visuals[0].origin)[:3], 2.0)
+    assert [v.rgba for v in tree.visuals] == [(1.0, 0.0, 0.0, 1.0), (0.0, 0.0, 1.0, 0.5)]

@@ -14,7 +14,7 @@ from planar_ctrl.cli import main
 from planar_ctrl.controllers.registry import controller_names
 from planar_ctrl.errors import ConfigError
 from planar_ctrl.figures.summary import TABLE_KEYS, TASKS
-from planar_ctrl.reproduce import default_doc, plan, update_doc
+from planar_ctrl.reproduce import ABLATION_VARIANTS, default_doc, plan, update_doc
 from planar_ctrl.run import RunSpec, run
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,7 +37,6 @@ def test_quick_runs_and_writes_tables(quick: tuple[Path, int]) -> None:
     assert tables["meta"]["quick"] is True
     assert set(tables["table3"]["ours"]) == set(tables["table3"]["paper"])
     assert set(tables["table4"]["ours"]) == set(tables["table4"]["paper"])
-    assert set(tables["ablation"]["ours"]) == {"nn-pid", "proposed"}
     md = (out / "tables.md").read_text()
     for heading in ("Table 3", "Table 4", "Ablation (Fig. 5)", "All controllers, wall task",
                     "All controllers, circle task"):
@@ -54,7 +53,9 @@ def test_quick_covers_every_controller(quick: tuple[Path, int]) -> None:
         for name in names:
             assert (out / "runs" / f"{task}-{name}.h5").is_file()
             assert f"| `{name}` |" in (out / "tables.md").read_text()
-    assert len(tables["runs"]) == 2 * len(names)
+    assert len(tables["runs"]) == 2 * len(names) + len(ABLATION_VARIANTS)
+    assert set(tables["ablation"]["ours"]) == {"nn-pid", "proposed",
+                                               *(v[0] for v in ABLATION_VARIANTS)}
 
 
 @pytest.mark.parametrize("sub", ["wall-proposed", "circle-proposed", "wall-nn-pid", "compare"])
@@ -92,9 +93,13 @@ def test_doc_blocks_rewritten(tmp_path: Path) -> None:
 def test_plan_order_and_validation() -> None:
     """The paper's controllers come first, every name on both tasks; bad names are refused."""
     items = plan()
-    assert items[:4] == [("wall", "proposed"), ("circle", "proposed"), ("wall", "nn-pid"),
-                         ("circle", "nn-pid")]
-    assert {c for _, c in items} == set(controller_names())
+    assert [(i.task, i.label) for i in items[:4]] == [
+        ("wall", "proposed"), ("circle", "proposed"), ("wall", "nn-pid"), ("circle", "nn-pid")]
+    defaults = [i for i in items if not i.variant]
+    assert {i.controller for i in defaults} == set(controller_names())
+    assert len(defaults) == 2 * len(controller_names())
+    assert [i.label for i in items if i.variant] == [v[0] for v in ABLATION_VARIANTS]
+    assert len({i.stem for i in items}) == len(items)  # no two runs share a file
     with pytest.raises(ConfigError):
         plan(("proposed", "no-such-controller"))
 

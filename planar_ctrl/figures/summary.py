@@ -103,7 +103,11 @@ def render_markdown(tables: Mapping[str, Any], level: int = 2) -> str:
              f"{h} Table 4: circle task, `proposed`, paper vs ours (×10⁻³ as printed)", "",
              table4_markdown(tables["table4"]["ours"]), "",
              f"{h} Ablation (Fig. 5): `nn-pid` alone vs `proposed` on the wall", "",
-             ablation_markdown(tables["ablation"]["ours"])]
+             ablation_markdown(tables["ablation"]["ours"]), "",
+             "`(K_I = 0)`: the same controllers without integral action (`ki=0,0,0`, "
+             "`pid.ki=0,0,0`), the PD reading of section 4's \"the PD gains are\". "
+             "The paper's ratio compares its Fig. 5 \"minimum error\" with Table 3's start "
+             "row."]
     for task in TASKS:
         parts += ["", f"{h} All controllers, {task} task", "",
                   comparison_markdown(tables["comparison"][task])]

@@ -22,7 +22,7 @@ import socket
 import threading
 import warnings
 import weakref
-from collections.abc import Coroutine
+from collections.abc import Callable, Coroutine
 from concurrent.futures import TimeoutError as FutureTimeout
 from pathlib import Path
 from typing import Any, TypeVar
@@ -163,8 +163,15 @@ class ReplayServer:
             for sock in sockets:
                 sock.close()
             raise ReplayError(f"the replay server did not start: {self._error}")
-        ref = weakref.ref(self)
-        atexit.register(lambda: (srv := ref()) is not None and srv.close())
+        ref = weakref.ref(self)  # atexit must not keep a closed server alive
+
+        def stop_at_exit() -> None:
+            server = ref()
+            if server is not None:
+                server.close()
+
+        self._atexit: Callable[[], None] = stop_at_exit
+        atexit.register(stop_at_exit)
 
     # ---------------------------------------------------------------- thread
     def _run(self, sockets: list[socket.socket], hosts: set[str] | None) -> None:
@@ -245,6 +252,7 @@ class ReplayServer:
                 pass  # the loop already ended
         if threading.current_thread() is not self._thread:
             self._thread.join(10.0)
+        atexit.unregister(self._atexit)
 
     def __repr__(self) -> str:
         state = "closed" if self._closed else "serving"
