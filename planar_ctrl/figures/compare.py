@@ -73,6 +73,13 @@ def controllers_figure(recs: Mapping[str, Recording], task: str, quantity: str,
         t = first.data["t"]
         if quantity == "force":
             ax.plot(*thin(t, first.data["f_n_ref"]), label="desired $F^d$", **DESIRED)
+            # A flailing arm (fuzzy-pid alone) hits the wall at ~200 N and hides the rest.
+            top = 2.0 * max(float(first.data["f_n_ref"].max()), 1.0)
+            peak = max(float(rec.data["f_n"].max()) for rec in recs.values())
+            if peak > top:
+                ax.set_ylim(-0.05 * top, top)
+                ax.text(0.99, 0.02, f"y axis clipped at {top:g} N (peak {peak:.3g} N)",
+                        transform=ax.transAxes, ha="right", va="bottom", fontsize=8)
         mark_events(ax, _events(first), t)
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("normal force f [N]" if quantity == "force" else "|tip error| [mm]")
