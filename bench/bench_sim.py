@@ -4,6 +4,7 @@ Usage::
 
     python bench/bench_sim.py           # the paper's 20 s wall task (RK4, dt = 1 ms)
     python bench/bench_sim.py --quick   # the first 2 s of it
+    python bench/bench_sim.py --repeat 3   # best of 3 for every row (less load noise)
 
 RTF = simulated seconds per wall-clock second of the stepping loop
 (``SimResult.rtf``: controller, contact and RK4 dynamics; no recording I/O).
@@ -13,20 +14,24 @@ string that matches ``urdf/planar_3dof.urdf``: point masses at the distal link
 ends (1, 1, 0.25 kg), the 0.1 kg tip payload, hinges about z, gravity
 (0, -9.81, 0), RK4, dt = 1 ms, contacts off.  Its controller is a Python PD
 loop with the paper's gains, K_P = (31, 45, 15), K_D = (60, 80, 25), on the
-same joint reference, in this process.  Two variants: free of the wall, and
-with the wall spring (k_e = 1 kN/m at x_e = 1.94 m) added as J^T f once per
-step (ours evaluates it at every RK4 stage).  Before timing, M(q) and g(q) of
-the two models are compared, and the trajectories of our ``pd`` and MuJoCo's
-PD are compared, so that "the same arm" is checked, not assumed.
+same joint reference, in this process.  Variants: free of the wall; with the
+wall spring (k_e = 1 kN/m at x_e = 1.94 m) added as J^T f once per step (ours
+evaluates it at every RK4 stage); and with MuJoCo's own gravity compensation
+(``gravcomp``), the analogue of our ``pd-gravity``, which does reach the wall
+(the plain PD arm sags and never touches it).  Before timing, M(q) and g(q) of
+the two models are compared, and the trajectories of ours and MuJoCo's are
+compared, so that "the same arm" is checked, not assumed.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 
@@ -36,6 +41,7 @@ from planar_ctrl.controllers.registry import controller_names
 from planar_ctrl.run import RunSpec, load_arm, run
 from planar_ctrl.scenarios import build_task
 
+T = TypeVar("T", bound=tuple)
 TARGET_RTF = 100.0
 KP = np.array((31.0, 45.0, 15.0))  # [N m/rad]
 KD = np.array((60.0, 80.0, 25.0))  # [N m s/rad]
@@ -99,8 +105,8 @@ def check_model(mj: Any, model: Any) -> tuple[float, float]:
 
 
 def mujoco_pd(mj: Any, model: Any, q_ref: np.ndarray, v_ref: np.ndarray,
-              wall: bool) -> tuple[Row, np.ndarray]:
-    """Step MuJoCo under a Python PD loop along the reference; the row and q (N, 3)."""
+              wall: bool) -> tuple[Row, np.ndarray, int]:
+    """Step MuJoCo under a Python PD loop along the reference; the row, q (N, 3), contacts."""
     data = mj.MjData(model)
     data.qpos[:] = q_ref[0]
     data.qvel[:] = 0.0
@@ -109,6 +115,7 @@ def mujoco_pd(mj: Any, model: Any, q_ref: np.ndarray, v_ref: np.ndarray,
     jacp = np.zeros((3, 3))
     n = q_ref.shape[0]
     q_log = np.zeros((n, 3))
+    touching = 0
     qpos, qvel, qfrc, xpos = data.qpos, data.qvel, data.qfrc_applied, data.site_xpos
     start = time.perf_counter()
     for k in range(n):
@@ -117,13 +124,16 @@ def mujoco_pd(mj: Any, model: Any, q_ref: np.ndarray, v_ref: np.ndarray,
         if wall:
             d = xpos[site, 0] - X_E
             if d > 0.0:
+                touching += 1
                 mj.mj_jacSite(model, data, jacp, None, site)
                 tau = tau - jacp[0] * (K_E * d)  # J^T f with f = (-k_e d, 0)
         qfrc[:] = tau
         mj.mj_step(model, data)
     wall_s = time.perf_counter() - start
     label = "MuJoCo + Python PD" + (", wall spring per step" if wall else ", free")
-    return Row(label, n * model.opt.timestep, wall_s), q_log
+    if model.body_gravcomp.any():
+        label = label.replace("PD", "PD + gravcomp")
+    return Row(label, n * model.opt.timestep, wall_s), q_log, touching
 
 
 def ours(name: str, duration: float | None, scenario: str = "wall") -> tuple[Row, np.ndarray]:
@@ -135,11 +145,20 @@ def ours(name: str, duration: float | None, scenario: str = "wall") -> tuple[Row
     return Row(f"planar-ctrl {name}{status}", res.steps * dt, res.wall_seconds), res.q
 
 
+def best(reps: int, fn: Callable[[], T]) -> T:
+    """The result of ``fn`` with the shortest wall time (its first item is a :class:`Row`)."""
+    results = [fn() for _ in range(reps)]
+    return min(results, key=lambda r: r[0].wall_seconds)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print its table; the exit code (0)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="2 s of the task instead of 20 s")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="best of N runs for every row, ours and MuJoCo's (default 1)")
     args = parser.parse_args(argv)
+    reps = max(1, args.repeat)
     duration = 2.0 if args.quick else None
     import mujoco as mj
 
@@ -150,29 +169,37 @@ def main(argv: list[str] | None = None) -> int:
     q_ref, v_ref = task.reference.q, task.reference.v
     rows: list[Row] = []
     for name in controller_names():
-        row, q = ours(name, duration)
+        row, q = best(reps, functools.partial(ours, name, duration))
         rows.append(row)
         if name == "pd":
             q_pd_wall = q
-    mj_free, q_mj_free = mujoco_pd(mj, model, q_ref, v_ref, wall=False)
-    mj_wall, q_mj_wall = mujoco_pd(mj, model, q_ref, v_ref, wall=True)
+        if name == "pd-gravity":
+            q_pdg_wall = q
+    mujoco_pd(mj, model, q_ref[:200], v_ref[:200], wall=False)  # warm-up, untimed
+    mj_free, q_mj_free, _ = best(reps, lambda: mujoco_pd(mj, model, q_ref, v_ref, False))
+    mj_wall, q_mj_wall, n_pd = best(reps, lambda: mujoco_pd(mj, model, q_ref, v_ref, True))
+    grav = mj.MjModel.from_xml_string(MJCF.replace("<body ", '<body gravcomp="1" '))
+    mj_grav, q_mj_grav, n_grav = best(reps, lambda: mujoco_pd(mj, grav, q_ref, v_ref, True))
     _, q_pd_free = ours("pd", duration, scenario="free")
-    rows += [mj_free, mj_wall]
+    rows += [mj_free, mj_wall, mj_grav]
 
     print(f"Wall task, {rows[0].sim_seconds:.3f} simulated s, RK4, dt = 1 ms "
-          f"(MuJoCo {mj.__version__})\n")
-    print(f"{'engine / controller':48s} {'sim [s]':>8s} {'wall [s]':>9s} {'RTF':>9s} "
+          f"(MuJoCo {mj.__version__}), best of {reps}\n")
+    print(f"{'engine / controller':54s} {'sim [s]':>8s} {'wall [s]':>9s} {'RTF':>9s} "
           f"{'us/step':>8s}")
     for r in rows:
         steps = r.sim_seconds / 1e-3
-        print(f"{r.name:48s} {r.sim_seconds:8.3f} {r.wall_seconds:9.3f} {r.rtf:9.1f} "
+        print(f"{r.name:54s} {r.sim_seconds:8.3f} {r.wall_seconds:9.3f} {r.rtf:9.1f} "
               f"{1e6 * r.wall_seconds / steps:8.1f}")
     print("\nSame arm? max |M_mj - M_pin| = "
           f"{dm:.2e} kg m^2, max |g_mj - g_pin| = {dg:.2e} N m (20 seeded poses)")
     print(f"  PD, free space: max |q_mj - q_ours| = {np.abs(q_mj_free - q_pd_free).max():.2e} "
           "rad (same ZOH torque, both RK4)")
     print(f"  PD, wall:       max |q_mj - q_ours| = {np.abs(q_mj_wall - q_pd_wall).max():.2e} "
-          "rad (wall force per step vs per RK4 stage)")
+          f"rad ({n_pd} steps in contact: the PD arm sags under gravity)")
+    print(f"  PD + gravity compensation, wall: max |q_mj - q_ours| = "
+          f"{np.abs(q_mj_grav - q_pdg_wall).max():.2e} rad ({n_grav} steps in contact; wall "
+          "force per step vs per RK4 stage, G(q) per stage vs held)")
     proposed = next(r for r in rows if r.name.startswith("planar-ctrl proposed"))
     print(f"\nproposed / MuJoCo PD (wall) RTF ratio: {proposed.rtf / mj_wall.rtf:.3f} "
           f"(MuJoCo is {mj_wall.rtf / proposed.rtf:.1f}x faster); "

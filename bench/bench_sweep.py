@@ -16,7 +16,10 @@ runs in this process without Dask.
 * speedup is runs/s relative to the 1-worker sweep;
 * overhead % is ``(workers x seconds - sum of in-worker run time) / sum of
   in-worker run time``: scheduling, serialisation, result handling and idle
-  workers, as a fraction of the runs themselves.
+  workers, as a fraction of the runs themselves;
+* ms per run in worker is the mean time of ``run()`` inside a worker: if it
+  grows with the worker count, the cores are shared (other processes, the
+  driver, turbo limits), which no scheduler can fix.
 """
 
 from __future__ import annotations
@@ -114,13 +117,13 @@ def on_cluster(pts: Sequence[RunPoint], workers: int, repeat: int) -> Row:
 def table(rows: Sequence[Row]) -> str:
     """The results as a markdown table."""
     base = next((r.rate for r in rows if r.workers == "1"), None)
-    out = ["| workers | runs | start-up s | seconds | runs/s | steps/s | speedup | overhead % |",
-           "|---|---|---|---|---|---|---|---|"]
+    out = ["| workers | runs | start-up s | seconds | runs/s | steps/s | speedup | overhead % "
+           "| ms per run in worker |", "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         speedup = f"{r.rate / base:.2f}x" if base and r.workers != "serial" else ""
         out.append(f"| {r.workers} | {r.runs} | {r.startup:.1f} | {r.seconds:.2f} | "
                    f"{r.rate:.2f} | {r.steps / r.seconds:,.0f} | {speedup} | "
-                   f"{100 * r.overhead:.1f} |")
+                   f"{100 * r.overhead:.1f} | {1000 * r.run_seconds / r.runs:.0f} |")
     return "\n".join(out)
 
 

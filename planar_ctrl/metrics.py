@@ -22,7 +22,10 @@ __all__ = ["impedance_torque", "recording_metrics", "row_at", "run_metrics", "ta
 
 def row_at(t: np.ndarray, instant: float) -> int:
     """Index of the row nearest ``instant`` [s] (clipped to the run)."""
-    return int(np.clip(np.searchsorted(t, instant - 1e-12), 0, t.shape[0] - 1))
+    i = int(np.clip(np.searchsorted(t, instant), 1, t.shape[0] - 1)) if t.shape[0] > 1 else 0
+    if i > 0 and abs(t[i - 1] - instant) <= abs(t[i] - instant):
+        return i - 1
+    return i
 
 
 def impedance_torque(signals: Mapping[str, np.ndarray], shape: tuple[int, ...]) -> np.ndarray:

@@ -1,15 +1,16 @@
 """Study: the paper's controller against baselines over wall stiffness and payload.
 
-    python sims/study_stiffness_payload.py           # 7 stiffnesses x 5 payloads, 20 s wall task
-    python sims/study_stiffness_payload.py --quick   # 3 x 2 on a 2 s wall task (CI)
+    python sims/study_stiffness_payload.py           # 7 stiffnesses x 6 payloads, 20 s wall task
+    python sims/study_stiffness_payload.py --quick   # 3 x 3 on a 2 s wall task (CI)
 
 The wall task of the paper (section 4) is run for each controller over wall
 stiffness k_e from 100 N/m to 10 kN/m (the paper: 1 kN/m) and tip payload
 from 0 to 1 kg (the paper: 0.1 kg), as one Dask sweep.  The figure shows the
 Table 3 force metric, max |F^d - f| over the last 10 s, against each factor
-(median over the other, with its range); diverged runs are counted in the
-legend.  Results are resumed from ``--out``, so adding a controller runs
-only its points.  Controllers that are not registered are skipped with a
+with the other at the paper's value; runs that diverged are crosses on the
+axis and counted in the legend; the printed table covers every point.
+Results are resumed from ``--out``, so adding a controller runs only its
+points.  Controllers that are not registered are skipped with a
 warning, never replaced.
 """
 
@@ -38,13 +39,17 @@ METRIC = "table3.max_force_error_last_10s"
 FALLBACK_METRIC = "max_abs_force_error"
 
 
+#: The paper's values: the other factor is held at these in each panel.
+NOMINAL = {"env.k_e": 1000.0, "payload": 0.1}
+
+
 def grid(quick: bool) -> dict[str, list[float]]:
-    """The swept values (and, for --quick, the compressed task)."""
+    """The swept values (and, for --quick, the compressed task); both hold the nominals."""
     if quick:
-        return {"env.k_e": [100.0, 1000.0, 10000.0], "payload": [0.0, 1.0],
+        return {"env.k_e": [100.0, 1000.0, 10000.0], "payload": [0.0, 0.1, 1.0],
                 "scenario.t_approach": [1.0], "scenario.t_wall": [1.0]}
     return {"env.k_e": [float(v) for v in np.geomspace(100.0, 10000.0, 7)],
-            "payload": [0.0, 0.25, 0.5, 0.75, 1.0]}
+            "payload": [0.0, 0.1, 0.25, 0.5, 0.75, 1.0]}
 
 
 def available(names: Sequence[str]) -> list[str]:
@@ -57,32 +62,33 @@ def available(names: Sequence[str]) -> list[str]:
     return [n for n in names if n in known]
 
 
-def _panel(ax: Axes, df: pd.DataFrame, x: str, metric: str, log_x: bool) -> None:
-    for i, (name, sub) in enumerate(sorted(df.groupby("controller"), key=lambda g: str(g[0]))):
-        ok = sub[(sub["status"] == "completed") & sub[metric].notna()]
-        stats = ok.groupby(x)[metric].agg(["median", "min", "max"])
-        n_div = int((sub["status"] == "diverged").sum())
-        label = f"{name} ({n_div} diverged)" if n_div else str(name)
+def _panel(ax: Axes, df: pd.DataFrame, x: str, held: str, metric: str) -> None:
+    at = df[np.isclose(df[held].astype(float), NOMINAL[held])]
+    for i, (name, sub) in enumerate(sorted(at.groupby("controller"), key=lambda g: str(g[0]))):
+        ok = sub[(sub["status"] == "completed") & sub[metric].notna()].sort_values(x)
+        bad = sub[sub["status"] != "completed"]
+        n_div = int((df[(df["controller"] == name)]["status"] == "diverged").sum())
+        label = f"{name} ({n_div} runs diverged in all)" if n_div else str(name)
         color = f"C{i % 10}"
-        ax.plot(stats.index, stats["median"], "-o", ms=3, color=color, label=label)
-        ax.fill_between(stats.index, stats["min"], stats["max"], color=color,
-                        alpha=0.15, linewidth=0)
-    if log_x:
-        ax.set_xscale("log")
-    ax.set_xlabel(x)
+        ax.plot(ok[x], ok[metric], "-o", ms=3, color=color, label=label)
+        # Runs that did not complete have no full-task metric: crosses on the x axis.
+        ax.plot(bad[x], np.full(len(bad), 0.02), "x", color=color,
+                transform=ax.get_xaxis_transform(), clip_on=False, in_layout=False)
     ax.grid(True, alpha=0.3)
 
 
 def plot(df: pd.DataFrame, metric: str, path: Path, title: str) -> Path:
-    """Metric vs stiffness (left) and vs payload (right), one curve per controller."""
+    """Metric vs stiffness at the paper's payload (left) and vs payload at its stiffness."""
     fig = Figure(figsize=(10.0, 4.2), layout="constrained")
     FigureCanvasAgg(fig)
-    left, right = fig.subplots(1, 2, sharey=True)
-    _panel(left, df, "env.k_e", metric, log_x=True)
-    _panel(right, df, "payload", metric, log_x=False)
-    left.set_xlabel("wall stiffness k_e [N/m] (median over payloads, band: range)")
-    right.set_xlabel("payload [kg] (median over stiffnesses, band: range)")
-    left.set_ylabel(f"{metric} [N]")
+    left, right = fig.subplots(1, 2)
+    _panel(left, df, "env.k_e", "payload", metric)
+    _panel(right, df, "payload", "env.k_e", metric)
+    left.set_xscale("log")
+    left.set_xlabel(f"wall stiffness k_e [N/m] (payload {NOMINAL['payload']:g} kg)")
+    right.set_xlabel(f"payload [kg] (k_e {NOMINAL['env.k_e']:g} N/m)")
+    for ax in (left, right):
+        ax.set_ylabel(f"{metric} [N]")
     done = df.loc[df["status"] == "completed", metric].dropna()
     if len(done) and (done > 0).all() and done.max() / done.min() >= 100:
         left.set_yscale("log")
@@ -98,7 +104,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--controllers", default=DEFAULT_CONTROLLERS,
                         help=f"comma-separated registry names (default {DEFAULT_CONTROLLERS})")
-    parser.add_argument("--quick", action="store_true", help="3 x 2 points on a 2 s task")
+    parser.add_argument("--quick", action="store_true", help="3 x 3 points on a 2 s task")
     parser.add_argument("--out", type=Path, help="results table (default under out/)")
     parser.add_argument("--figure", type=Path,
                         help="PNG (default docs/img/study_stiffness_payload.png; with "

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from planar_ctrl.figures.tables import ablation_stats, max_force_error_last
+from planar_ctrl.figures.consistency import paper_consistency
+from planar_ctrl.figures.tables import PAPER_TABLE3, ablation_stats, max_force_error_last
 from planar_ctrl.kinematics import inverse_kinematics
 from planar_ctrl.metrics import impedance_torque, recording_metrics, row_at, run_metrics, table4
 from planar_ctrl.model import ArmModel
@@ -58,8 +59,6 @@ def test_row_at_exact_and_clipped(instant: float, expected: int) -> None:
     assert row_at(np.arange(N) * DT, instant) == expected
 
 
-@pytest.mark.xfail(strict=True, reason="row_at takes the first row at or after the instant, "
-                   "not the nearest one its docstring promises")
 def test_row_at_between_samples_is_nearest() -> None:
     """Between two samples, row_at picks the nearer one."""
     assert row_at(np.array([0.0, 1.0, 2.0]), 1.2) == 1
@@ -171,3 +170,31 @@ def test_ablation_stats_known(arm: ArmModel) -> None:
     wall_rows = 1001
     rms1 = np.sqrt(((wall_rows - 1) * 1e-6 + 0.011**2) / wall_rows)
     assert_allclose(s["rms_wall"], [rms1, 2e-3, 4e-3], rtol=1e-12)
+
+
+def test_paper_table3_implies_mm_tip_errors(arm: ArmModel) -> None:
+    """Table 3's start errors map, elbow up, to a 0.27 mm x / 1.16 mm y tip error: 0.27 N."""
+    c = paper_consistency(arm)
+    row = next(w for w in c["wall"] if w["location"] == "start" and w["elbow"] == "up")
+    J = arm.tip_jacobian(inverse_kinematics(arm, (1.95, 0.05, 0.0)))
+    assert_allclose(row["tip_error"], J @ np.array([0.00039, 0.00057, -0.00096]), rtol=1e-12)
+    assert_allclose(row["tip_error"][:2], [2.660e-4, 1.1563e-3], rtol=1e-3)
+    assert_allclose(row["implied_force_error"], 0.266, rtol=1e-3)
+    assert row["ratio_to_fig14_max"] > 40.0
+
+
+@pytest.mark.parametrize("index", range(4))
+def test_normal_force_needs_no_joint3_torque(arm: ArmModel, index: int) -> None:
+    """At phi = 0 the last link is parallel to the wall normal: J_x3 = 0 on every row."""
+    row = paper_consistency(arm)["wall"][index]
+    assert_allclose(row["jx"][2], 0.0, atol=1e-12)
+    assert_allclose(row["tip_error"][2], sum(PAPER_TABLE3[f"joint_error_{row['location']}"]),
+                    atol=1e-12)
+
+
+def test_paper_table4_implied_stiffness() -> None:
+    """Table 4's force/position ratios are 6-9 N/m, not the paper's 1000 N/m."""
+    c = paper_consistency(load_arm(None))["circle"]
+    assert_allclose(c["start"]["implied_stiffness"], [7.394 / 1.067, 8.261 / 1.371], rtol=1e-12)
+    assert_allclose(c["stop"]["expected_force_error"], [0.901, 10.0 * 1.157e-3 / 0.5],
+                    rtol=1e-12)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -135,6 +136,18 @@ def test_table_rewrites_atomically_and_dedupes(tmp_path: Path) -> None:
     assert ResultsTable(out, resume=True).done() == {"0123456789012345"}
     with pytest.raises(SweepError, match="must end in"):
         ResultsTable(tmp_path / "r.json")
+
+
+def test_table_writes_a_lone_row_within_flush_seconds(tmp_path: Path) -> None:
+    """A buffered row reaches the file on a timer even when no other row follows."""
+    out = tmp_path / "r.parquet"
+    table = ResultsTable(out, flush_seconds=1.0, flush_rows=10)
+    table.add({"run_id": "a" * 16, "status": "completed"})
+    assert not out.exists()
+    deadline = time.monotonic() + 10
+    while not out.exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert list(read_results(out)["run_id"]) == ["a" * 16]
 
 
 def test_small_grid_two_controllers(scheduler: str, tmp_path: Path) -> None:

@@ -7,13 +7,13 @@ from .pd import PD, PDConfig, PDGravity
 from .registry import REGISTRY, controller_class, controller_names, make_controller, register
 
 __all__ = [
+    "PD",
+    "REGISTRY",
     "ControlInput",
     "Controller",
-    "Sum",
-    "PD",
     "PDConfig",
     "PDGravity",
-    "REGISTRY",
+    "Sum",
     "controller_class",
     "controller_names",
     "make_controller",

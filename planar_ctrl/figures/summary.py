@@ -9,6 +9,8 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from ..recording import Recording, package_versions
+from ..run import load_arm
+from .consistency import consistency_markdown, paper_consistency
 from .tables import (
     PAPER_ABLATION,
     PAPER_TABLE3,
@@ -25,7 +27,8 @@ __all__ = ["TABLE_KEYS", "TASKS", "RunLike", "build_tables", "render_markdown"]
 
 TASKS: tuple[str, ...] = ("wall", "circle")
 #: Top-level keys of ``tables.json``.
-TABLE_KEYS: tuple[str, ...] = ("meta", "table3", "table4", "ablation", "comparison", "runs")
+TABLE_KEYS: tuple[str, ...] = ("meta", "table3", "table4", "ablation", "comparison",
+                               "consistency", "runs")
 
 
 class RunLike(Protocol):
@@ -81,6 +84,7 @@ def build_tables(runs: Sequence[RunLike], recs: Mapping[tuple[str, str], Recordi
                    "ours": circle.metrics.get("table4") if circle else None},
         "ablation": {"task": "wall", "paper": PAPER_ABLATION, "ours": ablation},
         "comparison": comparison,
+        "consistency": paper_consistency(load_arm(None)),
         "runs": [{"task": r.task, "label": r.label, "controller": r.controller,
                   "variant": r.variant, "status": r.status,
                   "recording": str(r.path) if r.path else None} for r in runs],
@@ -111,6 +115,8 @@ def render_markdown(tables: Mapping[str, Any], level: int = 2) -> str:
     for task in TASKS:
         parts += ["", f"{h} All controllers, {task} task", "",
                   comparison_markdown(tables["comparison"][task])]
+    parts += ["", f"{h} The paper's numbers against each other (bundled arm, k_e = 1 kN/m)",
+              "", consistency_markdown(tables["consistency"])]
     failed = [r for r in tables["runs"] if str(r["status"]).startswith("error")]
     if failed:
         parts += ["", "Runs that could not run: " + "; ".join(

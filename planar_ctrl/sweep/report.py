@@ -117,7 +117,7 @@ def plot_metric(df: pd.DataFrame, x: str, y: str, hue: str | None, path: Path) -
         ax.plot(med.index, med.to_numpy(), "-o", ms=3, color=color, label=label)
         if len(bad):
             ax.plot(bad[x], np.full(len(bad), 0.02), "x", color=color,
-                    transform=ax.get_xaxis_transform(), clip_on=False)
+                    transform=ax.get_xaxis_transform(), clip_on=False, in_layout=False)
     if _numeric(df[x]) and _log_scale(df[x]):
         ax.set_xscale("log")
     done = df.loc[df["status"] == "completed", y]
@@ -153,7 +153,7 @@ def summary_markdown(df: pd.DataFrame, x: str, metrics: Sequence[str], hue: str 
     for key, sub in grouped:
         keys = key if isinstance(key, tuple) else (key,)
         ok = sub[sub["status"] == "completed"]
-        cells = [_fmt(k) for k in keys] + [str(len(sub))] + [
+        cells = [f"{k:.6g}" if isinstance(k, float) else str(k) for k in keys] + [str(len(sub))] + [
             str(int((sub["status"] == s).sum())) for s in ("completed", "diverged", "failed")]
         for m in metrics:
             cells += [_fmt(ok[m].median()), _fmt(ok[m].max())]

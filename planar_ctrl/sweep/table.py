@@ -5,14 +5,17 @@ temporary file next to the target and renamed over it (``os.replace`` is
 atomic on POSIX and Windows).  Readers therefore see the previous complete
 table or the new one, never a half-written file.  Rows are buffered and the
 table rewritten at most every ``flush_seconds`` (or ``flush_rows`` new rows),
-so the cost stays bounded for large sweeps; the buffer is flushed on every
-exit path, so a Ctrl-C loses only the runs still in flight.
+so the cost stays bounded for large sweeps; a timer writes a buffered row
+within ``flush_seconds`` even when no other row follows, and the buffer is
+flushed on every exit path, so a Ctrl-C loses only the runs still in flight.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
+import threading
 import time
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -83,6 +86,9 @@ class ResultsTable:
         self._rows: dict[str, dict[str, Any]] = {}
         self._pending = 0
         self._last_flush = time.monotonic()
+        # The timer thread and the caller both write: one lock guards rows and file.
+        self._lock = threading.RLock()
+        self._timer: threading.Timer | None = None
         if self.path is None:
             return
         self._fmt = _format(self.path)
@@ -114,34 +120,49 @@ class ResultsTable:
         return [self._rows[r] for r in run_ids if r in self._rows]
 
     def add(self, row: Mapping[str, Any]) -> None:
-        """Add (or replace, same run id) a row; flush if the buffer is due."""
-        self._rows[str(row["run_id"])] = dict(row)
-        self._pending += 1
-        if (self._pending >= self.flush_rows
-                or time.monotonic() - self._last_flush >= self.flush_seconds):
+        """Add (or replace, same run id) a row; write it now or within ``flush_seconds``."""
+        with self._lock:
+            self._rows[str(row["run_id"])] = dict(row)
+            self._pending += 1
+            if (self._pending >= self.flush_rows
+                    or time.monotonic() - self._last_flush >= self.flush_seconds):
+                self.flush()
+            elif self._timer is None and self.path is not None:
+                self._timer = threading.Timer(self.flush_seconds, self._flush_in_background)
+                self._timer.daemon = True
+                self._timer.start()
+
+    def _flush_in_background(self) -> None:
+        # A failed write keeps the rows pending: the caller's next flush raises it.
+        with contextlib.suppress(SweepError):
             self.flush()
 
     def frame(self, run_ids: Iterable[str] | None = None) -> pd.DataFrame:
         """The rows as a DataFrame; columns in first-seen order (rows are built in one order)."""
-        rows = self.rows(run_ids)
+        with self._lock:
+            rows = self.rows(run_ids)
         columns = list(dict.fromkeys(k for row in rows for k in row))
         return pd.DataFrame.from_records(rows, columns=columns)
 
     def flush(self) -> None:
         """Write the table now if anything changed since the last write."""
-        self._last_flush = time.monotonic()
-        if self.path is None or self._pending == 0:
+        with self._lock:
+            if self._timer is not None:
+                self._timer.cancel()
+                self._timer = None
+            self._last_flush = time.monotonic()
+            if self.path is None or self._pending == 0:
+                self._pending = 0
+                return
+            tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+            df = self.frame()
+            try:
+                if self._fmt == "csv":
+                    df.to_csv(tmp, index=False)
+                else:
+                    df.to_parquet(tmp, index=False, engine="pyarrow")
+                os.replace(tmp, self.path)
+            except Exception as err:  # OSError, or pyarrow's conversion errors
+                tmp.unlink(missing_ok=True)
+                raise SweepError(f"{self.path}: cannot write results: {err}") from err
             self._pending = 0
-            return
-        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
-        df = self.frame()
-        try:
-            if self._fmt == "csv":
-                df.to_csv(tmp, index=False)
-            else:
-                df.to_parquet(tmp, index=False, engine="pyarrow")
-            os.replace(tmp, self.path)
-        except Exception as err:  # OSError, or pyarrow's conversion errors
-            tmp.unlink(missing_ok=True)
-            raise SweepError(f"{self.path}: cannot write results: {err}") from err
-        self._pending = 0
