@@ -17,9 +17,13 @@ runs in this process without Dask.
 * overhead % is ``(workers x seconds - sum of in-worker run time) / sum of
   in-worker run time``: scheduling, serialisation, result handling and idle
   workers, as a fraction of the runs themselves;
-* ms per run in worker is the mean time of ``run()`` inside a worker: if it
-  grows with the worker count, the cores are shared (other processes, the
-  driver, turbo limits), which no scheduler can fix.
+* ms per run in worker is the mean wall time of ``run()`` inside a worker,
+  and CPU share its CPU time over that wall time: below ~100 % the workers
+  were waiting for a core (other processes on the machine, the driver), and
+  a run's time grows with the worker count, which no scheduler can fix;
+* driver CPU % is this process (client, scheduler, results) over the span,
+  for serial the runs themselves; other processes is the machine's busy CPU
+  time (psutil) minus ours, in cores: what the sweep could not have.
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import psutil
 
 from planar_ctrl.run import run
 from planar_ctrl.sweep.axes import GridAxis
@@ -51,7 +56,15 @@ class Row:
     seconds: float
     steps: int
     run_seconds: float
+    cpu_seconds: float
     n_workers: int
+    driver_cpu: float = 0.0
+    busy: float = 0.0  # CPU seconds of the whole machine over the span
+
+    @property
+    def others(self) -> float:
+        """Cores used by other processes over the span (machine busy - ours)."""
+        return max(0.0, self.busy - self.cpu_seconds - self.driver_cpu) / self.seconds
 
     @property
     def rate(self) -> float:
@@ -75,16 +88,22 @@ def points(n: int, duration: float) -> list[RunPoint]:
     return space.points()
 
 
+def _busy() -> float:
+    t = psutil.cpu_times()
+    return sum(t) - t.idle - getattr(t, "iowait", 0.0)
+
+
 def serial(pts: Sequence[RunPoint], repeat: int) -> Row:
     """The runs one after the other in this process (fastest of ``repeat``)."""
     run(pts[0].spec())  # imports and model loading, as a worker's warm-up
     best: Row | None = None
     for _ in range(repeat):
-        start = time.perf_counter()
+        start, cpu0, busy0 = time.perf_counter(), time.process_time(), _busy()
         steps = sum(run(p.spec()).metrics["steps"] for p in pts)
-        seconds = time.perf_counter() - start
+        seconds, cpu = time.perf_counter() - start, time.process_time() - cpu0
         if best is None or seconds < best.seconds:
-            best = Row("serial", len(pts), 0.0, seconds, steps, seconds, 1)
+            best = Row("serial", len(pts), 0.0, seconds, steps, seconds, cpu, 1,
+                       busy=_busy() - busy0)
     assert best is not None
     return best
 
@@ -100,14 +119,17 @@ def on_cluster(pts: Sequence[RunPoint], workers: int, repeat: int) -> Row:
         startup = time.perf_counter() - start
         for _ in range(repeat):
             table = ResultsTable(None)
-            t0 = time.perf_counter()
+            t0, cpu0, busy0 = time.perf_counter(), time.process_time(), _busy()
             execute(pts, table, ClusterConfig(scheduler=address), quiet=True)
             seconds = time.perf_counter() - t0
+            driver, busy = time.process_time() - cpu0, _busy() - busy0
             rows = table.rows()
             assert len(rows) == len(pts) and all(r["status"] == "completed" for r in rows)
             row = Row(str(workers), len(rows), startup, seconds,
                       sum(int(r["steps"]) for r in rows),
-                      sum(float(r["worker_seconds"]) for r in rows), workers)
+                      sum(float(r["worker_seconds"]) for r in rows),
+                      sum(float(r["worker_cpu_seconds"]) for r in rows), workers,
+                      driver_cpu=driver, busy=busy)
             if best is None or seconds < best.seconds:
                 best = row
     assert best is not None
@@ -118,12 +140,15 @@ def table(rows: Sequence[Row]) -> str:
     """The results as a markdown table."""
     base = next((r.rate for r in rows if r.workers == "1"), None)
     out = ["| workers | runs | start-up s | seconds | runs/s | steps/s | speedup | overhead % "
-           "| ms per run in worker |", "|---|---|---|---|---|---|---|---|---|"]
+           "| ms per run in worker | CPU share % | driver CPU % | other processes, cores |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         speedup = f"{r.rate / base:.2f}x" if base and r.workers != "serial" else ""
         out.append(f"| {r.workers} | {r.runs} | {r.startup:.1f} | {r.seconds:.2f} | "
                    f"{r.rate:.2f} | {r.steps / r.seconds:,.0f} | {speedup} | "
-                   f"{100 * r.overhead:.1f} | {1000 * r.run_seconds / r.runs:.0f} |")
+                   f"{100 * r.overhead:.1f} | {1000 * r.run_seconds / r.runs:.0f} | "
+                   f"{100 * r.cpu_seconds / r.run_seconds:.0f} | "
+                   f"{100 * r.driver_cpu / r.seconds:.0f} | {r.others:.2f} |")
     return "\n".join(out)
 
 

@@ -152,11 +152,13 @@ def test_last_window_helper_matches_table3(arm: ArmModel) -> None:
     """The reproduction's last-10-s force error equals Table 3's on a wall run."""
     data = synthetic(arm)
     t3 = run_metrics(data, arm, "wall", EVENTS, wall_seconds=1.0, status="ok")["table3"]
-    assert_allclose(max_force_error_last(data, EVENTS), t3["max_force_error_last_10s"],
-                    rtol=1e-12)
+    full = max_force_error_last(data, EVENTS)
+    assert full is not None
+    assert_allclose(full, t3["max_force_error_last_10s"], rtol=1e-12)
     # A run cut at 12 s uses the 10 s before its end.
-    cut = {k: v[:1201] for k, v in data.items()}
-    assert_allclose(max_force_error_last(cut, EVENTS), 0.5, rtol=1e-12)
+    cut = max_force_error_last({k: v[:1201] for k, v in data.items()}, EVENTS)
+    assert cut is not None
+    assert_allclose(cut, 0.5, rtol=1e-12)
 
 
 def test_ablation_stats_known(arm: ArmModel) -> None:

@@ -59,7 +59,7 @@ def test_killed_worker_without_retries_is_a_failed_row(tmp_path: Path) -> None:
 def test_ctrl_c_keeps_finished_rows_and_resume_completes(tmp_path: Path) -> None:
     """SIGINT to `planar-ctrl sweep` leaves a readable table; --resume adds the rest."""
     out = tmp_path / "r.parquet"
-    args = [sys.executable, "-m", "planar_ctrl", "sweep", "wall", "--grid",
+    args = [sys.executable, "-m", "planar_ctrl", "sweep", "wall", "--controller", "pd", "--grid",
             "env.k_e=" + ",".join(str(100 * i) for i in range(1, 17)), "--grid",
             "duration=1.5", "--out", str(out), "--workers", "2", "--quiet"]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -61,10 +61,13 @@ def build_tables(runs: Sequence[RunLike], recs: Mapping[tuple[str, str], Recordi
     """
     wall, circle = recs.get(("wall", "proposed")), recs.get(("circle", "proposed"))
     ablation: dict[str, Any] = {}
+    force: dict[str, Any] = {}
     labels = ["nn-pid", "proposed"] + [r.label for r in runs if r.variant and r.task == "wall"]
     for label in labels:
         rec = recs.get(("wall", label))
         ablation[label] = ablation_stats(rec.data, rec.scenario["events"]) if rec else None
+        force[label] = (comparison_row(rec.metrics, rec.data, rec.scenario["events"])
+                        if rec else None)
     comparison: dict[str, dict[str, Any]] = {task: {} for task in TASKS}
     for r in runs:
         if r.variant:
@@ -82,7 +85,8 @@ def build_tables(runs: Sequence[RunLike], recs: Mapping[tuple[str, str], Recordi
                    "ours": wall.metrics.get("table3") if wall else None},
         "table4": {"task": "circle", "controller": "proposed", "paper": PAPER_TABLE4,
                    "ours": circle.metrics.get("table4") if circle else None},
-        "ablation": {"task": "wall", "paper": PAPER_ABLATION, "ours": ablation},
+        "ablation": {"task": "wall", "paper": PAPER_ABLATION, "ours": ablation,
+                     "ours_summary": force},
         "comparison": comparison,
         "consistency": paper_consistency(load_arm(None)),
         "runs": [{"task": r.task, "label": r.label, "controller": r.controller,
@@ -111,7 +115,9 @@ def render_markdown(tables: Mapping[str, Any], level: int = 2) -> str:
              "`(K_I = 0)`: the same controllers without integral action (`ki=0,0,0`, "
              "`pid.ki=0,0,0`), the PD reading of section 4's \"the PD gains are\". "
              "The paper's ratio compares its Fig. 5 \"minimum error\" with Table 3's start "
-             "row."]
+             "row.", "", "The same wall runs, summarised:", "",
+             comparison_markdown({k: v for k, v in tables["ablation"]["ours_summary"].items()
+                                  if v is not None})]
     for task in TASKS:
         parts += ["", f"{h} All controllers, {task} task", "",
                   comparison_markdown(tables["comparison"][task])]

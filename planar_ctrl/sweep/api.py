@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import SweepError
+from ..run import DEFAULT_CONTROLLER
 from .axes import GridAxis, RandomAxis, parse_random, split_values
 from .engine import ClusterConfig, RowCallback, execute
 from .grid import ParameterSpace, RunPoint
@@ -83,7 +84,7 @@ def run_sweep(space: ParameterSpace, *, out: str | Path | None = None,
     return table.frame(p.run_id for p in points)
 
 
-def sweep(scenario: str, controllers: str | Sequence[str] = "pd", *,
+def sweep(scenario: str, controllers: str | Sequence[str] = DEFAULT_CONTROLLER, *,
           grid: Mapping[str, Any] | None = None, random: Mapping[str, Any] | None = None,
           samples: int | None = None, seed: int = 0, out: str | Path | None = None,
           workers: int | None = None, scheduler: str | None = None, resume: bool = False,

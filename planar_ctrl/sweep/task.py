@@ -45,7 +45,8 @@ def flatten_metrics(metrics: Mapping[str, Any], prefix: str = "") -> dict[str, A
 
 def make_row(point: RunPoint, status: str, *, diverged_at: float | None = None,
              error: str | None = None, recording: str | None = None,
-             worker_seconds: float | None = None, worker: str | None = None,
+             worker_seconds: float | None = None, worker_cpu_seconds: float | None = None,
+             worker: str | None = None,
              metrics: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """One table row; every row lists its columns in the same order."""
     base = point.base_row()
@@ -53,7 +54,8 @@ def make_row(point: RunPoint, status: str, *, diverged_at: float | None = None,
     version = base.pop("version")
     row: dict[str, Any] = {**base, "status": status, "diverged_at": diverged_at, "error": error,
                            "recording": recording, "overrides": overrides, "version": version,
-                           "worker_seconds": worker_seconds, "worker": worker}
+                           "worker_seconds": worker_seconds,
+                           "worker_cpu_seconds": worker_cpu_seconds, "worker": worker}
     for key, value in flatten_metrics(metrics or {}).items():
         # A metric never shadows an identifying column (a parameter could share its name).
         row[key if key not in row else f"metric.{key}"] = value
@@ -68,23 +70,24 @@ def run_point(point: RunPoint, save_runs: str | None = None) -> dict[str, Any]:
     """
     from ..run import run  # imported here so that unpickling the task stays cheap
 
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     out = str(Path(save_runs) / f"{point.run_id}.h5") if save_runs else None
     worker = f"{socket.gethostname()}:{os.getpid()}"
     try:
         outcome = run(point.spec(), out=out, force=True)
     except Exception as err:
         return make_row(point, "failed", error=f"{type(err).__name__}: {err}",
-                        worker_seconds=time.perf_counter() - start, worker=worker)
-    metrics = {k: v for k, v in outcome.metrics.items() if k != "status"}
-    seconds = time.perf_counter() - start
-    if outcome.error is not None:
-        t = float(outcome.error.t)
-        return make_row(point, "diverged", diverged_at=t if math.isfinite(t) else None,
-                        error=str(outcome.error), recording=out, worker_seconds=seconds,
-                        worker=worker, metrics=metrics)
-    return make_row(point, "completed", recording=out, worker_seconds=seconds, worker=worker,
-                    metrics=metrics)
+                        worker_seconds=time.perf_counter() - start,
+                        worker_cpu_seconds=time.process_time() - cpu, worker=worker)
+    error = outcome.error
+    status = "completed" if error is None else "diverged"
+    t = float(error.t) if error is not None else math.nan
+    # CPU time next to wall time shows when a worker shared its core with others.
+    return make_row(point, status, diverged_at=t if math.isfinite(t) else None,
+                    error=str(error) if error is not None else None, recording=out,
+                    worker_seconds=time.perf_counter() - start,
+                    worker_cpu_seconds=time.process_time() - cpu, worker=worker,
+                    metrics={k: v for k, v in outcome.metrics.items() if k != "status"})
 
 
 def worker_info(scenario: str, controllers: list[str], urdf: str | None,
