@@ -151,6 +151,30 @@ def best(reps: int, fn: Callable[[], T]) -> T:
     return min(results, key=lambda r: r[0].wall_seconds)
 
 
+def binding_floor(steps: int = 20000) -> float:
+    """Seconds per step of only the Pinocchio calls one RK4 step with contact makes.
+
+    Five ``computeFrameJacobian`` (one for the controller, one per stage), four
+    tip-position reads and four ``aba``: no controller, no arithmetic, no logging.
+    This is the floor of any Python loop over Pinocchio's bindings here.
+    """
+    import pinocchio as pin
+
+    arm = load_arm(None)
+    m, d, tip = arm.model, arm.data, arm.tip_id
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    q, v, tau = np.array([0.58, -1.1, 0.52]), np.zeros(3), np.zeros(3)
+    frames = d.oMf
+    start = time.perf_counter()
+    for _ in range(steps):
+        pin.computeFrameJacobian(m, d, q, tip, lwa)
+        for _stage in range(4):
+            pin.computeFrameJacobian(m, d, q, tip, lwa)
+            frames[tip].translation  # noqa: B018 - the read is what is timed
+            pin.aba(m, d, q, v, tau)
+    return (time.perf_counter() - start) / steps
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print its table; the exit code (0)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -204,6 +228,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\nproposed / MuJoCo PD (wall) RTF ratio: {proposed.rtf / mj_wall.rtf:.3f} "
           f"(MuJoCo is {mj_wall.rtf / proposed.rtf:.1f}x faster); "
           f"vs MuJoCo PD (free): {proposed.rtf / mj_free.rtf:.3f}")
+    floor = binding_floor(2000 if args.quick else 20000)
+    print(f"Pinocchio-binding floor of one RK4 step with contact (5 Jacobians, 4 ABA, no "
+          f"controller): {1e6 * floor:.1f} us/step, i.e. RTF <= {1e-3 / floor:.0f} for any "
+          "Python loop over these bindings")
     met = proposed.rtf >= TARGET_RTF
     print(f"target: RTF >= {TARGET_RTF:g} for proposed; measured {proposed.rtf:.1f}: "
           + ("MET" if met else f"NOT MET (a factor {TARGET_RTF / proposed.rtf:.1f} short)"))
