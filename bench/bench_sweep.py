@@ -10,10 +10,12 @@ model loading included, is its own column: paid once per sweep, not per run)
 and times ``--repeat`` whole sweeps on it, each from calling the engine
 (connect, worker check, submit) to the last row; the fastest is kept, since
 on a shared machine the noise only ever adds time.  ``serial`` is the same
-runs in this process without Dask.
+runs in this process without Dask; ``pool N`` the same on a plain
+``multiprocessing`` pool of N processes (no Dask): how far the machine
+itself scales, the yardstick for the Dask rows.
 
 * runs/s and steps/s are over the timed span;
-* speedup is runs/s relative to the 1-worker sweep;
+* speedup is runs/s relative to 1 worker (Dask rows) or 1 process (pool rows);
 * overhead % is ``(workers x seconds - sum of in-worker run time) / sum of
   in-worker run time``: scheduling, serialisation, result handling and idle
   workers, as a fraction of the runs themselves;
@@ -29,6 +31,7 @@ runs in this process without Dask.
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import platform
 import time
@@ -136,14 +139,45 @@ def on_cluster(pts: Sequence[RunPoint], workers: int, repeat: int) -> Row:
     return best
 
 
+def _pool_warm() -> None:
+    worker_info("wall", ["pd"], None, "tip")
+
+
+def _pool_run(point: RunPoint) -> tuple[int, float, float]:
+    start, cpu = time.perf_counter(), time.process_time()
+    steps = int(run(point.spec()).metrics["steps"])
+    return steps, time.perf_counter() - start, time.process_time() - cpu
+
+
+def on_pool(pts: Sequence[RunPoint], workers: int, repeat: int) -> Row:
+    """The runs on a plain ``multiprocessing`` pool: the machine's own scaling, no Dask."""
+    start = time.perf_counter()
+    best: Row | None = None
+    with multiprocessing.get_context("spawn").Pool(workers, initializer=_pool_warm) as pool:
+        pool.map(time.sleep, [0.0] * workers)  # wait until the processes are up
+        startup = time.perf_counter() - start
+        for _ in range(repeat):
+            t0, cpu0, busy0 = time.perf_counter(), time.process_time(), _busy()
+            out = list(pool.imap_unordered(_pool_run, pts))
+            seconds = time.perf_counter() - t0
+            row = Row(f"pool {workers}", len(out), startup, seconds, sum(o[0] for o in out),
+                      sum(o[1] for o in out), sum(o[2] for o in out), workers,
+                      driver_cpu=time.process_time() - cpu0, busy=_busy() - busy0)
+            if best is None or seconds < best.seconds:
+                best = row
+    assert best is not None
+    return best
+
+
 def table(rows: Sequence[Row]) -> str:
     """The results as a markdown table."""
-    base = next((r.rate for r in rows if r.workers == "1"), None)
+    base = {r.workers: r.rate for r in rows if r.workers in ("1", "pool 1")}
     out = ["| workers | runs | start-up s | seconds | runs/s | steps/s | speedup | overhead % "
            "| ms per run in worker | CPU share % | driver CPU % | other processes, cores |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        speedup = f"{r.rate / base:.2f}x" if base and r.workers != "serial" else ""
+        ref = base.get("pool 1" if r.workers.startswith("pool") else "1")
+        speedup = f"{r.rate / ref:.2f}x" if ref and r.workers != "serial" else ""
         out.append(f"| {r.workers} | {r.runs} | {r.startup:.1f} | {r.seconds:.2f} | "
                    f"{r.rate:.2f} | {r.steps / r.seconds:,.0f} | {speedup} | "
                    f"{100 * r.overhead:.1f} | {1000 * r.run_seconds / r.runs:.0f} | "
@@ -161,6 +195,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="simulated seconds per run (the full wall task is 20)")
     parser.add_argument("--workers", default="1,2", help="comma-separated worker counts")
     parser.add_argument("--no-serial", action="store_true", help="skip the in-process baseline")
+    parser.add_argument("--no-pool", action="store_true",
+                        help="skip the multiprocessing-pool baseline")
     args = parser.parse_args(argv)
     pts = points(args.runs, args.duration)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
@@ -169,7 +205,10 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"{os.cpu_count()} cores, {platform.python_implementation()} "
           f"{platform.python_version()}, load average {load:.2f} at start")
     rows = [] if args.no_serial else [serial(pts, args.repeat)]
-    rows += [on_cluster(pts, int(w), args.repeat) for w in args.workers.split(",")]
+    counts = [int(w) for w in args.workers.split(",")]
+    rows += [on_cluster(pts, w, args.repeat) for w in counts]
+    if not args.no_pool:
+        rows += [on_pool(pts, w, args.repeat) for w in counts]
     print(table(rows))
     return 0
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -108,8 +109,8 @@ class RunSpec:
                 env[key[len("env."):]] = value
             else:
                 ctrl[key] = value
-        hints = {f.name: f.type for f in dataclasses.fields(RunSpec)}
-        typed = {k: (parse_value(k, v, _eval_hint(hints[k])) if isinstance(v, str) else v)
+        hints = typing.get_type_hints(RunSpec)
+        typed = {k: (parse_value(k, v, hints[k]) if isinstance(v, str) else v)
                  for k, v in sim.items()}
         spec = dataclasses.replace(self, overrides={}, **typed)
         entry = SCENARIOS[self.scenario]
@@ -123,13 +124,6 @@ class RunSpec:
                 raise ConfigError(key, ctrl[key], f"no keys: {self.controller!r} has no parameters")
             ctrl_cfg = apply_overrides(ctrl_cfg, ctrl)
         return spec, task_cfg, env_cfg, ctrl_cfg
-
-
-_HINTS = {"float": float, "bool": bool, "str": str, "float | None": float | None}
-
-
-def _eval_hint(hint: Any) -> Any:
-    return _HINTS.get(hint, hint) if isinstance(hint, str) else hint
 
 
 def valid_keys(scenario: str, controller: str) -> dict[str, Any]:

@@ -182,7 +182,7 @@ def build_task(
         raise ConfigError("scenario", name, f"one of {sorted(SCENARIOS)}")
     spec = SCENARIOS[name]
     cfg = task_config if task_config is not None else spec.task()
-    env = spec.env(env_config if env_config is not None else spec.env_config())  # type: ignore[call-arg]
+    env = spec.env(env_config if env_config is not None else spec.env_config())
     path = cfg.path()
     total = path.duration if duration is None else float(duration)
     if not (math.isfinite(total) and total > 0):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -19,6 +19,9 @@ class Environment(ABC):
 
     #: Registry name (``wall``, ``circle``, ``free``).
     name: ClassVar[str]
+
+    def __init__(self, config: Any = None) -> None:
+        self.config = config
 
     @abstractmethod
     def force(self, x: float, y: float) -> tuple[float, float, float]:

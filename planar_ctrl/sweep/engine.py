@@ -104,13 +104,21 @@ def open_client(cfg: ClusterConfig, n_runs: int) -> Iterator[Any]:
             client.close()
         return
     n = min(cfg.workers or default_workers(), max(n_runs, 1))
-    # The scheduler reads allowed-failures when it starts, inside LocalCluster().  Its
-    # HTTP routes (no dashboard) move off 8787 when another cluster holds it: not news.
-    with dask.config.set({"distributed.scheduler.allowed-failures": cfg.retries}), \
-            warnings.catch_warnings():
+    # The scheduler reads allowed-failures when it starts, inside LocalCluster(); the
+    # nannies pass the config on to their workers, whose statistical profiler would
+    # interrupt every run 100 times a second for a dashboard that is off.  The HTTP
+    # routes (no dashboard) move off 8787 when another cluster holds it: not news.
+    settings = {"distributed.scheduler.allowed-failures": cfg.retries,
+                "distributed.worker.profile.enabled": False}
+    with dask.config.set(settings), warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Port .* is already in use")
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, host="127.0.0.1")
+        try:
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, host="127.0.0.1")
+        except (RuntimeError, OSError, TimeoutError) as err:
+            raise SweepError(f"cannot start a local Dask cluster of {n} workers: {err} (a "
+                             "script calling sweep() needs `if __name__ == \"__main__\":`)"
+                             ) from err
     try:
         client = Client(cluster)
         try:
