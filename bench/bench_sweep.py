@@ -7,9 +7,10 @@ Each row is ``--runs`` distinct wall runs with ``pd`` (env.k_e 100 N/m-10 kN/m
 x payload 0.1-1 kg; 0 kg diverges under pd, which would shorten those runs).
 A cluster row starts one LocalCluster (its start-up, workers' imports and
 model loading included, is its own column: paid once per sweep, not per run)
-and times ``--repeat`` whole sweeps on it, each from calling the engine
-(connect, worker check, submit) to the last row; the fastest is kept, since
-on a shared machine the noise only ever adds time.  ``serial`` is the same
+and times whole sweeps on it, each from calling the engine (connect, worker
+check, submit) to the last row.  Every configuration is timed ``--repeat``
+times, round-robin (so that a slow spell of a shared machine hits all of
+them), and its fastest sweep is kept: noise only ever adds time.  ``serial`` is the same
 runs in this process without Dask; ``pool N`` the same on a plain
 ``multiprocessing`` pool of N processes (no Dask): how far the machine
 itself scales, the yardstick for the Dask rows.
@@ -35,7 +36,8 @@ import multiprocessing
 import os
 import platform
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from contextlib import ExitStack
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,47 +98,47 @@ def _busy() -> float:
     return sum(t) - t.idle - getattr(t, "iowait", 0.0)
 
 
-def serial(pts: Sequence[RunPoint], repeat: int) -> Row:
-    """The runs one after the other in this process (fastest of ``repeat``)."""
+Timed = Callable[[], Row]
+
+
+def serial_runner(pts: Sequence[RunPoint]) -> Timed:
+    """The runs one after the other in this process."""
     run(pts[0].spec())  # imports and model loading, as a worker's warm-up
-    best: Row | None = None
-    for _ in range(repeat):
+
+    def timed() -> Row:
         start, cpu0, busy0 = time.perf_counter(), time.process_time(), _busy()
         steps = sum(run(p.spec()).metrics["steps"] for p in pts)
         seconds, cpu = time.perf_counter() - start, time.process_time() - cpu0
-        if best is None or seconds < best.seconds:
-            best = Row("serial", len(pts), 0.0, seconds, steps, seconds, cpu, 1,
-                       busy=_busy() - busy0)
-    assert best is not None
-    return best
+        return Row("serial", len(pts), 0.0, seconds, steps, seconds, cpu, 1,
+                   busy=_busy() - busy0)
+
+    return timed
 
 
-def on_cluster(pts: Sequence[RunPoint], workers: int, repeat: int) -> Row:
-    """The runs on a fresh local cluster of ``workers`` processes (fastest of ``repeat``)."""
+def cluster_runner(stack: ExitStack, pts: Sequence[RunPoint], workers: int) -> Timed:
+    """The runs on a LocalCluster of ``workers`` processes, started now."""
     start = time.perf_counter()
-    best: Row | None = None
-    with open_client(ClusterConfig(workers=workers), len(pts)) as client:
-        address = client.scheduler.address
-        # The engine warms workers up on connecting; doing it here charges it to start-up.
-        client.run(worker_info, "wall", ["pd"], None, "tip")
-        startup = time.perf_counter() - start
-        for _ in range(repeat):
-            table = ResultsTable(None)
-            t0, cpu0, busy0 = time.perf_counter(), time.process_time(), _busy()
-            execute(pts, table, ClusterConfig(scheduler=address), quiet=True)
-            seconds = time.perf_counter() - t0
-            driver, busy = time.process_time() - cpu0, _busy() - busy0
-            rows = table.rows()
-            assert len(rows) == len(pts) and all(r["status"] == "completed" for r in rows)
-            row = Row(str(workers), len(rows), startup, seconds,
-                      sum(int(r["steps"]) for r in rows),
-                      sum(float(r["worker_seconds"]) for r in rows),
-                      sum(float(r["worker_cpu_seconds"]) for r in rows), workers,
-                      driver_cpu=driver, busy=busy)
-            if best is None or seconds < best.seconds:
-                best = row
-    assert best is not None
-    return best
+    client = stack.enter_context(open_client(ClusterConfig(workers=workers), len(pts)))
+    address = client.scheduler.address
+    # The engine warms workers up on connecting; doing it here charges it to start-up.
+    client.run(worker_info, "wall", ["pd"], None, "tip")
+    startup = time.perf_counter() - start
+
+    def timed() -> Row:
+        table = ResultsTable(None)
+        t0, cpu0, busy0 = time.perf_counter(), time.process_time(), _busy()
+        execute(pts, table, ClusterConfig(scheduler=address), quiet=True)
+        seconds = time.perf_counter() - t0
+        driver, busy = time.process_time() - cpu0, _busy() - busy0
+        rows = table.rows()
+        assert len(rows) == len(pts) and all(r["status"] == "completed" for r in rows)
+        return Row(str(workers), len(rows), startup, seconds,
+                   sum(int(r["steps"]) for r in rows),
+                   sum(float(r["worker_seconds"]) for r in rows),
+                   sum(float(r["worker_cpu_seconds"]) for r in rows), workers,
+                   driver_cpu=driver, busy=busy)
+
+    return timed
 
 
 def _pool_warm() -> None:
@@ -149,24 +151,23 @@ def _pool_run(point: RunPoint) -> tuple[int, float, float]:
     return steps, time.perf_counter() - start, time.process_time() - cpu
 
 
-def on_pool(pts: Sequence[RunPoint], workers: int, repeat: int) -> Row:
+def pool_runner(stack: ExitStack, pts: Sequence[RunPoint], workers: int) -> Timed:
     """The runs on a plain ``multiprocessing`` pool: the machine's own scaling, no Dask."""
     start = time.perf_counter()
-    best: Row | None = None
-    with multiprocessing.get_context("spawn").Pool(workers, initializer=_pool_warm) as pool:
-        pool.map(time.sleep, [0.0] * workers)  # wait until the processes are up
-        startup = time.perf_counter() - start
-        for _ in range(repeat):
-            t0, cpu0, busy0 = time.perf_counter(), time.process_time(), _busy()
-            out = list(pool.imap_unordered(_pool_run, pts))
-            seconds = time.perf_counter() - t0
-            row = Row(f"pool {workers}", len(out), startup, seconds, sum(o[0] for o in out),
-                      sum(o[1] for o in out), sum(o[2] for o in out), workers,
-                      driver_cpu=time.process_time() - cpu0, busy=_busy() - busy0)
-            if best is None or seconds < best.seconds:
-                best = row
-    assert best is not None
-    return best
+    ctx = multiprocessing.get_context("spawn")
+    pool = stack.enter_context(ctx.Pool(workers, initializer=_pool_warm))
+    pool.map(time.sleep, [0.0] * workers)  # returns once the processes are up and warm
+    startup = time.perf_counter() - start
+
+    def timed() -> Row:
+        t0, cpu0, busy0 = time.perf_counter(), time.process_time(), _busy()
+        out = list(pool.imap_unordered(_pool_run, pts))
+        seconds = time.perf_counter() - t0
+        return Row(f"pool {workers}", len(out), startup, seconds, sum(o[0] for o in out),
+                   sum(o[1] for o in out), sum(o[2] for o in out), workers,
+                   driver_cpu=time.process_time() - cpu0, busy=_busy() - busy0)
+
+    return timed
 
 
 def table(rows: Sequence[Row]) -> str:
@@ -204,11 +205,20 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"fastest of {args.repeat}; "
           f"{os.cpu_count()} cores, {platform.python_implementation()} "
           f"{platform.python_version()}, load average {load:.2f} at start")
-    rows = [] if args.no_serial else [serial(pts, args.repeat)]
     counts = [int(w) for w in args.workers.split(",")]
-    rows += [on_cluster(pts, w, args.repeat) for w in counts]
-    if not args.no_pool:
-        rows += [on_pool(pts, w, args.repeat) for w in counts]
+    with ExitStack() as stack:
+        runners: dict[str, Timed] = {} if args.no_serial else {"serial": serial_runner(pts)}
+        runners.update({str(w): cluster_runner(stack, pts, w) for w in counts})
+        if not args.no_pool:
+            runners.update({f"pool {w}": pool_runner(stack, pts, w) for w in counts})
+        best: dict[str, Row] = {}
+        # Round-robin, so that a slow spell of the machine hits every configuration.
+        for _ in range(args.repeat):
+            for label, timed in runners.items():
+                row = timed()
+                if label not in best or row.seconds < best[label].seconds:
+                    best[label] = row
+    rows = [best[label] for label in runners]
     print(table(rows))
     return 0
 
