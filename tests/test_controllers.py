@@ -20,15 +20,6 @@ PAPER_NAMES = {"pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn
                "fuzzy-pid", "proposed"}
 
 
-class Zero(Controller):
-    """No torque (the reference every controller must beat in free space)."""
-
-    name = "zero"
-
-    def compute(self, inp: ControlInput) -> np.ndarray:
-        return np.zeros(inp.q.shape[0])
-
-
 class NaNAt(Controller):
     """Returns NaN torque from step 5 on."""
 
@@ -134,7 +125,7 @@ def test_nan_torque_is_caught_and_names_the_controller() -> None:
 def test_controllers_beat_zero_torque_in_free_space(name: str) -> None:
     """Each tracking controller keeps the free-space error below zero torque's."""
     spec = dict(scenario="free", duration=2.0)
-    zero = run(RunSpec(controller="tests.test_controllers:Zero", **spec))  # type: ignore[arg-type]
+    zero = run(RunSpec(controller="tests.helpers:Zero", **spec))  # type: ignore[arg-type]
     ours = run(RunSpec(controller=name, **spec))  # type: ignore[arg-type]
     assert ours.error is None
     assert max(ours.metrics["max_abs_joint_error"]) < 0.5 * max(zero.metrics["max_abs_joint_error"])

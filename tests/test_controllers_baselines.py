@@ -8,27 +8,18 @@ from typing import Any
 import numpy as np
 import pytest
 
-from planar_ctrl.controllers.base import ControlInput, Controller
 from planar_ctrl.controllers.computed_torque import ComputedTorqueConfig
 from planar_ctrl.controllers.hybrid import HybridConfig
 from planar_ctrl.controllers.impedance import ImpedanceConfig
 from planar_ctrl.controllers.registry import controller_class, controller_names
 from planar_ctrl.errors import ConfigError
 from planar_ctrl.run import RunOutcome, RunSpec, load_arm, run
+from tests.helpers import Zero
 
 NAMES = ("computed-torque", "impedance", "hybrid")
 FORCE_NAMES = ("impedance", "hybrid")
 SHORT_WALL = {"scenario.t_approach": "2", "scenario.t_wall": "2"}
 SHORT_CIRCLE = {"scenario.t_approach": "2", "scenario.t_circle": "4"}
-
-
-class ZeroTorque(Controller):
-    """tau = 0: gravity alone drives the arm."""
-
-    name = "zero-torque"
-
-    def compute(self, inp: ControlInput) -> np.ndarray:
-        return np.zeros_like(inp.v)
 
 
 def _run(scenario: str, name: str, overrides: dict[str, Any] | None = None,
@@ -40,7 +31,7 @@ def _run(scenario: str, name: str, overrides: dict[str, Any] | None = None,
 @pytest.fixture(scope="module")
 def zero_free_error() -> float:
     """Largest joint error of the zero-torque arm over 3 s of the free task [rad]."""
-    out = run(RunSpec(scenario="free", duration=3.0), controller=ZeroTorque())
+    out = run(RunSpec(scenario="free", duration=3.0), controller=Zero())
     return float(np.max(out.metrics["max_abs_joint_error"]))
 
 

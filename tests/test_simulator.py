@@ -14,15 +14,7 @@ from planar_ctrl.kinematics import inverse_kinematics
 from planar_ctrl.model import ArmModel
 from planar_ctrl.scenarios import build_task
 from planar_ctrl.simulator import Reference, SimConfig, simulate
-
-
-class Zero(Controller):
-    """No torque at all."""
-
-    name = "zero"
-
-    def compute(self, inp: ControlInput) -> np.ndarray:
-        return np.zeros(inp.q.shape[0])
+from tests.helpers import Zero
 
 
 class Constant(Controller):

@@ -10,6 +10,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import pytest
+
 from planar_ctrl.sweep import read_results, sweep
 
 # Runs of ~0.1 s, so that a worker is busy with one when it is killed.
@@ -39,6 +41,8 @@ def test_killed_worker_loses_and_duplicates_no_row(tmp_path: Path) -> None:
     assert len(stored) == 8 and stored["run_id"].is_unique
     assert len(rows) == 8  # no run reported twice
     assert any(r["worker"] != victim for r in rows[2:])
+    with pytest.raises(ProcessLookupError):  # it really was killed
+        os.kill(int(victim.rsplit(":", 1)[1]), 0)
 
 
 def test_killed_worker_without_retries_is_a_failed_row(tmp_path: Path) -> None:
@@ -57,17 +61,19 @@ def test_killed_worker_without_retries_is_a_failed_row(tmp_path: Path) -> None:
 
 
 def test_ctrl_c_keeps_finished_rows_and_resume_completes(tmp_path: Path) -> None:
-    """SIGINT to `planar-ctrl sweep` leaves a readable table; --resume adds the rest."""
+    """Ctrl-C of `planar-ctrl sweep` leaves a readable table; --resume adds the rest."""
     out = tmp_path / "r.parquet"
     args = [sys.executable, "-m", "planar_ctrl", "sweep", "wall", "--controller", "pd", "--grid",
             "env.k_e=" + ",".join(str(100 * i) for i in range(1, 17)), "--grid",
             "duration=1.5", "--out", str(out), "--workers", "2", "--quiet"]
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Its own process group, signalled as a terminal's Ctrl-C is: driver and workers.
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
     try:
         deadline = time.monotonic() + 120
         while not out.exists() and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.05)
-        proc.send_signal(signal.SIGINT)
+        os.killpg(proc.pid, signal.SIGINT)
         _, err = proc.communicate(timeout=60)
     finally:
         proc.kill()
