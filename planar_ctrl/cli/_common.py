@@ -10,7 +10,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["Progress", "nonneg_float", "positive_float", "positive_int", "print_json"]
+__all__ = ["Progress", "finite_float", "nonneg_float", "nonneg_int", "port_number",
+           "positive_float", "positive_int", "print_json"]
 
 
 def _number(text: str, ok: Callable[[float], bool], what: str) -> float:
@@ -33,15 +34,35 @@ def nonneg_float(text: str) -> float:
     return _number(text, lambda v: v >= 0, "a finite number >= 0")
 
 
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
+def finite_float(text: str) -> float:
+    """argparse type: any finite number."""
+    return _number(text, lambda v: True, "finite")
+
+
+def _integer(text: str, lo: int, hi: int | None, what: str) -> int:
     try:
         value = int(text)
     except ValueError as err:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from err
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be an integer >= 1")
+        raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from err
+    if value < lo or (hi is not None and value > hi):
+        bound = f">= {lo}" if hi is None else f"in {lo}..{hi}"
+        raise argparse.ArgumentTypeError(f"{text!r} must be {what} {bound}")
     return value
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    return _integer(text, 1, None, "an integer")
+
+
+def nonneg_int(text: str) -> int:
+    """argparse type: an integer >= 0."""
+    return _integer(text, 0, None, "an integer")
+
+
+def port_number(text: str) -> int:
+    """argparse type: a TCP port, 0 (any free port) to 65535."""
+    return _integer(text, 0, 65535, "a port number")
 
 
 class Progress:

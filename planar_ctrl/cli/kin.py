@@ -3,33 +3,22 @@
 from __future__ import annotations
 
 import argparse
-import math
 
 from ..audit import jacobian_check
 from ..kinematics import ELBOWS, inverse_kinematics
 from ..model import ArmModel
-from ._common import positive_int, print_json
+from ._common import finite_float, positive_int, print_json
 
 __all__ = ["add_parser"]
-
-
-def _finite(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from err
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"{text!r} must be finite")
-    return value
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``ik`` and ``jacobian-check``."""
     p = sub.add_parser("ik", help="geometric inverse kinematics (eq. 1-5)",
                        description="Joint angles that put the tip at (X, Y, PHI).")
-    p.add_argument("x", type=_finite, metavar="X", help="tip x [m]")
-    p.add_argument("y", type=_finite, metavar="Y", help="tip y [m]")
-    p.add_argument("phi", type=_finite, metavar="PHI", help="tip orientation [rad]")
+    p.add_argument("x", type=finite_float, metavar="X", help="tip x [m]")
+    p.add_argument("y", type=finite_float, metavar="Y", help="tip y [m]")
+    p.add_argument("phi", type=finite_float, metavar="PHI", help="tip orientation [rad]")
     p.add_argument("--urdf", help="URDF (default: the bundled arm)")
     p.add_argument("--tip-frame", default="tip")
     p.add_argument("--elbow", choices=ELBOWS, default="up",

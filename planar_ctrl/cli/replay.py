@@ -8,19 +8,9 @@ import threading
 import warnings
 from pathlib import Path
 
-from ._common import positive_float, positive_int
+from ._common import port_number, positive_float, positive_int
 
 __all__ = ["add_parser"]
-
-
-def _port(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a port number") from err
-    if not 0 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"{text!r} is not in 0..65535")
-    return value
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -32,7 +22,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "animated at the recorded timing. Serves it on 127.0.0.1 until Ctrl-C, or with "
         "--html writes one offline HTML page and exits.")
     p.add_argument("recording", help="HDF5 recording (planar-ctrl run --out)")
-    p.add_argument("--port", type=_port, default=None,
+    p.add_argument("--port", type=port_number, default=None,
                    help="port to serve on (default: first free from 7000; 0: any free port)")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to bind (default 127.0.0.1; anything else is reachable from "
