@@ -16,22 +16,12 @@ from ..sweep.axes import parse_grid, parse_random
 from ..sweep.engine import ClusterConfig, execute
 from ..sweep.grid import ParameterSpace
 from ..sweep.report import report
-from ._common import positive_int
+from ._common import nonneg_int, positive_int
 
 __all__ = ["add_parser"]
 
 _GRID_HELP = ("sweep KEY over V1,V2,... (repeatable; the grid is their product); a tuple "
               "value is bracketed: 'kp=[31,45,15],[62,90,30]'")
-
-
-def _nonneg_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from err
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be an integer >= 0")
-    return value
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -59,7 +49,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", action="store_true",
                    help="skip runs already completed or diverged in --out (failed ones rerun)")
     p.add_argument("--force", action="store_true", help="overwrite an existing --out")
-    p.add_argument("--retries", type=_nonneg_int, default=3,
+    p.add_argument("--retries", type=nonneg_int, default=3,
                    help="extra attempts of a run whose worker died (default 3)")
     p.add_argument("--urdf", help="URDF of a planar arm (default: the bundled paper arm)")
     p.add_argument("--tip-frame", default="tip", help="tip frame name (default tip)")
@@ -113,7 +103,8 @@ def _sweep(args: argparse.Namespace) -> int:
         return 0
     print(f"{stats.total} runs: {stats.skipped} already done, {ran} run "
           f"({stats.completed} completed, {stats.diverged} diverged, {stats.failed} failed) "
-          f"on {stats.workers} workers in {stats.seconds:.1f} s -> {args.out}")
+          f"on {stats.workers} worker{'' if stats.workers == 1 else 's'} in "
+          f"{stats.seconds:.1f} s -> {args.out}")
     if stats.failed:
         print(f"planar-ctrl: {stats.failed} runs failed (see the error column); "
               "--resume runs them again", file=sys.stderr)

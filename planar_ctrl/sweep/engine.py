@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import sys
+import threading
 import time
 import uuid
 import warnings
@@ -26,7 +28,14 @@ from .grid import RunPoint
 from .table import ResultsTable
 from .task import make_row, run_point, worker_info
 
-__all__ = ["ClusterConfig", "SweepStats", "default_workers", "execute", "open_client"]
+__all__ = [
+    "ClusterConfig",
+    "RowCallback",
+    "SweepStats",
+    "default_workers",
+    "execute",
+    "open_client",
+]
 
 RowCallback = Callable[[dict[str, Any]], None]
 
@@ -57,7 +66,7 @@ class ClusterConfig:
     workers: int | None = None
     scheduler: str | None = None
     retries: int = 3
-    connect_timeout: float = 30.0
+    connect_timeout: float = 10.0
 
     def __post_init__(self) -> None:
         if self.workers is not None and (not isinstance(self.workers, int) or self.workers < 1):
@@ -88,6 +97,21 @@ class SweepStats:
 
 
 @contextmanager
+def _children_ignore_sigint() -> Iterator[None]:
+    # Ctrl-C in a terminal reaches the whole process group.  Only the driver should
+    # act on it (save the rows, close the cluster): worker processes started in here
+    # inherit SIGINT ignored, which Python keeps.  Ctrl-C during start-up is lost.
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextmanager
 def open_client(cfg: ClusterConfig, n_runs: int) -> Iterator[Any]:
     """A connected :class:`distributed.Client`; everything it started is closed after."""
     import dask
@@ -110,7 +134,7 @@ def open_client(cfg: ClusterConfig, n_runs: int) -> Iterator[Any]:
     # routes (no dashboard) move off 8787 when another cluster holds it: not news.
     settings = {"distributed.scheduler.allowed-failures": cfg.retries,
                 "distributed.worker.profile.enabled": False}
-    with dask.config.set(settings), warnings.catch_warnings():
+    with dask.config.set(settings), warnings.catch_warnings(), _children_ignore_sigint():
         warnings.filterwarnings("ignore", message="Port .* is already in use")
         try:
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
