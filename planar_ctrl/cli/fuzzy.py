@@ -81,9 +81,14 @@ def _export(args: argparse.Namespace) -> int:
         text = json.dumps(to_json(system), indent=2) + "\n"
     else:
         text = to_fis(system, name=f"planar_ctrl_table{args.table}")
-    if args.out:
-        _write(args.out, text)
-        print(args.out)
+    return _emit(args.out, text)
+
+
+def _emit(out: str | None, text: str) -> int:
+    """Write ``text`` to ``out`` (printing its path) or to stdout."""
+    if out:
+        _write(out, text)
+        print(out)
     else:
         sys.stdout.write(text)
     return 0
@@ -97,12 +102,7 @@ def _surface(args: argparse.Namespace) -> int:
     out = system.evaluate_many(e[:, None], de[None, :])
     if args.json:
         text = json.dumps({"e": e.tolist(), "de": de.tolist(), "out": out.tolist()}) + "\n"
-        if args.out:
-            _write(args.out, text)
-            print(args.out)
-        else:
-            sys.stdout.write(text)
-        return 0
+        return _emit(args.out, text)
     # Figure + Agg canvas directly: no pyplot state, no global backend switch for the caller.
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
