@@ -190,7 +190,9 @@ def build_task(
     n = round(total / dt) + 1
     t = np.arange(n) * dt  # (N,)
     cart = path.sample(t)
-    for label, pose in (("home", cfg.home), ("end of path", path.segments[-1].end)):
+    waypoints = [("home", cfg.home)] + [
+        (f"segment {i + 1} end", seg.end) for i, seg in enumerate(path.segments)]
+    for label, pose in waypoints:
         try:
             inverse_kinematics(arm, pose, elbow=cfg.elbow)
         except UnreachableError as err:
