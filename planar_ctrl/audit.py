@@ -115,6 +115,10 @@ def sampled_damping_margin(arm: ArmModel, kd: Sequence[float], dt: float,
     """Evaluate :class:`DampingMargin` of ``kd`` [N m s/rad] at step ``dt`` [s] over
     ``configurations`` (K, nq)."""
     kd_arr = np.asarray(kd, dtype=float)
+    if len(configurations) == 0:
+        raise ConfigError("configurations", [], "at least one configuration (K >= 1 rows)")
+    if kd_arr.shape != (arm.nv,) or not np.all(np.isfinite(kd_arr)) or np.any(kd_arr < 0):
+        raise ConfigError("kd", list(kd), f"{arm.nv} finite gains >= 0")
     worst, worst_q, worst_minv = -np.inf, configurations[0], None
     for q in configurations:
         Minv = np.linalg.inv(arm.mass_matrix(q))
@@ -122,7 +126,7 @@ def sampled_damping_margin(arm: ArmModel, kd: Sequence[float], dt: float,
         if lam > worst:
             worst, worst_q, worst_minv = lam, q, Minv
     per = np.zeros(kd_arr.size)
-    assert worst_minv is not None  # configurations is non-empty
+    assert worst_minv is not None  # configurations is non-empty (checked above)
     for j in range(kd_arr.size):
         lo, hi = 0.0, 1e3
         for _ in range(60):  # bisection on the scale of joint j's gain
