@@ -3,7 +3,7 @@
 The tables are transcribed verbatim from the paper (rows: e, columns: Δe).
 The paper gives no breakpoints, only the shapes: triangles for the inner
 sets, trapezoids for NB and PB.  Ours are uniform Ruspini partitions of
-normalised universes (see :func:`uniform_partition` and docs/_fragments/fuzzy.md).
+normalised universes (see :func:`uniform_partition` and docs/paper-notes.md, "Tables 1-2").
 """
 
 from __future__ import annotations
