@@ -170,10 +170,10 @@ def simulate(
     def accel(qs: np.ndarray, vs: np.ndarray, tau: np.ndarray) -> np.ndarray:
         # Contact is part of the plant, so it is re-evaluated at every stage.
         J6 = jac(model, data, qs, tip, lwa)
-        p = oMf_all[tip].translation
-        fx, fy, _ = env_force(p[0], p[1])
+        px, py, _ = oMf_all[tip].translation.tolist()  # floats: cheaper than numpy scalars
+        fx, fy, _ = env_force(px, py)
         if fx != 0.0 or fy != 0.0:
-            tau = tau + J6[0] * fx + J6[1] * fy
+            tau = tau + fx * J6[0] + fy * J6[1]
         return aba(model, data, qs, vs, tau)
 
     Jp = np.zeros((3, nv))  # planar rows (vx, vy, wz), refilled in place every step
@@ -185,11 +185,12 @@ def simulate(
         for k in range(n):
             J6 = jac(model, data, q, tip, lwa)
             oMf = oMf_all[tip]
-            px, py, _ = oMf.translation
+            px, py, _ = oMf.translation.tolist()
             R = oMf.rotation
             Jp[0:2] = J6[0:2]
             Jp[2] = J6[5]
-            pose = np.array((px, py, atan2(R[1, 0], R[0, 0])))
+            r = R[:2, 0].tolist()
+            pose = np.array((px, py, atan2(r[1], r[0])))
             fx, fy, fn = env_force(px, py)
             force = np.array((fx, fy))
             inp.k, inp.t, inp.q, inp.v = k, t_ref[k], q, v
