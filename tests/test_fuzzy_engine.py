@@ -7,7 +7,6 @@ import math
 import pickle
 import warnings
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 import pytest
@@ -359,26 +358,12 @@ def test_repeated_antecedent_warns(second: str, word: str) -> None:
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")  # skfuzzy's own np.maximum call
 def test_skfuzzy_agreement_few_hundred_points() -> None:
     """Agrees with scikit-fuzzy (same MFs, breakpoints on its grid) within 1e-4 at 150 points."""
-    skfuzzy = pytest.importorskip("skfuzzy")
-    from skfuzzy import control as ctrl
+    pytest.importorskip("skfuzzy")
+    from bench.bench_fuzzy import skfuzzy_engine  # the benchmark's translation, not a copy
 
     rng = np.random.default_rng(2024)
     # Table 1 on skfuzzy's usual 201-pt grid; Table 2 on 301 pts, whose grid holds its 1/3 steps.
     for system, n_grid, n_pts in ((T1, 201, 150), (T2, 301, 100)):
-        def mk(var: Variable, cls: type, n_grid: int = n_grid) -> Any:
-            v = cls(np.linspace(*var.universe, n_grid), var.name)
-            for t in var.terms:
-                f = skfuzzy.trimf if t.mf.shape == "triangle" else skfuzzy.trapmf
-                v[t.name] = f(v.universe, list(t.mf.params))
-            return v
-
-        e, de = (mk(v, ctrl.Antecedent) for v in system.inputs)
-        out = mk(system.output, ctrl.Consequent)
-        rules = [ctrl.Rule(e[r.antecedent[0]] & de[r.antecedent[1]], out[r.consequent])
-                 for r in system.rules]
-        sim = ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules))
+        compute = skfuzzy_engine(system, n_universe=n_grid)
         for a, b in rng.uniform(-1, 1, (n_pts, 2)):
-            sim.input["e"], sim.input["de"] = a, b
-            sim.compute()
-            assert_allclose(sim.output[system.output.name], system.evaluate(a, b), rtol=0,
-                            atol=1e-4)
+            assert_allclose(compute(a, b), system.evaluate(a, b), rtol=0, atol=1e-4)
