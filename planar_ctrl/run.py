@@ -24,7 +24,7 @@ import numpy as np
 
 from .config import apply_overrides, flatten, parse_value, to_jsonable
 from .controllers.base import Controller
-from .controllers.registry import controller_class, make_controller
+from .controllers.registry import controller_class, controller_config, make_controller
 from .errors import ConfigError, DivergenceError
 from .metrics import run_metrics
 from .model import ArmModel
@@ -116,14 +116,7 @@ class RunSpec:
         entry = SCENARIOS[self.scenario]
         task_cfg = apply_overrides(entry.task(), task, "scenario.")
         env_cfg = apply_overrides(entry.env_config(), env, "env.")
-        cls = controller_class(self.controller)
-        ctrl_cfg = cls.Config() if cls.Config is not None else None
-        if ctrl:
-            if ctrl_cfg is None:
-                key = next(iter(ctrl))
-                raise ConfigError(key, ctrl[key], f"no keys: {self.controller!r} has no parameters")
-            ctrl_cfg = apply_overrides(ctrl_cfg, ctrl)
-        return spec, task_cfg, env_cfg, ctrl_cfg
+        return spec, task_cfg, env_cfg, controller_config(self.controller, ctrl)
 
 
 def valid_keys(scenario: str, controller: str) -> dict[str, Any]:
@@ -202,8 +195,7 @@ def run(
     sim_cfg = SimConfig(spec.dt, spec.integrator, spec.saturate, spec.max_speed)
     task: Task = build_task(spec.scenario, arm, spec.dt, task_cfg, env_cfg, spec.duration)
     if controller is None:
-        controller = (controller_class(spec.controller)(ctrl_cfg) if ctrl_cfg is not None
-                      else make_controller(spec.controller))
+        controller = make_controller(spec.controller, config=ctrl_cfg)
     error: DivergenceError | None = None
     try:
         result = simulate(arm, controller, task.env, task.reference, sim_cfg, progress=progress)

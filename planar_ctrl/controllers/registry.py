@@ -10,7 +10,8 @@ from ..config import apply_overrides
 from ..errors import ConfigError, ControllerError
 from .base import Controller
 
-__all__ = ["REGISTRY", "controller_class", "controller_names", "make_controller", "register"]
+__all__ = ["REGISTRY", "controller_class", "controller_config", "controller_names",
+           "make_controller", "register"]
 
 #: Registry name -> controller class.
 REGISTRY: dict[str, type[Controller]] = {}
@@ -57,14 +58,14 @@ def controller_class(name: str) -> type[Controller]:
                       "one of " + ", ".join(sorted(REGISTRY)) + " or package.module:ClassName")
 
 
-def default_config(name: str) -> Any:
-    """The default config object of a controller (``None`` if it has no parameters)."""
-    cls = controller_class(name)
-    return cls.Config() if cls.Config is not None else None
+def controller_config(name: str, overrides: Mapping[str, Any] | None = None) -> Any:
+    """A controller's default config with dotted-key ``overrides`` applied.
 
+    ``None`` for a controller without parameters.
 
-def make_controller(name: str, overrides: Mapping[str, Any] | None = None) -> Controller:
-    """Instantiate a controller by name with dotted-key ``overrides`` of its config."""
+    Raises:
+        ConfigError: Unknown key, bad value, or keys for a controller without parameters.
+    """
     cls = controller_class(name)
     config = cls.Config() if cls.Config is not None else None
     if overrides:
@@ -73,6 +74,15 @@ def make_controller(name: str, overrides: Mapping[str, Any] | None = None) -> Co
             raise ConfigError(key, overrides[key],
                               f"no keys: controller {name!r} has no parameters")
         config = apply_overrides(config, overrides)
+    return config
+
+
+def make_controller(name: str, overrides: Mapping[str, Any] | None = None,
+                    config: Any = None) -> Controller:
+    """Instantiate a controller by name, from ``config`` or its defaults with ``overrides``."""
+    cls = controller_class(name)
+    if config is None:
+        config = controller_config(name, overrides)
     try:
         return cls(config) if cls.Config is not None else cls()
     except TypeError as err:
