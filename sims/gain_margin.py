@@ -54,6 +54,8 @@ def main() -> None:
             mid = np.sqrt(lo * hi) if hi / lo > 2 else 0.5 * (lo + hi)
             lo, hi = (mid, hi) if survives(j, mid, args.urdf, duration) else (lo, mid)
         print(f"{j + 1:5d}  {lo:24.3f}  {lin.per_joint_multiplier[j]:.3f}")
+    print(f"max eigenvalue of dt M^-1 K_D along the wall path: {lin.max_eigenvalue:.3f} "
+          "(the held-torque loop needs < 2)")
     print(f"linearised common multiplier (all joints): {lin.max_gain_multiplier:.3f}")
 
 
