@@ -16,6 +16,7 @@ __all__ = [
     "DivergenceError",
     "FuzzyError",
     "LearningDivergedError",
+    "NativeUnavailableError",
     "PlanarCtrlError",
     "PlanarCtrlWarning",
     "RecordingError",
@@ -163,6 +164,18 @@ class LearningDivergedError(PlanarCtrlError, ArithmeticError):
         if detail:
             msg += f" ({detail})"
         super().__init__(msg)
+
+
+class NativeUnavailableError(PlanarCtrlError, ImportError):
+    """The compiled step loop was not built or cannot be loaded.
+
+    Attributes:
+        reason: Why (the import error, or what was not built).
+    """
+
+    def __init__(self, reason: str) -> None:
+        self.reason = reason
+        super().__init__(reason)
 
 
 class ReplayError(PlanarCtrlError, RuntimeError):

@@ -21,9 +21,12 @@ from .environments.base import Environment
 from .errors import ConfigError, DivergenceError, PlanarCtrlError
 from .model import ArmModel
 
-__all__ = ["INTEGRATORS", "Reference", "SimConfig", "SimResult", "simulate"]
+__all__ = ["BACKENDS", "INTEGRATORS", "Reference", "SimConfig", "SimResult", "build_result",
+           "simulate"]
 
 INTEGRATORS: tuple[str, ...] = ("rk4", "euler")
+#: ``auto``: the compiled loop where it runs this controller and environment, else Python.
+BACKENDS: tuple[str, ...] = ("auto", "python", "native")
 
 
 @dataclass(frozen=True)
@@ -36,12 +39,17 @@ class SimConfig:
             ``v += dt a(q, v)`` then ``q += dt v``).
         saturate: Clip the controller's torque to the URDF effort limits.
         max_speed: Divergence bound on any joint speed [rad/s].
+        backend: ``"python"`` (this module's loop, any controller), ``"native"``
+            (:mod:`planar_ctrl.native`: the same loop compiled, for the paper's
+            controllers on the wall, bore or free space) or ``"auto"`` (native
+            when it is built and supports the run, else Python).
     """
 
     dt: float = 1e-3
     integrator: str = "rk4"
     saturate: bool = False
     max_speed: float = 200.0
+    backend: str = "auto"
 
     def __post_init__(self) -> None:
         if not (isinstance(self.dt, (int, float)) and math.isfinite(self.dt) and self.dt > 0):
@@ -50,6 +58,8 @@ class SimConfig:
             raise ConfigError("integrator", self.integrator, f"one of {list(INTEGRATORS)}")
         if not (math.isfinite(self.max_speed) and self.max_speed > 0):
             raise ConfigError("max_speed", self.max_speed, "a finite speed > 0 [rad/s]")
+        if self.backend not in BACKENDS:
+            raise ConfigError("backend", self.backend, f"one of {list(BACKENDS)}")
 
 
 @dataclass(frozen=True)
@@ -88,6 +98,7 @@ class SimResult:
         signals: Controller signals by name, each (N, ...).
         status: ``"completed"`` or the message of the error that stopped the run.
         wall_seconds: Wall-clock time of the stepping loop [s].
+        backend: Which loop ran: ``"python"`` or ``"native"``.
     """
 
     reference: Reference
@@ -103,6 +114,7 @@ class SimResult:
     signals: dict[str, np.ndarray] = field(default_factory=dict)
     status: str = "completed"
     wall_seconds: float = 0.0
+    backend: str = "python"
 
     @property
     def steps(self) -> int:
@@ -139,6 +151,16 @@ def simulate(
             ``config.max_speed``; its ``result`` holds the rows before the failure.
     """
     cfg = config or SimConfig()
+    if cfg.backend != "python":
+        from . import native  # imported here: native.loop imports this module
+        from .native.spec import unsupported_reason
+
+        if cfg.backend == "native" or (native.available()
+                                       and unsupported_reason(arm, controller, env) is None):
+            from .native.loop import simulate_native
+
+            return simulate_native(arm, controller, env, ref, cfg, q0=q0, v0=v0,
+                                   progress=progress)
     model, data, tip = arm.model, arm.data, arm.tip_id
     n = int(ref.t.shape[0])
     nv = arm.nv
@@ -253,17 +275,19 @@ def simulate(
             if progress is not None and k % 1000 == 0:
                 progress(k, n)
     except DivergenceError as err:
-        err.result = _result(ref, L_q, L_v, L_tau, L_ext, L_x, L_xd, L_f, L_fn, sig_log, done,
+        err.result = build_result(ref, L_q, L_v, L_tau, L_ext, L_x, L_xd, L_f, L_fn, sig_log, done,
                              str(err), time.perf_counter() - start)
         raise
-    return _result(ref, L_q, L_v, L_tau, L_ext, L_x, L_xd, L_f, L_fn, sig_log, n, "completed",
+    return build_result(ref, L_q, L_v, L_tau, L_ext, L_x, L_xd, L_f, L_fn, sig_log, n, "completed",
                    time.perf_counter() - start)
 
 
-def _result(ref: Reference, q: np.ndarray, v: np.ndarray, tau: np.ndarray, ext: np.ndarray,
-            x: np.ndarray, xd: np.ndarray, f: np.ndarray, fn: np.ndarray,
-            sig: dict[str, np.ndarray], n: int, status: str, wall: float) -> SimResult:
+def build_result(ref: Reference, q: np.ndarray, v: np.ndarray, tau: np.ndarray, ext: np.ndarray,
+                 x: np.ndarray, xd: np.ndarray, f: np.ndarray, fn: np.ndarray,
+                 sig: dict[str, np.ndarray], n: int, status: str, wall: float, *,
+                 backend: str = "python") -> SimResult:
+    """A :class:`SimResult` of the first ``n`` logged rows (shared by both backends)."""
     return SimResult(reference=ref.truncated(n), t=ref.t[:n].copy(), q=q[:n], v=v[:n],
                      tau=tau[:n], tau_ext=ext[:n], x=x[:n], xd=xd[:n], force=f[:n], f_n=fn[:n],
                      signals={key: arr[:n] for key, arr in sig.items()}, status=status,
-                     wall_seconds=wall)
+                     wall_seconds=wall, backend=backend)

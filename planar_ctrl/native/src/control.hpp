@@ -1,0 +1,159 @@
+// The paper's controllers in compiled form: the ADALINE-tuned PID (NNPID) and
+// the fuzzy PID on the contact force (FuzzyPID).  Each mirrors its Python class
+// in planar_ctrl/controllers statement by statement (same operation order), so
+// the two backends agree to round-off; tests/test_native.py checks it.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "fuzzy.hpp"
+
+namespace planar_native {
+
+inline double clamp(double x, double lim) { return std::min(lim, std::max(-lim, x)); }
+
+struct NNPIDSpec {
+  Eigen::VectorXd kp, ki, kd, omin, omax;  // (nv,)
+  double alpha = 0.0, scale = 1.0, norm = 1.0, e_scale = 1.0, leak = 0.0;
+  double integral_limit = 1.0, max_norm = 1e6, dt = 1e-3;
+  int delays = 0;
+  bool with_error = false, gradient = true, learn = true;
+  Eigen::MatrixXd W;  // (S, R) initial weights
+  Eigen::VectorXd b;  // (S,) initial bias
+};
+
+class NNPID {
+ public:
+  explicit NNPID(const NNPIDSpec& s) : s_(s), W_(s.W), b_(s.b) {
+    const int n = static_cast<int>(s.kp.size());
+    nsig_ = (s.with_error ? 3 : 2) * n;
+    P_ = Eigen::VectorXd::Zero(nsig_ * (s.delays + 1));  // newest tap first
+    integ_ = O_ = tau_ = E_ = Eigen::VectorXd::Zero(n);
+    sample_ = Eigen::VectorXd::Zero(nsig_);
+  }
+
+  // tau_theta for this step; returns false when the weights diverged.
+  bool compute(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const double* q_ref,
+               const double* v_ref) {
+    const int n = static_cast<int>(q.size());
+    for (int j = 0; j < n; ++j) {
+      sample_[j] = q_ref[j] * s_.scale;
+      sample_[n + j] = q[j] * s_.scale;
+      if (s_.with_error) sample_[2 * n + j] = (q_ref[j] - q[j]) * s_.scale;
+    }
+    if (!started_) {  // start at rest: every tap holds the first sample
+      for (int t = 0; t <= s_.delays; ++t) P_.segment(t * nsig_, nsig_) = sample_;
+      started_ = true;
+    } else {
+      for (int t = s_.delays; t > 0; --t) P_.segment(t * nsig_, nsig_) = P_.segment((t - 1) * nsig_, nsig_);
+      P_.head(nsig_) = sample_;
+    }
+    for (int j = 0; j < n; ++j) {
+      const double e = q_ref[j] - q[j];
+      const double de = v_ref[j] - v[j];
+      integ_[j] = clamp(integ_[j] + e * s_.dt, s_.integral_limit);
+      const double o = W_.row(j).dot(P_) + b_[j];
+      const double Oj = o < s_.omin[j] ? s_.omin[j] : (o > s_.omax[j] ? s_.omax[j] : o);
+      const double u = s_.kp[j] * e + s_.ki[j] * integ_[j] + s_.kd[j] * de;
+      O_[j] = Oj;
+      tau_[j] = Oj * u;
+      double Ej = s_.gradient ? e * u * s_.norm : std::abs(e) / s_.e_scale - s_.leak * (Oj - 1.0);
+      // Do not push a neuron further into its bound: the weights would drift.
+      if ((o >= s_.omax[j] && Ej > 0.0) || (o <= s_.omin[j] && Ej < 0.0)) Ej = 0.0;
+      E_[j] = Ej;
+    }
+    if (!s_.learn) return true;
+    for (int j = 0; j < n; ++j) {
+      const double gE = (2.0 * s_.alpha) * E_[j];
+      W_.row(j) += gE * P_.transpose();
+      b_[j] += gE;
+    }
+    ++updates_;
+    // Same cadence as Adaline.update: every update up to 16, then every 16th.
+    if ((updates_ & 15) && updates_ > 16) return true;
+    norm_ = W_.cwiseAbs().maxCoeff() + b_.cwiseAbs().maxCoeff();
+    return norm_ < s_.max_norm;  // false for NaN too
+  }
+
+  const Eigen::VectorXd& O() const { return O_; }
+  const Eigen::VectorXd& tau() const { return tau_; }
+  const Eigen::VectorXd& integral() const { return integ_; }
+  const Eigen::MatrixXd& W() const { return W_; }
+  const Eigen::VectorXd& b() const { return b_; }
+  long updates() const { return updates_; }
+  double norm() const { return norm_; }
+  double input_norm2() const { return P_.squaredNorm(); }
+
+ private:
+  NNPIDSpec s_;
+  Eigen::MatrixXd W_;
+  Eigen::VectorXd b_, P_, integ_, O_, tau_, E_, sample_;
+  int nsig_ = 0;
+  bool started_ = false;
+  long updates_ = 0;
+  double norm_ = 0.0;
+};
+
+struct FuzzyPIDSpec {
+  Eigen::VectorXd gain;  // (nv,)
+  double k_err = 1.0, k_derr = 0.0, lim = 1.0, alpha = 1.0, beta = 1.0, g_min = 0.0;
+  double integral_limit = 10.0, rate_filter = 0.0, dt = 1e-3;
+  bool pid_type = true, feedforward = false;
+  FuzzyTables table1, table2;
+};
+
+class FuzzyPID {
+ public:
+  explicit FuzzyPID(const FuzzyPIDSpec& s) : s_(s) { tau_ = Eigen::VectorXd::Zero(s.gain.size()); }
+
+  // tau_f for this step; returns false (and computes nothing) on a non-finite force error.
+  bool compute(double f_n_ref, double f_n, const double* Jx, const double* Jy, double nx,
+               double ny) {
+    ef = f_n_ref - f_n;
+    if (!std::isfinite(ef)) return false;
+    int_ef += ef * s_.dt;
+    const double raw = first_ ? 0.0 : (ef - prev_) / s_.dt;
+    first_ = false;
+    prev_ = ef;
+    if (s_.rate_filter > 0.0) {
+      const double a = s_.dt / (s_.rate_filter + s_.dt);
+      rate += a * (raw - rate);
+    } else {
+      rate = raw;
+    }
+    const double en = clamp(s_.k_err * ef, s_.lim);
+    const double den = clamp(s_.k_derr * rate, s_.lim);
+    uF = s_.table1.evaluate(en, den);
+    g = s_.table2.evaluate(en, den);
+    if (s_.pid_type) {
+      integral = clamp(integral + g * uF * s_.dt, s_.integral_limit);
+      U = s_.alpha * uF + s_.beta * integral;
+    } else {
+      integral = clamp(integral + uF * s_.dt, s_.integral_limit);
+      U = (s_.g_min + (1.0 - s_.g_min) * g) * (s_.alpha * uF + s_.beta * integral);
+    }
+    for (int j = 0; j < tau_.size(); ++j) {
+      const double jn = Jx[j] * nx + Jy[j] * ny;  // J_xy^T n
+      tau_[j] = s_.gain[j] * jn * U;
+      if (s_.feedforward) tau_[j] = tau_[j] + jn * f_n_ref;
+    }
+    return true;
+  }
+
+  const Eigen::VectorXd& tau() const { return tau_; }
+
+  // Signals of the last step, the Python class's names.
+  double ef = 0.0, rate = 0.0, uF = 0.0, g = 0.0, int_ef = 0.0, integral = 0.0, U = 0.0;
+
+ private:
+  FuzzyPIDSpec s_;
+  Eigen::VectorXd tau_;
+  double prev_ = 0.0;
+  bool first_ = true;
+};
+
+}  // namespace planar_native
