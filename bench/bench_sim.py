@@ -8,6 +8,10 @@ Usage::
 
 RTF = simulated seconds per wall-clock second of the stepping loop
 (``SimResult.rtf``: controller, contact and RK4 dynamics; no recording I/O).
+Each controller runs with the default backend (``auto``: the compiled loop of
+``planar_ctrl.native`` for proposed, nn-pid and fuzzy-pid, Python for the
+others); those three also run on the Python loop, so the speed-up of the
+compiled loop is measured side by side, in the same process.
 
 MuJoCo (the ``bench`` extra) steps the same arm, built below from an MJCF
 string that matches ``urdf/planar_3dof.urdf``: point masses at the distal link
@@ -136,13 +140,15 @@ def mujoco_pd(mj: Any, model: Any, q_ref: np.ndarray, v_ref: np.ndarray,
     return Row(label, n * model.opt.timestep, wall_s), q_log, touching
 
 
-def ours(name: str, duration: float | None, scenario: str = "wall") -> tuple[Row, np.ndarray]:
+def ours(name: str, duration: float | None, scenario: str = "wall",
+         backend: str = "auto") -> tuple[Row, np.ndarray]:
     """Our simulator with a registry controller; the row and q (N, nv)."""
-    out = run(RunSpec(scenario=scenario, controller=name, duration=duration))
+    out = run(RunSpec(scenario=scenario, controller=name, duration=duration, backend=backend))
     res = out.result
     dt = float(res.t[1] - res.t[0])
     status = "" if out.completed else " (diverged)"
-    return Row(f"planar-ctrl {name}{status}", res.steps * dt, res.wall_seconds), res.q
+    return (Row(f"planar-ctrl {name} [{res.backend} loop]{status}", res.steps * dt,
+                res.wall_seconds), res.q)
 
 
 def best(reps: int, fn: Callable[[], T]) -> T:
@@ -192,6 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     task = build_task("wall", arm, 1e-3, duration=duration)
     q_ref, v_ref = task.reference.q, task.reference.v
     rows: list[Row] = []
+    python_rows: dict[str, Row] = {}
     for name in controller_names():
         row, q = best(reps, functools.partial(ours, name, duration))
         rows.append(row)
@@ -199,6 +206,10 @@ def main(argv: list[str] | None = None) -> int:
             q_pd_wall = q
         if name == "pd-gravity":
             q_pdg_wall = q
+        if "[native loop]" in row.name:  # the same run on the Python loop, for the ratio
+            python_rows[name] = best(reps, functools.partial(ours, name, duration,
+                                                             backend="python"))[0]
+            rows.append(python_rows[name])
     mujoco_pd(mj, model, q_ref[:200], v_ref[:200], wall=False)  # warm-up, untimed
     mj_free, q_mj_free, _ = best(reps, lambda: mujoco_pd(mj, model, q_ref, v_ref, False))
     mj_wall, q_mj_wall, n_pd = best(reps, lambda: mujoco_pd(mj, model, q_ref, v_ref, True))
@@ -225,9 +236,16 @@ def main(argv: list[str] | None = None) -> int:
           f"{np.abs(q_mj_grav - q_pdg_wall).max():.2e} rad ({n_grav} steps in contact; wall "
           "force per step vs per RK4 stage, G(q) per stage vs held)")
     proposed = next(r for r in rows if r.name.startswith("planar-ctrl proposed"))
-    print(f"\nproposed / MuJoCo PD (wall) RTF ratio: {proposed.rtf / mj_wall.rtf:.3f} "
-          f"(MuJoCo is {mj_wall.rtf / proposed.rtf:.1f}x faster); "
-          f"vs MuJoCo PD (free): {proposed.rtf / mj_free.rtf:.3f}")
+    for name, py_row in python_rows.items():
+        nat = next(r for r in rows if r.name.startswith(f"planar-ctrl {name} [native"))
+        print(f"{name}: compiled loop {nat.rtf:.1f} vs Python loop {py_row.rtf:.1f}, "
+              f"speed-up {nat.rtf / py_row.rtf:.1f}x")
+    if not python_rows:
+        print("(the compiled loop is not built: every row ran on the Python loop)")
+    faster = (f"MuJoCo is {mj_wall.rtf / proposed.rtf:.1f}x faster" if mj_wall.rtf > proposed.rtf
+              else f"ours is {proposed.rtf / mj_wall.rtf:.1f}x faster")
+    print(f"\n{proposed.name} / MuJoCo PD (wall) RTF ratio: {proposed.rtf / mj_wall.rtf:.3f} "
+          f"({faster}); vs MuJoCo PD (free): {proposed.rtf / mj_free.rtf:.3f}")
     floor = binding_floor(2000 if args.quick else 20000)
     print(f"Pinocchio-binding floor of one RK4 step with contact (5 Jacobians, 4 ABA, no "
           f"controller): {1e6 * floor:.1f} us/step, i.e. RTF <= {1e-3 / floor:.0f} for any "
