@@ -36,7 +36,7 @@ def _cmeel_include() -> list[str]:
     return []
 
 
-_SRC = Path("planar_ctrl") / "native" / "src"
+_SRC = Path("src") / "planar_ctrl" / "native" / "src"
 _INCLUDE = _cmeel_include()
 if not _INCLUDE:
     print("planar-ctrl: Pinocchio's C++ headers not found; the compiled loop is skipped",

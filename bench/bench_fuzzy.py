@@ -23,7 +23,10 @@ from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+try:  # the installed package (with its compiled loop); else this checkout's source
+    import planar_ctrl  # noqa: F401
+except ImportError:
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from planar_ctrl.fuzzy import FuzzySystem, table1_system, table2_system
 

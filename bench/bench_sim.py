@@ -39,7 +39,10 @@ from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+try:  # the installed package (with its compiled loop); else this checkout's source
+    import planar_ctrl  # noqa: F401
+except ImportError:
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from planar_ctrl.controllers.registry import controller_names
 from planar_ctrl.run import RunSpec, load_arm, run
@@ -181,6 +184,19 @@ def binding_floor(steps: int = 20000) -> float:
     return (time.perf_counter() - start) / steps
 
 
+def compiled_floor(calls: int) -> tuple[float, float] | None:
+    """Microseconds per C++ ``aba`` and per tip Jacobian, timed inside the extension."""
+    from planar_ctrl import native
+    from planar_ctrl.native.spec import plant_spec
+
+    if not native.available():
+        return None
+    plant = native.load().Plant(plant_spec(load_arm(None)))
+    q, v, tau = np.array([0.58, -1.1, 0.52]), np.array([0.1, -0.2, 0.3]), np.zeros(3)
+    best_t = min((plant.timing(q, v, tau, calls) for _ in range(3)), key=lambda d: d["aba_us"])
+    return float(best_t["aba_us"]), float(best_t["jacobian_us"])
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print its table; the exit code (0)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -250,6 +266,13 @@ def main(argv: list[str] | None = None) -> int:
     print(f"Pinocchio-binding floor of one RK4 step with contact (5 Jacobians, 4 ABA, no "
           f"controller): {1e6 * floor:.1f} us/step, i.e. RTF <= {1e-3 / floor:.0f} for any "
           "Python loop over these bindings")
+    cpp = compiled_floor(2000 if args.quick else 20000)
+    if cpp is not None:
+        aba_us, jac_us = cpp
+        step = 4 * aba_us + 4 * jac_us
+        print(f"Compiled (C++ Pinocchio) per call: aba {aba_us:.2f} us, computeFrameJacobian "
+              f"{jac_us:.2f} us; one RK4 step with contact (4 ABA, 4 Jacobians) {step:.1f} us, "
+              f"i.e. RTF <= {1e3 / step:.0f} for the compiled loop")
     met = proposed.rtf >= TARGET_RTF
     print(f"target: RTF >= {TARGET_RTF:g} for proposed; measured {proposed.rtf:.1f}: "
           + ("MET" if met else f"NOT MET (a factor {TARGET_RTF / proposed.rtf:.1f} short)"))

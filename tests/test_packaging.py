@@ -12,8 +12,8 @@ def test_every_subpackage_is_listed_in_pyproject() -> None:
     """Each folder of planar_ctrl with an __init__.py is in [tool.setuptools] packages."""
     listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
                  ["packages"])
-    found = {".".join(p.parent.relative_to(ROOT).parts)
-             for p in (ROOT / "planar_ctrl").rglob("__init__.py")}
+    found = {".".join(p.parent.relative_to(ROOT / "src").parts)
+             for p in (ROOT / "src" / "planar_ctrl").rglob("__init__.py")}
     assert found <= listed, f"missing from pyproject: {sorted(found - listed)}"
 
 
@@ -22,4 +22,4 @@ def test_bundled_urdfs_and_marker_are_package_data() -> None:
     data = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"][
         "package-data"]
     assert "*.urdf" in data["planar_ctrl.urdf"] and "py.typed" in data["planar_ctrl"]
-    assert (ROOT / "planar_ctrl" / "py.typed").is_file()
+    assert (ROOT / "src" / "planar_ctrl" / "py.typed").is_file()

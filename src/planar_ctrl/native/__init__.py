@@ -36,7 +36,8 @@ def load() -> ModuleType:
         try:
             _core = importlib.import_module("planar_ctrl.native._core")
         except ImportError as err:
-            _error = f"planar_ctrl.native._core is not importable ({err})"
+            _error = (f"planar_ctrl.native._core is not importable ({err}); it is built by "
+                      "`pip install .` with a C++17 compiler (in a checkout: `pip install -e .`)")
     if _core is None:
         raise NativeUnavailableError(_error or "planar_ctrl.native._core is not importable")
     return _core

@@ -1,6 +1,6 @@
 // The paper's controllers in compiled form: the ADALINE-tuned PID (NNPID) and
 // the fuzzy PID on the contact force (FuzzyPID).  Each mirrors its Python class
-// in planar_ctrl/controllers statement by statement (same operation order), so
+// in src/planar_ctrl/controllers statement by statement (same operation order), so
 // the two backends agree to round-off; tests/test_native.py checks it.
 #pragma once
 

@@ -107,7 +107,7 @@ def render_markdown(tables: Mapping[str, Any], level: int = 2) -> str:
              f"{h} Table 3: wall task, `proposed`, paper vs ours", "",
              table3_markdown(tables["table3"]["ours"]), "",
              "Torque error: Jᵀ(F^d − f) at the recorded q (the paper does not define it; "
-             "see `planar_ctrl/metrics.py`).", "",
+             "see `src/planar_ctrl/metrics.py`).", "",
              f"{h} Table 4: circle task, `proposed`, paper vs ours (×10⁻³ as printed)", "",
              table4_markdown(tables["table4"]["ours"]), "",
              f"{h} Ablation (Fig. 5): `nn-pid` alone vs `proposed` on the wall", "",

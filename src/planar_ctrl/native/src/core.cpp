@@ -1,7 +1,8 @@
 // planar_ctrl.native._core: the Python binding of the compiled step loop.
 //
-// Specs arrive as dicts of numbers and arrays built by planar_ctrl/native/spec.py;
+// Specs arrive as dicts of numbers and arrays built by src/planar_ctrl/native/spec.py;
 // logs are numpy arrays the Python side allocated and keeps alive.
+#include <chrono>
 #include <memory>
 #include <string>
 
@@ -221,6 +222,27 @@ class PlantCheck {
     plant_.jacobian(q);
     return plant_.tip().toHomogeneousMatrix();
   }
+  // Mean wall time of one aba and one tip Jacobian over n calls each [us] (bench_sim.py).
+  py::dict timing(Eigen::VectorXd q, const Eigen::VectorXd& v, const Eigen::VectorXd& tau, long n) {
+    using clock = std::chrono::steady_clock;
+    double sink = 0.0;  // keeps the calls from being optimised away
+    const auto t0 = clock::now();
+    for (long i = 0; i < n; ++i) {
+      q[0] += 1e-9;
+      sink += plant_.aba(q, v, tau)[0];
+    }
+    const auto t1 = clock::now();
+    for (long i = 0; i < n; ++i) {
+      q[0] += 1e-9;
+      sink += plant_.jacobian(q)(0, 0);
+    }
+    const auto t2 = clock::now();
+    py::dict d;
+    d["aba_us"] = std::chrono::duration<double, std::micro>(t1 - t0).count() / n;
+    d["jacobian_us"] = std::chrono::duration<double, std::micro>(t2 - t1).count() / n;
+    d["sink"] = sink;
+    return d;
+  }
 
  private:
   pn::Plant plant_;
@@ -242,7 +264,9 @@ PYBIND11_MODULE(_core, m) {
       .def(py::init<const py::dict&>(), py::arg("plant"))
       .def("aba", &PlantCheck::aba, py::arg("q"), py::arg("v"), py::arg("tau"))
       .def("jacobian", &PlantCheck::jacobian, py::arg("q"))
-      .def("tip", &PlantCheck::tip, py::arg("q"));
+      .def("tip", &PlantCheck::tip, py::arg("q"))
+      .def("timing", &PlantCheck::timing, py::arg("q"), py::arg("v"), py::arg("tau"),
+           py::arg("n"));
   m.def(
       "fuzzy_evaluate",
       [](const py::dict& spec, const Arr& x, const Arr& y) {
