@@ -273,6 +273,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"Compiled (C++ Pinocchio) per call: aba {aba_us:.2f} us, computeFrameJacobian "
               f"{jac_us:.2f} us; one RK4 step with contact (4 ABA, 4 Jacobians) {step:.1f} us, "
               f"i.e. RTF <= {1e3 / step:.0f} for the compiled loop")
+    if "[native loop]" in proposed.name:
+        spread = sorted(ours("proposed", duration)[0].rtf for _ in range(10))
+        print(f"{proposed.name} over 10 back-to-back runs: RTF min {spread[0]:.1f}, median "
+              f"{(spread[4] + spread[5]) / 2:.1f}, max {spread[-1]:.1f} (load noise)")
     met = proposed.rtf >= TARGET_RTF
     print(f"target: RTF >= {TARGET_RTF:g} for proposed; measured {proposed.rtf:.1f}: "
           + ("MET" if met else f"NOT MET (a factor {TARGET_RTF / proposed.rtf:.1f} short)"))

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import functools
 import os
+import subprocess
+import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -26,7 +29,7 @@ needs_native = pytest.mark.skipif(
     _ALLOW_MISSING and not native.available(),
     reason=f"compiled loop not built: {native.unavailable_reason()}")
 
-_FIELDS = ("q", "v", "tau", "tau_ext", "x", "xd", "force", "f_n")
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_extension_is_built() -> None:
@@ -246,3 +249,28 @@ def test_progress_is_reported_at_the_same_steps(arm: ArmModel) -> None:
                  SimConfig(backend=backend), progress=lambda k, n, s=seen: s.append((k, n)))
         calls[backend] = seen
     assert calls["native"] == calls["python"] == [(0, 2501), (1000, 2501), (2000, 2501)]
+
+
+@needs_native
+@pytest.mark.slow
+def test_late_circle_difference_is_within_round_off_sensitivity() -> None:
+    """Where the loops part late in the circle task, a 1e-13 rad start change parts them as far."""
+    spec = RunSpec("circle", "proposed")
+    arm = ArmModel.from_urdf(None)
+    nat = run(spec).result
+    q0 = nat.q[0] + 1e-13 * np.random.default_rng(0).standard_normal(arm.nq)
+    nat_moved = run(spec, q0=q0).result
+    py = run(RunSpec(**{**spec.__dict__, "backend": "python"})).result
+    d_backend = float(np.abs(py.q - nat.q).max())
+    d_moved = float(np.abs(nat_moved.q - nat.q).max())
+    assert float(np.abs(py.q[:14000] - nat.q[:14000]).max()) < 1e-9  # round-off until 14 s
+    assert d_moved > 1e-6  # the closed loop amplifies round-off (switching): not a 1e-9 match
+    assert d_backend < 10 * d_moved
+
+
+def test_sensitivity_script_runs_quick() -> None:
+    """sims/sensitivity.py --quick prints the spread table and the other loop's column."""
+    proc = subprocess.run([sys.executable, str(ROOT / "sims" / "sensitivity.py"), "--quick"],
+                          capture_output=True, text=True, timeout=300, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert "max_abs_joint_error[0]" in proc.stdout and "spread %" in proc.stdout

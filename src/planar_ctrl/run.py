@@ -183,8 +183,12 @@ def run(
     force: bool = False,
     progress: Callable[[int, int], None] | None = None,
     controller: Controller | None = None,
+    q0: np.ndarray | None = None,
 ) -> RunOutcome:
     """Run ``spec``; write its recording to ``out`` if given (atomically).
+
+    ``q0`` [rad] (nq,) starts the arm elsewhere than the reference's first pose
+    (at rest either way), e.g. to measure how sensitive a run is to its start.
 
     A divergence does not raise: the outcome carries it, and the recording up
     to that point is still written.
@@ -203,7 +207,8 @@ def run(
         controller = make_controller(spec.controller, config=ctrl_cfg)
     error: DivergenceError | None = None
     try:
-        result = simulate(arm, controller, task.env, task.reference, sim_cfg, progress=progress)
+        result = simulate(arm, controller, task.env, task.reference, sim_cfg, q0=q0,
+                          progress=progress)
     except DivergenceError as err:
         error = err
         result = err.result

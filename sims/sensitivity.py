@@ -1,0 +1,82 @@
+"""How much do a run's metrics move when its start moves by round-off?
+
+The closed loops here switch (contact on/off, the NN-PID's gain bounds and its
+rule that stops pushing a saturated neuron), so a difference of 1e-13 rad can
+grow to a visible one late in a run.  This script perturbs the initial joint
+angles by ``--eps`` [rad] (seeded normal draws), reruns the task, and prints
+the spread of the metrics next to the same run on the other simulation loop.
+A metric is only meaningful to the digits this spread leaves alone, and a
+difference between the two loops is a round-off difference when it falls
+inside the spread.
+
+    python sims/sensitivity.py [--scenario circle] [--controller proposed] [--runs 8]
+                               [--eps 1e-13] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Iterator, Mapping
+from typing import Any
+
+import numpy as np
+
+from planar_ctrl.run import RunSpec, load_arm, run
+from planar_ctrl.scenarios import build_task
+
+
+def flat(metrics: Mapping[str, Any]) -> Iterator[tuple[str, float]]:
+    """The Table 3/4 entries and the error summaries as (name, value) pairs."""
+    for table in ("table3", "table4"):
+        for key, val in metrics.get(table, {}).items():
+            for i, x in enumerate(np.atleast_1d(val)):
+                yield f"{table}.{key}[{i}]" if np.ndim(val) else f"{table}.{key}", float(x)
+    for key in ("max_abs_joint_error", "rms_force_error_contact", "max_abs_force_error"):
+        for i, x in enumerate(np.atleast_1d(metrics[key])):
+            yield (f"{key}[{i}]" if np.ndim(metrics[key]) else key), float(x)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", default="circle", choices=("wall", "circle"))
+    parser.add_argument("--controller", default="proposed")
+    parser.add_argument("--runs", type=int, default=8, help="perturbed runs (default 8)")
+    parser.add_argument("--eps", type=float, default=1e-13, help="perturbation scale [rad]")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--quick", action="store_true", help="3 s of the task, 2 runs")
+    args = parser.parse_args()
+    duration = 3.0 if args.quick else None
+    runs = 2 if args.quick else max(2, args.runs)
+    spec = RunSpec(scenario=args.scenario, controller=args.controller, duration=duration)
+    arm = load_arm(None)
+    q_start = build_task(args.scenario, arm, spec.dt, duration=duration).reference.q[0]
+    base = run(spec)
+    other_backend = "python" if base.result.backend == "native" else "native"
+    try:
+        other = run(RunSpec(**{**spec.__dict__, "backend": other_backend})).metrics
+    except ImportError:  # the compiled loop is not built: no second loop to compare
+        other = None
+    rng = np.random.default_rng(args.seed)
+    perturbed = [run(spec, q0=q_start + args.eps * rng.standard_normal(arm.nq)).metrics
+                 for _ in range(runs)]
+    rows = {name: [v] for name, v in flat(base.metrics)}
+    for m in perturbed:
+        for name, v in flat(m):
+            rows[name].append(v)
+    ref = dict(flat(other)) if other is not None else {}
+    print(f"{args.scenario} / {args.controller}: {runs} runs with q0 moved by N(0, "
+          f"{args.eps:g}) rad, on the {base.result.backend} loop; beside it the unperturbed "
+          f"run on the {other_backend} loop\n")
+    print(f"{'metric':38s} {'unperturbed':>12s} {'min':>12s} {'max':>12s} {'spread %':>9s} "
+          f"{other_backend + ' loop':>12s} {'inside':>6s}")
+    for name, vals in rows.items():
+        lo, hi = min(vals), max(vals)
+        spread = 100 * (hi - lo) / abs(vals[0]) if vals[0] else float("nan")
+        o = ref.get(name)
+        inside = "" if o is None else ("yes" if lo - 1e-12 <= o <= hi + 1e-12 else "no")
+        print(f"{name:38s} {vals[0]:12.5g} {lo:12.5g} {hi:12.5g} {spread:9.3g} "
+              f"{'' if o is None else f'{o:12.5g}':>12s} {inside:>6s}")
+
+
+if __name__ == "__main__":
+    main()
