@@ -27,13 +27,15 @@ from planar_ctrl.scenarios import build_task
 
 def flat(metrics: Mapping[str, Any]) -> Iterator[tuple[str, float]]:
     """The Table 3/4 entries and the error summaries as (name, value) pairs."""
-    for table in ("table3", "table4"):
-        for key, val in metrics.get(table, {}).items():
-            for i, x in enumerate(np.atleast_1d(val)):
-                yield f"{table}.{key}[{i}]" if np.ndim(val) else f"{table}.{key}", float(x)
-    for key in ("max_abs_joint_error", "rms_force_error_contact", "max_abs_force_error"):
-        for i, x in enumerate(np.atleast_1d(metrics[key])):
-            yield (f"{key}[{i}]" if np.ndim(metrics[key]) else key), float(x)
+    items = [(f"{table}.{key}", val) for table in ("table3", "table4")
+             for key, val in (metrics.get(table) or {}).items()]
+    items += [(key, metrics.get(key))
+              for key in ("max_abs_joint_error", "rms_force_error_contact", "max_abs_force_error")]
+    for name, val in items:
+        if val is None:  # e.g. no contact in a short run
+            continue
+        for i, x in enumerate(np.atleast_1d(val)):
+            yield (f"{name}[{i}]" if np.ndim(val) else name), float(x)
 
 
 def main() -> None:
@@ -62,7 +64,7 @@ def main() -> None:
     rows = {name: [v] for name, v in flat(base.metrics)}
     for m in perturbed:
         for name, v in flat(m):
-            rows[name].append(v)
+            rows.setdefault(name, []).append(v)
     ref = dict(flat(other)) if other is not None else {}
     print(f"{args.scenario} / {args.controller}: {runs} runs with q0 moved by N(0, "
           f"{args.eps:g}) rad, on the {base.result.backend} loop; beside it the unperturbed "
