@@ -115,10 +115,17 @@ class NNPID(Controller):
         self._scale = 1.0 / c.input_scale
         self._norm = 1.0 / (c.e_scale * c.u_scale)
 
-    def _sample(self, inp: ControlInput) -> np.ndarray:
+    def _sample(self, q_ref: np.ndarray, q: np.ndarray) -> np.ndarray:
         if self.config.inputs == "desired_actual":
-            return np.concatenate((inp.q_ref, inp.q)) * self._scale
-        return np.concatenate((inp.q_ref, inp.q, inp.q_ref - inp.q)) * self._scale
+            return np.concatenate((q_ref, q)) * self._scale
+        return np.concatenate((q_ref, q, q_ref - q)) * self._scale
+
+    def start(self, q_ref: np.ndarray, q: np.ndarray) -> None:
+        """First step: fill the delay line with the first sample (a start at rest) and
+        warn if ``alpha`` is at or above the LMS bound for it.  Called by :meth:`compute`
+        (and by the compiled loop, which runs the rest itself)."""
+        self.net.check_rate(self.line.fill(self._sample(q_ref, q)), where=f"{self.name}.alpha")
+        self._started = True
 
     def compute(self, inp: ControlInput) -> np.ndarray:
         c = self.config
@@ -131,9 +138,8 @@ class NNPID(Controller):
         for j in range(len(e)):
             integ[j] = min(lim, max(-lim, integ[j] + e[j] * dt))
         if not self._started:
-            self.net.check_rate(self.line.fill(self._sample(inp)), where=f"{self.name}.alpha")
-            self._started = True
-        P = self.line.push(self._sample(inp))  # (R,)
+            self.start(inp.q_ref, inp.q)
+        P = self.line.push(self._sample(inp.q_ref, inp.q))  # (R,)
         o = self.net.output(P).tolist()
         kp, ki, kd, omin, omax = self._kp, self._ki, self._kd, self._omin, self._omax
         gains, tau, E = self._O, self._tau, self._E

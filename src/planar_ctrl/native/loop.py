@@ -63,11 +63,7 @@ def simulate_native(
     controller.reset(arm, dt=h)
     nn, fz = controller_parts(controller)
     if nn is not None:  # the Python loop warns on its first step; so does this one
-        c = nn.config
-        qr0 = np.asarray(ref.q[0], dtype=float)
-        parts = (qr0, q) if c.inputs == "desired_actual" else (qr0, q, qr0 - q)
-        nn.net.check_rate(nn.line.fill(np.concatenate(parts) * nn._scale),
-                          where=f"{nn.name}.alpha")
+        nn.start(np.asarray(ref.q[0], dtype=float), q)
     logs: dict[str, np.ndarray] = {
         "q": np.zeros((n, nv)), "v": np.zeros((n, nv)), "tau": np.zeros((n, nv)),
         "ext": np.zeros((n, nv)), "x": np.zeros((n, 3)), "xd": np.zeros((n, 3)),
@@ -102,15 +98,14 @@ def simulate_native(
         nn.net.W[:] = st["W"]
         nn.net.b[:] = st["b"]
         nn.net.updates = int(st["updates"])
-    done = int(st["done"])
-    result = build_result(ref, logs["q"], logs["v"], logs["tau"], logs["ext"], logs["x"],
-                          logs["xd"], logs["f"], logs["fn"], signals, done, "completed", wall,
-                          backend="native")
+    err = None
     if st["kind"]:
         err = _divergence(st, controller, ref, config, nn.net.alpha if nn is not None else 0.0)
-        err.result = build_result(ref, logs["q"], logs["v"], logs["tau"], logs["ext"], logs["x"],
-                                  logs["xd"], logs["f"], logs["fn"], signals, done, str(err),
-                                  wall, backend="native")
+    result = build_result(ref, logs["q"], logs["v"], logs["tau"], logs["ext"], logs["x"],
+                          logs["xd"], logs["f"], logs["fn"], signals, int(st["done"]),
+                          "completed" if err is None else str(err), wall, backend="native")
+    if err is not None:
+        err.result = result
         raise err from err.__cause__
     return result
 
