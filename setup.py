@@ -37,8 +37,12 @@ def _cmeel_include() -> list[str]:
 
 
 _SRC = Path("src") / "planar_ctrl" / "native" / "src"
+_REQUIRE = os.environ.get("PLANAR_CTRL_REQUIRE_NATIVE", "") == "1"
 _INCLUDE = _cmeel_include()
 if not _INCLUDE:
+    if _REQUIRE:
+        raise SystemExit("planar-ctrl: Pinocchio's C++ headers not found (the pin wheel's "
+                         "cmeel.prefix/include) and PLANAR_CTRL_REQUIRE_NATIVE=1")
     print("planar-ctrl: Pinocchio's C++ headers not found; the compiled loop is skipped",
           file=sys.stderr)
 
@@ -58,7 +62,7 @@ ext_modules = [
         # No contraction into FMAs: the loop mirrors the Python one operation by operation.
         extra_compile_args=["-O3", "-ffp-contract=off", "-Wno-deprecated-declarations"],
         cxx_std=17,
-        optional=os.environ.get("PLANAR_CTRL_REQUIRE_NATIVE", "") != "1",
+        optional=not _REQUIRE,
     )
 ] if _INCLUDE else []
 
