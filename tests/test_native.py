@@ -22,12 +22,12 @@ from planar_ctrl.model import ArmModel
 from planar_ctrl.run import RunSpec, run
 from planar_ctrl.simulator import Reference, SimConfig, SimResult, simulate
 
-# Set PLANAR_CTRL_ALLOW_PYTHON_ONLY=1 on a machine without a C++ compiler: the
-# package then runs every simulation in Python, and these tests skip instead of failing.
+# Without the compiled module every test that needs it skips, and one test fails and
+# says why. On a machine without a C++ compiler the package runs every simulation in
+# Python; there, set PLANAR_CTRL_ALLOW_PYTHON_ONLY=1 to turn that failure into a skip.
 _ALLOW_MISSING = os.environ.get("PLANAR_CTRL_ALLOW_PYTHON_ONLY") == "1"
 needs_native = pytest.mark.skipif(
-    _ALLOW_MISSING and not native.available(),
-    reason=f"compiled loop not built: {native.unavailable_reason()}")
+    not native.available(), reason=f"compiled loop not built: {native.unavailable_reason()}")
 
 ROOT = Path(__file__).resolve().parents[1]
 
