@@ -55,17 +55,16 @@ def main() -> None:
     base = run(spec)
     other_backend = "python" if base.result.backend == "native" else "native"
     try:
-        other = run(RunSpec(**{**spec.__dict__, "backend": other_backend})).metrics
+        other_run = run(RunSpec(**{**spec.__dict__, "backend": other_backend}))
     except ImportError:  # the compiled loop is not built: no second loop to compare
-        other = None
+        other_run = None
     rng = np.random.default_rng(args.seed)
-    perturbed = [run(spec, q0=q_start + args.eps * rng.standard_normal(arm.nq)).metrics
-                 for _ in range(runs)]
+    moved = [run(spec, q0=q_start + args.eps * rng.standard_normal(arm.nq)) for _ in range(runs)]
     rows = {name: [v] for name, v in flat(base.metrics)}
-    for m in perturbed:
-        for name, v in flat(m):
+    for outcome in moved:
+        for name, v in flat(outcome.metrics):
             rows.setdefault(name, []).append(v)
-    ref = dict(flat(other)) if other is not None else {}
+    ref = dict(flat(other_run.metrics)) if other_run is not None else {}
     print(f"{args.scenario} / {args.controller}: {runs} runs with q0 moved by N(0, "
           f"{args.eps:g}) rad, on the {base.result.backend} loop; beside it the unperturbed "
           f"run on the {other_backend} loop\n")
@@ -78,6 +77,19 @@ def main() -> None:
         inside = "" if o is None else ("yes" if lo - 1e-12 <= o <= hi + 1e-12 else "no")
         print(f"{name:38s} {vals[0]:12.5g} {lo:12.5g} {hi:12.5g} {spread:9.3g} "
               f"{'' if o is None else f'{o:12.5g}':>12s} {inside:>6s}")
+    t, q = base.result.t, base.result.q
+    d_moved = max(float(np.abs(o.result.q - q).max()) for o in moved)
+    dtau_moved = max(float(np.abs(o.result.tau - base.result.tau).max()) for o in moved)
+    print(f"\nover {t[-1]:.3g} s, the {runs} moved starts: max |dq| = {d_moved:.2e} rad, "
+          f"max |dtau| = {dtau_moved:.2e} N m")
+    if other_run is not None:
+        dq = np.abs(other_run.result.q - q).max(axis=1)  # (N,)
+        dtau = float(np.abs(other_run.result.tau - base.result.tau).max())
+        late = np.flatnonzero(dq > 1e-9)
+        when = (f"first above 1e-9 rad at t = {t[late[0]]:.3f} s" if late.size
+                else "never above 1e-9 rad")
+        print(f"{other_backend} loop vs {base.result.backend} loop: max |dq| = {dq.max():.2e} rad, "
+              f"max |dtau| = {dtau:.2e} N m, {when}")
 
 
 if __name__ == "__main__":

@@ -26,8 +26,9 @@ from .spec import controller_parts, controller_spec, env_spec, plant_spec, unsup
 
 __all__ = ["simulate_native"]
 
-_NN_SIGNALS = ("O", "tau_theta", "e_int")  # (n, nv) each
+_NN_SIGNALS = ("O", "tau_theta", "e_int")
 _FUZZY_SIGNALS = ("e_f", "de_f", "u_F", "gain", "int_e_f", "e_f_int", "U", "tau_f")
+_PER_JOINT = frozenset(("O", "tau_theta", "e_int", "tau_f"))  # (n, nv); the others (n,)
 _CHUNK = 1000  # steps per call into C++: progress and Ctrl-C between chunks
 
 
@@ -75,7 +76,7 @@ def simulate_native(
         if part is None:
             continue
         for key in names:
-            arr = np.zeros((n, nv)) if key in ("O", "tau_theta", "e_int", "tau_f") else np.zeros(n)
+            arr = np.zeros((n, nv)) if key in _PER_JOINT else np.zeros(n)
             logs[key] = arr
             signals[f"{part.name}/{key}" if prefix else key] = arr
     sim = {"dt": h, "rk4": config.integrator == "rk4", "saturate": config.saturate,
