@@ -50,6 +50,7 @@ ext_modules = [
     Pybind11Extension(
         "planar_ctrl.native._core",
         [str(_SRC / "core.cpp")],
+        depends=[str(p) for p in sorted(_SRC.glob("*.hpp"))],
         include_dirs=[str(_SRC), *_INCLUDE],
         define_macros=[
             # What pinocchio::pinocchio_headers asks of its users (pinocchioTargets.cmake).

@@ -12,11 +12,15 @@ from typing import Any
 
 __all__ = [
     "ConfigError",
+    "ControllerDivergedError",
     "ControllerError",
+    "ControllerFailedError",
+    "ControllerOutputError",
     "DivergenceError",
     "FuzzyError",
     "LearningDivergedError",
     "NativeUnavailableError",
+    "NonFiniteForceError",
     "PlanarCtrlError",
     "PlanarCtrlWarning",
     "RecordingError",
@@ -149,7 +153,62 @@ class ControllerError(PlanarCtrlError, ValueError):
     """A controller was configured or loaded wrongly."""
 
 
-class LearningDivergedError(PlanarCtrlError, ArithmeticError):
+class ControllerOutputError(ControllerError):
+    """A controller returned something the plant cannot take, or changed its signals.
+
+    Attributes:
+        controller: The controller's name.
+        step: The step at which it happened.
+        expected: What was expected, e.g. ``"a float array of shape (3,)"``.
+        got: A short description of what came back.
+        result: The partial simulation result before that step (set by the simulator).
+    """
+
+    def __init__(self, controller: str, step: int, expected: str, got: str,
+                 what: str = "compute() returned") -> None:
+        self.controller = controller
+        self.step = step
+        self.expected = expected
+        self.got = got
+        self.result: Any = None
+        super().__init__(f"controller {controller!r} at step {step}: {what} {got}; "
+                         f"expected {expected}")
+
+
+class ControllerFailedError(PlanarCtrlError, RuntimeError):
+    """A controller's ``compute`` raised: a bug in the controller, not a divergence.
+
+    The original exception is the ``__cause__`` (``--debug`` prints its traceback).
+
+    Attributes:
+        controller: The controller's name.
+        t: Simulation time of the step [s].
+        step: The step.
+        result: The partial simulation result before that step.
+    """
+
+    def __init__(self, controller: str, t: float, step: int, cause: BaseException) -> None:
+        self.controller = controller
+        self.t = t
+        self.step = step
+        self.result: Any = None
+        super().__init__(f"controller {controller!r} raised {type(cause).__name__} at "
+                         f"t={t:.6g} s (step {step}): {cause}")
+
+
+class ControllerDivergedError(PlanarCtrlError, ArithmeticError):
+    """A controller's own state or input left the finite, bounded set.
+
+    Raised inside ``compute``, it stops the run as a divergence
+    (:class:`DivergenceError`, with the partial result), not as a controller bug.
+    """
+
+
+class NonFiniteForceError(ControllerDivergedError, FuzzyError):
+    """The force error fed to a fuzzy controller is not finite."""
+
+
+class LearningDivergedError(ControllerDivergedError):
     """An adaptive law's weights left the finite, bounded set.
 
     Attributes:

@@ -45,7 +45,7 @@ __all__ = [
 DEFAULT_CONTROLLER = "proposed"
 #: RunSpec fields reachable as top-level ``--set`` keys.
 SIM_KEYS: tuple[str, ...] = ("payload", "dt", "integrator", "duration", "saturate", "max_speed",
-                             "backend")
+                             "backend", "kernels")
 
 
 @dataclass(frozen=True)
@@ -63,8 +63,9 @@ class RunSpec:
         duration: Simulated time [s]; ``None`` runs the whole task.
         saturate: Clip torques to the URDF effort limits.
         max_speed: Divergence bound on joint speed [rad/s].
-        backend: Simulation loop: ``auto``, ``python`` or ``native``
+        backend: The plant: ``auto``, ``python`` or ``native``
             (:class:`~planar_ctrl.simulator.SimConfig`).
+        kernels: Run a controller's compiled kernel where the plant can.
         overrides: Dotted-key overrides (``--set``), values as strings or typed.
     """
 
@@ -79,6 +80,7 @@ class RunSpec:
     saturate: bool = False
     max_speed: float = 200.0
     backend: str = "auto"
+    kernels: bool = True
     overrides: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -89,8 +91,12 @@ class RunSpec:
             raise ConfigError("payload", self.payload, "a finite mass >= 0 [kg]")
         if self.duration is not None and not (math.isfinite(self.duration) and self.duration > 0):
             raise ConfigError("duration", self.duration, "a finite duration > 0 [s]")
-        SimConfig(self.dt, self.integrator, self.saturate, self.max_speed,
-                  self.backend)  # validates
+        self.sim_config()  # validates
+
+    def sim_config(self) -> SimConfig:
+        """The simulator settings of this spec."""
+        return SimConfig(self.dt, self.integrator, self.saturate, self.max_speed, self.backend,
+                         self.kernels)
 
     def resolved(self) -> tuple[RunSpec, Any, Any, Any]:
         """Split ``overrides`` and apply them: (spec, task config, env config, controller config).
@@ -201,7 +207,7 @@ def run(
         check_writable(out, force)
     spec, task_cfg, env_cfg, ctrl_cfg = spec.resolved()
     arm = load_arm(spec.urdf, spec.tip_frame, spec.payload)
-    sim_cfg = SimConfig(spec.dt, spec.integrator, spec.saturate, spec.max_speed, spec.backend)
+    sim_cfg = spec.sim_config()
     task: Task = build_task(spec.scenario, arm, spec.dt, task_cfg, env_cfg, spec.duration)
     if controller is None:
         controller = make_controller(spec.controller, config=ctrl_cfg)
@@ -235,7 +241,8 @@ def run(
         integrator=spec.integrator, dt=spec.dt)
     metrics = run_metrics(rec.data, arm, spec.scenario, task.events,
                           wall_seconds=result.wall_seconds, status=result.status)
-    metrics["backend"] = result.backend  # which loop produced the numbers (and the rtf)
+    metrics["backend"] = result.backend  # which plant produced the numbers (and the rtf)
+    metrics["controller_path"] = result.controller_path  # kernel or per-step Python
     rec.metrics = metrics
     path = write_recording(rec, out, force=force) if out is not None else None
     return RunOutcome(spec, result, rec, metrics, path, error)

@@ -33,8 +33,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--payload", type=nonneg_float, default=0.1, help="tip payload [kg]")
     p.add_argument("--saturate", action="store_true", help="clip torques to URDF effort limits")
     p.add_argument("--backend", choices=BACKENDS, default="auto",
-                   help="simulation loop: native (compiled; proposed, nn-pid, fuzzy-pid), "
-                   "python (any controller) or auto (native where it applies; default)")
+                   help="plant: native (compiled; revolute-about-z arms on the wall, circle or "
+                   "free space), python (any arm and environment) or auto (native where it "
+                   "applies; default). Either runs any controller")
+    p.add_argument("--no-kernels", dest="kernels", action="store_false",
+                   help="call the controller's Python compute every step even where it has "
+                   "a compiled kernel (to compare the two)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", default=[],
                    help="override a parameter (repeatable); a bad key lists the valid ones")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -59,7 +63,8 @@ def _run(args: argparse.Namespace) -> int:
     spec = RunSpec(scenario=args.scenario, controller=args.controller, urdf=args.urdf,
                    tip_frame=args.tip_frame, payload=args.payload, dt=args.dt,
                    integrator=args.integrator, duration=args.duration, saturate=args.saturate,
-                   backend=args.backend, overrides=parse_assignments(args.set))
+                   backend=args.backend, kernels=args.kernels,
+                   overrides=parse_assignments(args.set))
     spec.resolved()  # reject bad keys before touching the file system
     out = Path(args.out) if args.out else default_output(args.scenario, args.controller)
     progress = Progress(f"{args.scenario}/{args.controller}", quiet=args.quiet)
@@ -86,7 +91,8 @@ def _print_summary(scenario: str, controller: str, m: dict) -> None:
     rtf = m.get("rtf")
     print(f"{scenario} with {controller}: {m['status']}")
     print(f"  steps {m['steps']}, wall {m['wall_seconds']:.3f} s, real-time factor "
-          f"{rtf:.1f} ({m.get('backend', 'python')} loop)" if rtf else f"  steps {m['steps']}")
+          f"{rtf:.1f} ({m.get('backend', 'python')} plant, {m.get('controller_path', 'python')} "
+          "controller)" if rtf else f"  steps {m['steps']}")
     print(f"  max |joint error| [rad]   {_fmt(m['max_abs_joint_error'])}")
     print(f"  max tip error [m]         {m['max_tip_error']:.4g}")
     print(f"  max |force error| [N]     {m['max_abs_force_error']:.4g}")

@@ -3,7 +3,9 @@
 A controller is called once per simulation step with a :class:`ControlInput`
 and returns joint torques ``tau`` (nv,) that the simulator holds over the step
 (a digital controller with a zero-order hold).  It may publish named internal
-signals, recorded under ``controller/`` in the HDF5 file.
+signals in :attr:`Controller.signals`, recorded under ``controller/`` in the
+HDF5 file.  A controller with a compiled twin says so in
+:meth:`Controller.native_kernel`; see ``docs/architecture.md``.
 """
 
 from __future__ import annotations
@@ -17,13 +19,20 @@ import numpy as np
 
 from ..errors import ControllerError
 from ..model import ArmModel
+from .kernel import KernelSpec, kernel_applies, sum_kernel
 
 __all__ = ["ControlInput", "Controller", "Sum"]
 
 
 @dataclass(slots=True)
 class ControlInput:
-    """Everything a controller may read at step k.  Arrays are views: do not keep them.
+    """Everything a controller may read at step k.
+
+    The arrays are read-only views of the plant's buffers, refilled in place at
+    every step: copy what you keep (``inp.q.copy()``), and never write into them
+    (numpy raises ``ValueError: assignment destination is read-only``).  World
+    quantities are in the arm's plane: x, y in metres, phi and wz about the
+    plane's normal.
 
     Attributes:
         k: Step index.
@@ -40,9 +49,9 @@ class ControlInput:
         xdd_ref: Reference tip acceleration, (3,).
         J: Planar tip Jacobian (rows vx, vy, wz), (3, nv).
         force: Measured contact force on the tip, world frame [N], (2,).
-        f_n: Measured normal force f [N] (the paper's f).
+        f_n: Measured normal force f >= 0 [N] (the paper's f).
         f_n_ref: Desired normal force F^d [N].
-        normal: Unit direction in which the tip pushes on the surface, (2,).
+        normal: Unit direction in which the tip pushes on the surface [-], (2,).
     """
 
     k: int
@@ -68,8 +77,19 @@ class Controller(ABC):
     """Base class of every controller.
 
     Subclasses set ``name`` and, when they have parameters, ``Config`` (a frozen
-    dataclass validated in ``__post_init__``) and accept ``config`` in
-    ``__init__``.  :meth:`reset` is called by the simulator before the first step.
+    dataclass validated in ``__post_init__``, whose fields are the ``--set``
+    keys) and accept ``config`` in ``__init__``.  :meth:`reset` is called by
+    the simulator before the first step; :meth:`compute` at every step.
+
+    Attributes:
+        config: The parameters (an instance of ``Config``), or ``None``.
+        arm: The arm of the current run (set by :meth:`reset`).
+        dt: The control period of the current run [s] (set by :meth:`reset`).
+        signals: Internal signals of the last :meth:`compute`, name -> float or
+            array, recorded every step under ``controller/<name>``.  Fill it in
+            ``compute`` (``self.signals["e"] = e``); keep the same names and
+            shapes at every step (the simulator refuses a change).  Cleared by
+            :meth:`reset`.
     """
 
     #: Registry name.
@@ -89,24 +109,31 @@ class Controller(ABC):
         self.config = config
         self.arm: ArmModel | None = None
         self.dt = 0.0
-        self._signals: dict[str, Any] = {}
+        self.signals: dict[str, Any] = {}
 
     def reset(self, arm: ArmModel, dt: float) -> None:
         """Prepare for a new run on ``arm`` with step ``dt`` [s]; clears internal state."""
         self.arm = arm
         self.dt = dt
-        self._signals = {}
+        self.signals = {}
 
     @abstractmethod
     def compute(self, inp: ControlInput) -> np.ndarray:
-        """Joint torque [N m] to hold over this step, shape (nv,)."""
+        """Joint torque [N m] to hold over this step, a float array of shape (nv,)."""
 
-    @property
-    def signals(self) -> Mapping[str, Any]:
-        """Internal signals of the last :meth:`compute` (name -> float or array)."""
-        return self._signals
+    def native_kernel(self) -> KernelSpec | None:
+        """The compiled twin of this controller after :meth:`reset`, or ``None``.
+
+        ``None`` (the default) runs :meth:`compute` from Python at every step.  A
+        kernel must give what :meth:`compute` gives; built-in controllers return
+        one only for their own class (see
+        :func:`~planar_ctrl.controllers.kernel.kernel_applies`).
+        """
+        return None
 
     def __add__(self, other: Controller) -> Sum:
+        if not isinstance(other, Controller):
+            return NotImplemented
         left = list(self.parts) if isinstance(self, Sum) else [self]
         right = list(other.parts) if isinstance(other, Sum) else [other]
         return Sum([*left, *right])
@@ -148,7 +175,7 @@ class Sum(Controller):
 
     def compute(self, inp: ControlInput) -> np.ndarray:
         total = None
-        sig = self._signals
+        sig = self.signals
         for part in self.parts:
             tau = part.compute(inp)
             total = tau if total is None else total + tau
@@ -164,6 +191,12 @@ class Sum(Controller):
                 sig[full] = psig[key]
         assert total is not None  # parts is non-empty (checked in __init__)
         return total.copy() if len(self.parts) == 1 else total
+
+    def native_kernel(self) -> KernelSpec | None:
+        """The sum of the parts' kernels when every part has one."""
+        if not kernel_applies(self, Sum) or self.arm is None:
+            return None
+        return sum_kernel(self.parts, self.publish_tau, self.arm.nv)
 
     def __repr__(self) -> str:
         return " + ".join(repr(p) for p in self.parts)

@@ -10,6 +10,7 @@ import pinocchio as pin
 from ..model import ArmModel
 from ._params import check_gains, gain_vector
 from .base import ControlInput, Controller
+from .kernel import KernelSignal, KernelSpec, kernel_applies
 
 __all__ = ["ComputedTorque", "ComputedTorqueConfig"]
 
@@ -71,5 +72,15 @@ class ComputedTorque(Controller):
             tau += tau_f
         else:
             tau_f = self._zero
-        self._signals = {"e": e, "a_des": a_des, "tau_f": tau_f}
+        self.signals = {"e": e, "a_des": a_des, "tau_f": tau_f}
         return tau
+
+    def native_kernel(self) -> KernelSpec | None:
+        if not kernel_applies(self, ComputedTorque) or self.arm is None:
+            return None
+        nv = (self.arm.nv,)
+        return KernelSpec(
+            "computed-torque",
+            {"kp": self._kp, "kd": self._kd,
+             "compensate_contact": self.config.compensate_contact},
+            signals=(KernelSignal("e", nv), KernelSignal("a_des", nv), KernelSignal("tau_f", nv)))

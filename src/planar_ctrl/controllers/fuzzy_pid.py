@@ -21,11 +21,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError, FuzzyError
+from ..errors import ConfigError, NonFiniteForceError
 from ..fuzzy import table1_system, table2_system
+from ..fuzzy.cells import flat_cells
 from ..model import ArmModel
 from ._params import check_gains, check_scalar, gain_vector
 from .base import ControlInput, Controller
+from .kernel import KernelSignal, KernelSpec, kernel_applies
 
 __all__ = ["STRUCTURES", "FuzzyPID", "FuzzyPIDConfig"]
 
@@ -110,8 +112,7 @@ class FuzzyPID(Controller):
         c = self.config
         ef = inp.f_n_ref - inp.f_n
         if ef - ef != 0.0:  # min/max clipping below would silently swallow NaN
-            raise FuzzyError(f"{self.name}: force error e_f={ef!r} (F^d={inp.f_n_ref!r}, "
-                             f"f={inp.f_n!r}) is not finite")
+            raise self._non_finite(inp.f_n_ref, inp.f_n)
         self._int_ef += ef * self.dt
         raw = 0.0 if self._prev != self._prev else (ef - self._prev) / self.dt
         self._prev = ef
@@ -138,7 +139,7 @@ class FuzzyPID(Controller):
         tau = self._gain * jn * U
         if c.feedforward:
             tau = tau + jn * inp.f_n_ref
-        sig = self._signals
+        sig = self.signals
         sig["e_f"] = ef
         sig["de_f"] = self._rate
         sig["u_F"] = uF
@@ -148,3 +149,27 @@ class FuzzyPID(Controller):
         sig["U"] = U
         sig["tau_f"] = tau
         return tau
+
+    def _non_finite(self, f_n_ref: float, f_n: float) -> NonFiniteForceError:
+        return NonFiniteForceError(f"{self.name}: force error e_f={f_n_ref - f_n!r} "
+                                   f"(F^d={f_n_ref!r}, f={f_n!r}) is not finite")
+
+    def native_kernel(self) -> KernelSpec | None:
+        if not kernel_applies(self, FuzzyPID) or self.arm is None:
+            return None
+        t1, t2 = flat_cells(self._fis1), flat_cells(self._fis2)
+        if t1 is None or t2 is None:
+            return None
+        c = self.config
+        params = {
+            "gain": self._gain, "k_err": c.k_err, "k_derr": c.k_derr, "lim": self._lim,
+            "alpha": c.alpha, "beta": c.beta, "g_min": c.g_min,
+            "integral_limit": c.integral_limit, "rate_filter": c.rate_filter,
+            "pid_type": c.structure == "pid-type", "feedforward": c.feedforward,
+            "dt": self.dt, "table1": t1, "table2": t2,
+        }
+        scalars = tuple(KernelSignal(k) for k in ("e_f", "de_f", "u_F", "gain", "int_e_f",
+                                                  "e_f_int", "U"))
+        return KernelSpec("fuzzy-pid", params,
+                          signals=(*scalars, KernelSignal("tau_f", (self.arm.nv,))),
+                          error=lambda code, info: self._non_finite(info[0], info[1]))

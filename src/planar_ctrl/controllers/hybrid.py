@@ -31,6 +31,7 @@ import pinocchio as pin
 from ..model import ArmModel
 from ._params import check_scalar
 from .base import ControlInput, Controller
+from .kernel import KernelSignal, KernelSpec, kernel_applies
 from .impedance import cartesian_error, check_planar_gains
 
 __all__ = ["Hybrid", "HybridConfig"]
@@ -125,9 +126,21 @@ class Hybrid(Controller):
         w_world = np.array((*(R @ w_pos[:2]), w_pos[2]))  # (3,)
         tau_p = J.T @ w_world  # (nv,)
         g = pin.computeGeneralizedGravity(self.arm.model, self.arm.data, inp.q)  # (nv,)
-        self._signals = {
+        self.signals = {
             "e_x": e_x, "S": np.array((float(force_mode), 0.0, 0.0)), "e_f": e_f,
             "e_f_int": self._int, "F_cmd": f_cmd, "F_damp": f_damp,
             "tau_f": tau_f, "tau_p": tau_p,
         }
         return tau_f + tau_p + g
+
+    def native_kernel(self) -> KernelSpec | None:
+        if not kernel_applies(self, Hybrid) or self.arm is None:
+            return None
+        c, nv = self.config, (self.arm.nv,)
+        return KernelSpec(
+            "hybrid",
+            {"kp": self._kp, "kd": self._kd, "k_fp": c.k_fp, "k_fi": c.k_fi, "d_n": c.d_n,
+             "int_max": self._int_max, "dt": self.dt},
+            signals=(KernelSignal("e_x", (3,)), KernelSignal("S", (3,)), KernelSignal("e_f"),
+                     KernelSignal("e_f_int"), KernelSignal("F_cmd"), KernelSignal("F_damp"),
+                     KernelSignal("tau_f", nv), KernelSignal("tau_p", nv)))

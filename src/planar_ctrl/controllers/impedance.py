@@ -23,6 +23,7 @@ import pinocchio as pin
 from ..errors import ConfigError
 from ..model import ArmModel
 from .base import ControlInput, Controller
+from .kernel import KernelSignal, KernelSpec, kernel_applies
 
 __all__ = ["Impedance", "ImpedanceConfig", "cartesian_error", "check_planar_gains"]
 
@@ -108,6 +109,17 @@ class Impedance(Controller):
         tau_f = J[:2].T @ (f_n * n)  # (nv,)
         g = pin.computeGeneralizedGravity(self.arm.model, self.arm.data, inp.q)  # (nv,)
         tau = J.T @ w + g  # (nv,)
-        self._signals = {"e_x": e_x, "F_imp": w, "F_n": f_n,
-                         "e_f": inp.f_n_ref - inp.f_n, "tau_f": tau_f}
+        self.signals = {"e_x": e_x, "F_imp": w, "F_n": f_n,
+                        "e_f": inp.f_n_ref - inp.f_n, "tau_f": tau_f}
         return tau
+
+    def native_kernel(self) -> KernelSpec | None:
+        if not kernel_applies(self, Impedance) or self.arm is None:
+            return None
+        return KernelSpec(
+            "impedance",
+            {"stiffness": self._k, "damping": self._d,
+             "force_feedforward": self.config.force_feedforward},
+            signals=(KernelSignal("e_x", (3,)), KernelSignal("F_imp", (3,)),
+                     KernelSignal("F_n"), KernelSignal("e_f"),
+                     KernelSignal("tau_f", (self.arm.nv,))))

@@ -8,15 +8,18 @@ desired and actual joint angles, trained online by feedback-error learning.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, LearningDivergedError
 from ..model import ArmModel
 from ..nn import Adaline, TappedDelayLine
 from ._params import check_gains, check_scalar, gain_vector
 from .base import ControlInput, Controller
+from .kernel import KernelSignal, KernelSpec, kernel_applies
 
 __all__ = ["LEARNING_RULES", "NNPID", "NN_INPUTS", "NNPIDConfig"]
 
@@ -162,8 +165,39 @@ class NNPID(Controller):
             self.net.update(P, np.array(E))
         O_arr = np.array(gains)
         tau_arr = np.array(tau)
-        sig = self._signals
+        sig = self.signals
         sig["O"] = O_arr
         sig["tau_theta"] = tau_arr
         sig["e_int"] = np.array(integ)
         return tau_arr
+
+    def native_kernel(self) -> KernelSpec | None:
+        if not kernel_applies(self, NNPID) or self.arm is None:
+            return None
+        c, nv = self.config, (self.arm.nv,)
+        net = self.net
+        params = {
+            "kp": np.array(self._kp), "ki": np.array(self._ki), "kd": np.array(self._kd),
+            "o_min": np.array(self._omin), "o_max": np.array(self._omax),
+            "alpha": net.alpha, "scale": self._scale, "norm": self._norm,
+            "e_scale": c.e_scale, "leak": c.leak, "integral_limit": c.integral_limit,
+            "max_norm": net.max_norm, "delays": c.delays,
+            "with_error": c.inputs == "desired_actual_error",
+            "gradient": c.learning == "gradient", "learn": c.learn, "dt": self.dt,
+            "W": net.W.copy(), "b": net.b.copy(),
+        }
+        return KernelSpec("nn-pid", params,
+                          signals=(KernelSignal("O", nv), KernelSignal("tau_theta", nv),
+                                   KernelSignal("e_int", nv)),
+                          begin=lambda inp: self.start(inp.q_ref, inp.q),
+                          finish=self._take_weights, error=self._learning_error)
+
+    def _take_weights(self, state: Mapping[str, Any]) -> None:
+        """The kernel's learned weights, as the Python path leaves them."""
+        self.net.W[:] = state["W"]
+        self.net.b[:] = state["b"]
+        self.net.updates = int(state["updates"])
+
+    def _learning_error(self, code: int, info: Sequence[float]) -> LearningDivergedError:
+        return LearningDivergedError(int(info[0]), float(info[1]),
+                                     f"alpha={self.net.alpha:g}, |P|^2={float(info[2]):.3g}")

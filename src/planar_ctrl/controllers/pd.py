@@ -10,6 +10,7 @@ import pinocchio as pin
 from ..model import ArmModel
 from ._params import check_gains, gain_vector
 from .base import ControlInput, Controller
+from .kernel import KernelSpec, kernel_applies
 
 __all__ = ["PD", "PDConfig", "PDGravity"]
 
@@ -46,6 +47,11 @@ class PD(Controller):
     def compute(self, inp: ControlInput) -> np.ndarray:
         return self._kp * (inp.q_ref - inp.q) + self._kd * (inp.v_ref - inp.v)
 
+    def native_kernel(self) -> KernelSpec | None:
+        if not kernel_applies(self, PD):
+            return None
+        return KernelSpec("pd", {"kp": self._kp, "kd": self._kd})
+
 
 class PDGravity(PD):
     """PD plus Pinocchio's gravity torque G(q)."""
@@ -56,3 +62,8 @@ class PDGravity(PD):
         assert self.arm is not None  # set by reset(); not user input
         g = pin.computeGeneralizedGravity(self.arm.model, self.arm.data, inp.q)
         return self._kp * (inp.q_ref - inp.q) + self._kd * (inp.v_ref - inp.v) + g
+
+    def native_kernel(self) -> KernelSpec | None:
+        if not kernel_applies(self, PDGravity):
+            return None
+        return KernelSpec("pd-gravity", {"kp": self._kp, "kd": self._kd})

@@ -7,7 +7,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-__all__ = ["Environment"]
+__all__ = ["Environment", "native_env"]
 
 
 class Environment(ABC):
@@ -53,3 +53,24 @@ class Environment(ABC):
     def contact_surface(self) -> dict[str, float | str]:
         """Geometry for drawing (replay): a dict with a ``"kind"`` key."""
         return {"kind": "none"}
+
+    def native_spec(self) -> dict[str, float] | None:
+        """The compiled plant's twin of this environment, or ``None`` (the default).
+
+        A user's environment runs on the Python plant.  The built-in ones return
+        their numbers only for their own class (a subclass that overrides
+        ``force`` or ``normal`` is never bypassed).
+        """
+        return None
+
+    def _exact(self, owner: type) -> bool:
+        cls = type(self)
+        return all(getattr(cls, m) is getattr(owner, m) for m in ("force", "normal"))
+
+
+def native_env(kind: int, **values: float) -> dict[str, float]:
+    """The compiled environment's parameters (``native/src/plant.hpp``): 0 free, 1 wall, 2 bore."""
+    spec: dict[str, float] = {"kind": int(kind), "k_e": 0.0, "x_e": 0.0, "cx": 0.0, "cy": 0.0,
+                              "radius": 0.0}
+    spec.update(values)
+    return spec

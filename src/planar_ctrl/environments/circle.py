@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError
-from .base import Environment
+from .base import Environment, native_env
 
 __all__ = ["Bore", "BoreConfig"]
 
@@ -80,3 +80,8 @@ class Bore(Environment):
 
     def contact_surface(self) -> dict[str, float | str]:
         return {"kind": "bore", "center_x": self._cx, "center_y": self._cy, "radius": self._R}
+
+    def native_spec(self) -> dict[str, float] | None:
+        if not self._exact(Bore):
+            return None
+        return native_env(2, k_e=self._k, cx=self._cx, cy=self._cy, radius=self._R)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import Environment
+from .base import Environment, native_env
 
 __all__ = ["FreeConfig", "FreeSpace"]
 
@@ -32,3 +32,6 @@ class FreeSpace(Environment):
 
     def desired_force(self, x_ref: np.ndarray) -> np.ndarray:
         return np.zeros(np.asarray(x_ref).shape[0])
+
+    def native_spec(self) -> dict[str, float] | None:
+        return native_env(0) if self._exact(FreeSpace) else None

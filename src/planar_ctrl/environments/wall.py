@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError
-from .base import Environment
+from .base import Environment, native_env
 
 __all__ = ["Wall", "WallConfig"]
 
@@ -62,3 +62,6 @@ class Wall(Environment):
 
     def contact_surface(self) -> dict[str, float | str]:
         return {"kind": "wall", "x_e": self._xe}
+
+    def native_spec(self) -> dict[str, float] | None:
+        return native_env(1, k_e=self._k, x_e=self._xe) if self._exact(Wall) else None

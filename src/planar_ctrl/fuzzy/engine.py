@@ -185,6 +185,11 @@ class FuzzySystem:
         """True if the output is a shared-edge partition, so the closed-form sum applies."""
         return bool(self._c.geom)
 
+    def cell_tables(self) -> _Hot | None:
+        """The two-input hot path's cell tables (what :func:`~planar_ctrl.fuzzy.cells.flat_cells`
+        exports to the compiled kernel), or ``None`` for other systems."""
+        return self._c.hot
+
     def _clean(self, values: Sequence[float]) -> list[float]:
         if len(values) != len(self.inputs):
             raise FuzzyError(f"expected {len(self.inputs)} input values, got {len(values)}")

@@ -1,15 +1,14 @@
-"""The compiled step loop: the simulator's hot path in C++ on Pinocchio's C++ API.
+"""The compiled extension: the plant's step and the controllers' kernels in C++.
 
-The Python loop (:func:`planar_ctrl.simulator.simulate` with ``backend="python"``)
-is the reference: readable, general (any controller, any environment).  This
-backend runs the same loop -- RK4 or semi-implicit Euler, the torque held over
-the step, contact at every stage through the tip Jacobian, Pinocchio's ABA --
-together with the paper's controllers (``proposed``, ``nn-pid``, ``fuzzy-pid``)
-against the wall, the bore or free space, without leaving C++ between steps.
-Both backends agree to round-off (``tests/test_native.py``).
+``planar_ctrl.native._core`` holds the compiled plant (RK4 or semi-implicit
+Euler, the torque held over the step, contact at every stage through the tip
+Jacobian, Pinocchio's C++ ABA; :class:`planar_ctrl.sim.CompiledPlant` wraps it)
+and a C++ kernel for every built-in controller (each class's
+``native_kernel``).  The pure-Python plant (:class:`planar_ctrl.sim.PythonPlant`)
+is its oracle; ``tests/test_plants.py`` and ``tests/test_kernels.py`` compare them.
 
-The extension ``planar_ctrl.native._core`` is built by ``pip install .`` when a
-C++17 compiler is present; without it everything falls back to Python.
+The extension is built by ``pip install .`` when a C++17 compiler is present;
+without it everything runs on the Python plant.
 """
 
 from __future__ import annotations
@@ -44,7 +43,7 @@ def load() -> ModuleType:
 
 
 def available() -> bool:
-    """True if the compiled loop can be used."""
+    """True if the compiled extension can be used."""
     try:
         load()
     except NativeUnavailableError:
@@ -53,7 +52,7 @@ def available() -> bool:
 
 
 def unavailable_reason() -> str | None:
-    """Why the compiled loop cannot be loaded, or ``None`` if it can."""
+    """Why the compiled extension cannot be loaded, or ``None`` if it can."""
     try:
         load()
     except NativeUnavailableError as err:

@@ -1,7 +1,7 @@
-// The paper's controllers in compiled form: the ADALINE-tuned PID (NNPID) and
-// the fuzzy PID on the contact force (FuzzyPID).  Each mirrors its Python class
-// in src/planar_ctrl/controllers statement by statement (same operation order), so
-// the two backends agree to round-off; tests/test_native.py checks it.
+// The paper's controllers as kernels: the ADALINE-tuned PID (NNPID) and the
+// fuzzy PID on the contact force (FuzzyPID).  Each mirrors its Python class in
+// src/planar_ctrl/controllers statement by statement (same operation order), so
+// the two agree to round-off; tests/test_kernels.py checks it.
 #pragma once
 
 #include <algorithm>
@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "fuzzy.hpp"
+#include "kernel.hpp"
 
 namespace planar_native {
 
@@ -26,7 +27,7 @@ struct NNPIDSpec {
   Eigen::VectorXd b;  // (S,) initial bias
 };
 
-class NNPID {
+class NNPID : public Kernel {
  public:
   explicit NNPID(const NNPIDSpec& s) : s_(s), W_(s.W), b_(s.b) {
     const int n = static_cast<int>(s.kp.size());
@@ -36,9 +37,12 @@ class NNPID {
     sample_ = Eigen::VectorXd::Zero(nsig_);
   }
 
-  // tau_theta for this step; returns false when the weights diverged.
-  bool compute(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const double* q_ref,
-               const double* v_ref) {
+  // tau_theta for this step; false when the weights diverged (code 1).
+  bool compute(const Obs& o, Eigen::VectorXd& tau, Failure& fail) override {
+    const Eigen::VectorXd& q = o.q;
+    const Eigen::VectorXd& v = o.v;
+    const double* q_ref = o.q_ref.data();
+    const double* v_ref = o.v_ref.data();
     const int n = static_cast<int>(q.size());
     for (int j = 0; j < n; ++j) {
       sample_[j] = q_ref[j] * s_.scale;
@@ -66,6 +70,7 @@ class NNPID {
       if ((o >= s_.omax[j] && Ej > 0.0) || (o <= s_.omin[j] && Ej < 0.0)) Ej = 0.0;
       E_[j] = Ej;
     }
+    tau = tau_;
     if (!s_.learn) return true;
     for (int j = 0; j < n; ++j) {
       const double gE = (2.0 * s_.alpha) * E_[j];
@@ -76,7 +81,24 @@ class NNPID {
     // Same cadence as Adaline.update: every update up to 16, then every 16th.
     if ((updates_ & 15) && updates_ > 16) return true;
     norm_ = W_.cwiseAbs().maxCoeff() + b_.cwiseAbs().maxCoeff();
-    return norm_ < s_.max_norm;  // false for NaN too
+    if (norm_ < s_.max_norm) return true;  // false for NaN too
+    fail.id = id;
+    fail.code = 1;
+    fail.info[0] = static_cast<double>(updates_);
+    fail.info[1] = norm_;
+    fail.info[2] = P_.squaredNorm();
+    return false;
+  }
+
+  std::vector<int> signal_sizes() const override {
+    const int n = static_cast<int>(O_.size());
+    return {n, n, n};
+  }
+  void log(long k) const override {
+    const int n = static_cast<int>(O_.size());
+    put(0, k, O_.data(), n);
+    put(1, k, tau_.data(), n);
+    put(2, k, integ_.data(), n);
   }
 
   const Eigen::VectorXd& O() const { return O_; }
@@ -106,15 +128,24 @@ struct FuzzyPIDSpec {
   FuzzyTables table1, table2;
 };
 
-class FuzzyPID {
+class FuzzyPID : public Kernel {
  public:
   explicit FuzzyPID(const FuzzyPIDSpec& s) : s_(s) { tau_ = Eigen::VectorXd::Zero(s.gain.size()); }
 
-  // tau_f for this step; returns false (and computes nothing) on a non-finite force error.
-  bool compute(double f_n_ref, double f_n, const double* Jx, const double* Jy, double nx,
-               double ny) {
+  // tau_f for this step; false (code 1, nothing computed) on a non-finite force error.
+  bool compute(const Obs& o, Eigen::VectorXd& tau, Failure& fail) override {
+    const double f_n_ref = o.f_n_ref(), f_n = o.f_n();
+    const double* Jx = o.J.row(0).data();
+    const double* Jy = o.J.row(1).data();
+    const double nx = o.normal[0], ny = o.normal[1];
     ef = f_n_ref - f_n;
-    if (!std::isfinite(ef)) return false;
+    if (!std::isfinite(ef)) {
+      fail.id = id;
+      fail.code = 1;
+      fail.info[0] = f_n_ref;
+      fail.info[1] = f_n;
+      return false;
+    }
     int_ef += ef * s_.dt;
     const double raw = first_ ? 0.0 : (ef - prev_) / s_.dt;
     first_ = false;
@@ -141,7 +172,22 @@ class FuzzyPID {
       tau_[j] = s_.gain[j] * jn * U;
       if (s_.feedforward) tau_[j] = tau_[j] + jn * f_n_ref;
     }
+    tau = tau_;
     return true;
+  }
+
+  std::vector<int> signal_sizes() const override {
+    return {1, 1, 1, 1, 1, 1, 1, static_cast<int>(tau_.size())};
+  }
+  void log(long k) const override {  // the Python class's signal order
+    put(0, k, ef);
+    put(1, k, rate);
+    put(2, k, uF);
+    put(3, k, g);
+    put(4, k, int_ef);
+    put(5, k, integral);
+    put(6, k, U);
+    put(7, k, tau_.data(), static_cast<int>(tau_.size()));
   }
 
   const Eigen::VectorXd& tau() const { return tau_; }

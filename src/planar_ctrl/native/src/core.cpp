@@ -1,7 +1,9 @@
-// planar_ctrl.native._core: the Python binding of the compiled step loop.
+// planar_ctrl.native._core: the Python binding of the compiled plant and kernels.
 //
-// Specs arrive as dicts of numbers and arrays built by src/planar_ctrl/native/spec.py;
-// logs are numpy arrays the Python side allocated and keeps alive.
+// Specs arrive as dicts of numbers and arrays (src/planar_ctrl/sim/compiled.py builds
+// the plant's; each controller's native_kernel() its kernel's); logs and
+// references are numpy arrays the Python side allocated and that these objects keep
+// alive.
 #include <chrono>
 #include <memory>
 #include <string>
@@ -11,7 +13,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include "loop.hpp"
+#include "control.hpp"
+#include "kernel.hpp"
+#include "plant.hpp"
 
 namespace py = pybind11;
 namespace pn = planar_native;
@@ -27,6 +31,13 @@ bool flag(const py::dict& d, const char* key) { return d[key].cast<bool>(); }
 Eigen::VectorXd vec(const py::dict& d, const char* key) {
   Arr a = d[key].cast<Arr>();
   return Eigen::Map<const Eigen::VectorXd>(a.data(), a.size());
+}
+
+Eigen::Vector3d vec3(const py::dict& d, const char* key) {
+  Eigen::VectorXd v = vec(d, key);
+  if (v.size() != 3) throw std::invalid_argument(std::string("native kernel: ") + key +
+                                                 " must have 3 entries");
+  return v;
 }
 
 std::vector<double> dvec(const py::dict& d, const char* key) {
@@ -45,8 +56,8 @@ pn::pin::SE3 se3(const double* m) {  // row-major 4x4 homogeneous matrix
   return pn::pin::SE3(R, Eigen::Vector3d(m[3], m[7], m[11]));
 }
 
-pn::PlantSpec plant_spec(const py::dict& d) {
-  pn::PlantSpec s;
+pn::ModelSpec model_spec(const py::dict& d) {
+  pn::ModelSpec s;
   s.parents = ivec(d, "parents");
   const size_t nj = s.parents.size();
   Arr pl = d["placements"].cast<Arr>(), lever = d["lever"].cast<Arr>();
@@ -97,144 +108,322 @@ pn::Environment environment(const py::dict& d) {
   return e;
 }
 
-std::unique_ptr<pn::NNPID> nnpid(const py::dict& d, double dt) {
+std::unique_ptr<pn::Kernel> nnpid(const py::dict& d, int nv) {
   pn::NNPIDSpec s;
   s.kp = vec(d, "kp"), s.ki = vec(d, "ki"), s.kd = vec(d, "kd");
-  s.omin = vec(d, "omin"), s.omax = vec(d, "omax");
+  s.omin = vec(d, "o_min"), s.omax = vec(d, "o_max");
   s.alpha = num(d, "alpha"), s.scale = num(d, "scale"), s.norm = num(d, "norm");
   s.e_scale = num(d, "e_scale"), s.leak = num(d, "leak");
-  s.integral_limit = num(d, "integral_limit"), s.max_norm = num(d, "max_norm"), s.dt = dt;
+  s.integral_limit = num(d, "integral_limit"), s.max_norm = num(d, "max_norm");
+  s.dt = num(d, "dt");
   s.delays = d["delays"].cast<int>();
   s.with_error = flag(d, "with_error"), s.gradient = flag(d, "gradient");
   s.learn = flag(d, "learn");
   s.W = d["W"].cast<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>();
   s.b = vec(d, "b");
-  const long n = s.kp.size();
-  if (s.W.rows() != n || s.b.size() != n || s.W.cols() != (s.with_error ? 3 : 2) * n * (s.delays + 1))
+  if (s.kp.size() != nv || s.W.rows() != nv || s.b.size() != nv ||
+      s.W.cols() != (s.with_error ? 3 : 2) * nv * (s.delays + 1))
     throw std::invalid_argument("native nn-pid: weight shapes do not match the joints and taps");
   return std::make_unique<pn::NNPID>(s);
 }
 
-std::unique_ptr<pn::FuzzyPID> fuzzypid(const py::dict& d, double dt) {
+std::unique_ptr<pn::Kernel> fuzzypid(const py::dict& d) {
   pn::FuzzyPIDSpec s;
   s.gain = vec(d, "gain");
   s.k_err = num(d, "k_err"), s.k_derr = num(d, "k_derr"), s.lim = num(d, "lim");
   s.alpha = num(d, "alpha"), s.beta = num(d, "beta"), s.g_min = num(d, "g_min");
-  s.integral_limit = num(d, "integral_limit"), s.rate_filter = num(d, "rate_filter"), s.dt = dt;
+  s.integral_limit = num(d, "integral_limit"), s.rate_filter = num(d, "rate_filter");
+  s.dt = num(d, "dt");
   s.pid_type = flag(d, "pid_type"), s.feedforward = flag(d, "feedforward");
   s.table1 = tables(d["table1"].cast<py::dict>());
   s.table2 = tables(d["table2"].cast<py::dict>());
   return std::make_unique<pn::FuzzyPID>(s);
 }
 
-double* log_ptr(const py::dict& logs, const char* key, long rows, long cols) {
-  if (!logs.contains(key)) return nullptr;
-  auto a = logs[key].cast<py::array>();  // no conversion: a copy would lose the writes
+void check_nv(const Eigen::VectorXd& v, int nv, const std::string& what) {
+  if (v.size() != nv) throw std::invalid_argument("native kernel: " + what + " must have nv entries");
+}
+
+// A kernel tree from a planar_ctrl.controllers.kernel.KernelSpec; ids in pre-order.
+std::unique_ptr<pn::Kernel> build(const py::handle& spec, const pn::Dynamics& dyn, int& next_id) {
+  const std::string kind = spec.attr("kind").cast<std::string>();
+  const py::dict p = spec.attr("params").cast<py::dict>();
+  const int nv = dyn.nv();
+  const int id = next_id++;
+  std::unique_ptr<pn::Kernel> k;
+  if (kind == "sum") {
+    std::vector<std::unique_ptr<pn::Kernel>> parts;
+    for (const auto& part : spec.attr("parts")) parts.push_back(build(part, dyn, next_id));
+    k = std::make_unique<pn::Sum>(std::move(parts), flag(p, "publish_tau"), nv);
+  } else if (kind == "pd" || kind == "pd-gravity") {
+    const Eigen::VectorXd kp = vec(p, "kp"), kd = vec(p, "kd");
+    check_nv(kp, nv, "kp"), check_nv(kd, nv, "kd");
+    k = std::make_unique<pn::PD>(kp, kd, kind == "pd-gravity" ? &dyn : nullptr);
+  } else if (kind == "computed-torque") {
+    const Eigen::VectorXd kp = vec(p, "kp"), kd = vec(p, "kd");
+    check_nv(kp, nv, "kp"), check_nv(kd, nv, "kd");
+    k = std::make_unique<pn::ComputedTorque>(kp, kd, flag(p, "compensate_contact"), dyn);
+  } else if (kind == "impedance") {
+    k = std::make_unique<pn::Impedance>(vec3(p, "stiffness"), vec3(p, "damping"),
+                                        flag(p, "force_feedforward"), dyn);
+  } else if (kind == "hybrid") {
+    pn::HybridSpec s;
+    s.kp = vec3(p, "kp"), s.kd = vec3(p, "kd");
+    s.k_fp = num(p, "k_fp"), s.k_fi = num(p, "k_fi"), s.d_n = num(p, "d_n");
+    s.int_max = num(p, "int_max"), s.dt = num(p, "dt");
+    k = std::make_unique<pn::Hybrid>(s, dyn);
+  } else if (kind == "nn-pid") {
+    k = nnpid(p, nv);
+  } else if (kind == "fuzzy-pid") {
+    auto f = fuzzypid(p);
+    k = std::move(f);
+  } else {
+    throw std::invalid_argument("native kernel: unknown kind '" + kind + "'");
+  }
+  k->id = id;
+  return k;
+}
+
+double* array_ptr(const py::handle& obj, long size, const std::string& what) {
+  auto a = py::reinterpret_borrow<py::array>(obj);  // no conversion: a copy would lose the writes
   if (!a.dtype().is(py::dtype::of<double>()) || !(a.flags() & py::array::c_style) ||
-      !a.writeable() || a.size() != rows * cols)
-    throw std::invalid_argument(std::string("native loop: log '") + key +
-                                "' must be a writable C-contiguous float64 array of the run's size");
+      !a.writeable() || a.size() != size)
+    throw std::invalid_argument("native: " + what +
+                                " must be a writable C-contiguous float64 array of the run's size");
   return static_cast<double*>(a.mutable_data());
 }
 
-// Owns the loop and keeps the reference and log arrays alive.
-class Simulation {
+// Binds the flat, pre-order list of signal logs to the tree (Sum: each part's tau first).
+void bind(pn::Kernel& k, const py::list& logs, size_t& next, long rows) {
+  auto take = [&](int size) {
+    if (next >= logs.size()) throw std::invalid_argument("native kernel: too few signal logs");
+    return array_ptr(logs[next++], rows * size, "a signal log");
+  };
+  if (auto* s = dynamic_cast<pn::Sum*>(&k)) {
+    std::vector<double*> own;
+    for (const auto& part : s->parts()) {
+      if (s->publish_tau()) own.push_back(take(s->nv()));
+      bind(*part, logs, next, rows);
+    }
+    k.bind_logs(std::move(own));
+    return;
+  }
+  std::vector<double*> own;
+  for (int size : k.signal_sizes()) own.push_back(take(size));
+  k.bind_logs(std::move(own));
+}
+
+void collect_states(const pn::Kernel& k, py::list& out) {
+  py::dict d;
+  if (const auto* nn = dynamic_cast<const pn::NNPID*>(&k)) {
+    d["W"] = Eigen::MatrixXd(nn->W());
+    d["b"] = Eigen::VectorXd(nn->b());
+    d["updates"] = nn->updates();
+  }
+  out.append(d);
+  if (const auto* s = dynamic_cast<const pn::Sum*>(&k))
+    for (const auto& part : s->parts()) collect_states(*part, out);
+}
+
+// A built kernel and the log arrays it writes into.
+class KernelHandle {
  public:
-  Simulation(const py::dict& plant, const py::dict& env, const py::dict& sim,
-             const py::dict& controller, py::dict ref, py::dict logs, const Arr& q0, const Arr& v0)
-      : ref_(ref), logs_(logs) {
-    pn::LoopSpec s;
-    s.dt = num(sim, "dt"), s.vmax2 = num(sim, "vmax2"), s.max_speed = num(sim, "max_speed");
-    s.rk4 = flag(sim, "rk4"), s.saturate = flag(sim, "saturate"), s.effort = vec(sim, "effort");
-    q_ref_ = ref["q"].cast<Arr>(), v_ref_ = ref["v"].cast<Arr>(), f_ref_ = ref["f_n"].cast<Arr>();
-    s.n = f_ref_.size();
-    const long nv = q0.size();
-    if (q_ref_.size() != s.n * nv || v_ref_.size() != s.n * nv || v0.size() != nv)
-      throw std::invalid_argument("native loop: reference or initial state shapes disagree");
-    s.q_ref = q_ref_.data(), s.v_ref = v_ref_.data(), s.f_n_ref = f_ref_.data();
-    pn::Logs L;
-    const std::pair<const char*, double**> per_joint[] = {
-        {"q", &L.q}, {"v", &L.v}, {"tau", &L.tau}, {"ext", &L.ext}, {"O", &L.O},
-        {"tau_theta", &L.tau_theta}, {"e_int", &L.e_int}, {"tau_f", &L.tau_f}};
-    for (const auto& [key, ptr] : per_joint) *ptr = log_ptr(logs, key, s.n, nv);
-    L.x = log_ptr(logs, "x", s.n, 3), L.xd = log_ptr(logs, "xd", s.n, 3);
-    L.f = log_ptr(logs, "f", s.n, 2), L.fn = log_ptr(logs, "fn", s.n, 1);
-    const std::pair<const char*, double**> scalars[] = {
-        {"e_f", &L.e_f}, {"de_f", &L.de_f}, {"u_F", &L.u_F}, {"gain", &L.gain},
-        {"int_e_f", &L.int_e_f}, {"e_f_int", &L.e_f_int}, {"U", &L.U}};
-    for (const auto& [key, ptr] : scalars) *ptr = log_ptr(logs, key, s.n, 1);
-    std::unique_ptr<pn::NNPID> nn;
-    std::unique_ptr<pn::FuzzyPID> fz;
-    if (controller.contains("nn")) nn = nnpid(controller["nn"].cast<py::dict>(), s.dt);
-    if (controller.contains("fuzzy")) fz = fuzzypid(controller["fuzzy"].cast<py::dict>(), s.dt);
-    if (!nn && !fz) throw std::invalid_argument("native loop: no controller part");
-    n_ = s.n;
-    loop_ = std::make_unique<pn::Loop>(plant_spec(plant), environment(env), s, L, std::move(nn),
-                                       std::move(fz), Eigen::Map<const Eigen::VectorXd>(q0.data(), nv),
-                                       Eigen::Map<const Eigen::VectorXd>(v0.data(), nv));
+  KernelHandle(const py::dict& model, const py::handle& spec, py::list logs, long rows)
+      : logs_(logs), rows_(rows), dyn_(model_spec(model)) {
+    int next_id = 0;
+    kernel_ = build(spec, dyn_, next_id);
+    size_t next = 0;
+    bind(*kernel_, logs_, next, rows_);
+    if (next != logs_.size()) throw std::invalid_argument("native kernel: too many signal logs");
+    tau_ = Eigen::VectorXd::Zero(dyn_.nv());
+  }
+  pn::Kernel& kernel() { return *kernel_; }
+  int nv() const { return dyn_.nv(); }
+  pn::Failure& failure() { return fail_; }
+
+  // One compute() on an observation given as a dict of arrays, logged into `row`:
+  // (ok, tau). For the per-step drift tests against the Python classes.
+  py::tuple evaluate(const py::dict& o, long row) {
+    if (row < 0 || row >= rows_) throw std::out_of_range("evaluate: row outside the logs");
+    pn::Obs obs;
+    obs.q = vec(o, "q"), obs.v = vec(o, "v"), obs.q_ref = vec(o, "q_ref");
+    obs.v_ref = vec(o, "v_ref"), obs.a_ref = vec(o, "a_ref");
+    obs.x = vec3(o, "x"), obs.xd = vec3(o, "xd"), obs.x_ref = vec3(o, "x_ref");
+    obs.xd_ref = vec3(o, "xd_ref"), obs.xdd_ref = vec3(o, "xdd_ref");
+    Arr J = o["J"].cast<Arr>();
+    if (J.size() != 3 * nv()) throw std::invalid_argument("evaluate: J must be (3, nv)");
+    obs.J = Eigen::Map<const pn::RowJ>(J.data(), 3, nv());
+    obs.force = vec(o, "force"), obs.normal = vec(o, "normal");
+    obs.scalars[0] = num(o, "t"), obs.scalars[1] = num(o, "f_n");
+    obs.scalars[2] = num(o, "f_n_ref"), obs.scalars[3] = num(o, "k");
+    const bool ok = kernel_->compute(obs, tau_, fail_);
+    if (ok) kernel_->log(row);
+    return py::make_tuple(ok, Eigen::VectorXd(tau_));
   }
 
-  // Runs up to step k_end (exclusive); returns the status as a dict.
-  py::dict run(long k_end) {
-    if (k_end > n_) k_end = n_;
-    if (status_.kind.empty()) {
-      py::gil_scoped_release release;
-      loop_->run(k_end, status_);
-    }
-    return status();
-  }
-
-  py::dict status() const {
+  py::dict failure_dict() const {
     py::dict d;
-    d["kind"] = status_.kind;
-    d["k"] = status_.k;
-    d["done"] = status_.done;
-    d["value"] = status_.value;
-    d["tau"] = loop_->tau();
-    d["v"] = loop_->v();
-    if (const auto* nn = loop_->nn()) {
-      d["updates"] = nn->updates();
-      d["norm"] = nn->norm();
-      d["input_norm2"] = nn->input_norm2();
-      d["W"] = Eigen::MatrixXd(nn->W());
-      d["b"] = Eigen::VectorXd(nn->b());
-    }
+    d["id"] = fail_.id;
+    d["code"] = fail_.code;
+    d["info"] = std::vector<double>(fail_.info, fail_.info + 4);
     return d;
   }
 
+  py::list states() const {
+    py::list out;
+    collect_states(*kernel_, out);
+    return out;
+  }
+
  private:
-  py::dict ref_, logs_;
-  Arr q_ref_, v_ref_, f_ref_;
-  long n_ = 0;
-  pn::Status status_;
-  std::unique_ptr<pn::Loop> loop_;
+  py::list logs_;
+  long rows_;
+  pn::Dynamics dyn_;
+  std::unique_ptr<pn::Kernel> kernel_;
+  Eigen::VectorXd tau_;
+  pn::Failure fail_;
 };
 
-// Single calls, for the cross-checks against Pinocchio's Python bindings.
-class PlantCheck {
+const double* ref_ptr(const py::dict& ref, const char* key, long size, py::list& keep) {
+  Arr a = ref[key].cast<Arr>();
+  if (a.size() != size)
+    throw std::invalid_argument(std::string("native plant: reference '") + key +
+                                "' has the wrong size");
+  keep.append(a);
+  return a.data();
+}
+
+// The plant, the references and logs it reads and writes, and the status.
+class Plant {
  public:
-  explicit PlantCheck(const py::dict& plant) : plant_(plant_spec(plant)) {}
-  Eigen::VectorXd aba(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Eigen::VectorXd& tau) {
-    return plant_.aba(q, v, tau);
+  Plant(const py::dict& model, const py::dict& env, const py::dict& sim, const py::dict& ref,
+        const py::dict& logs, const Arr& q0, const Arr& v0)
+      : logs_(logs) {
+    pn::StepSpec s;
+    s.dt = num(sim, "dt"), s.max_speed = num(sim, "max_speed");
+    s.rk4 = flag(sim, "rk4"), s.saturate = flag(sim, "saturate"), s.effort = vec(sim, "effort");
+    const long nv = q0.size();
+    pn::Reference r;
+    r.n = ref["t"].cast<Arr>().size();
+    r.t = ref_ptr(ref, "t", r.n, keep_);
+    r.q = ref_ptr(ref, "q", r.n * nv, keep_), r.v = ref_ptr(ref, "v", r.n * nv, keep_);
+    r.a = ref_ptr(ref, "a", r.n * nv, keep_);
+    r.x = ref_ptr(ref, "x", r.n * 3, keep_), r.xd = ref_ptr(ref, "xd", r.n * 3, keep_);
+    r.xdd = ref_ptr(ref, "xdd", r.n * 3, keep_), r.f_n = ref_ptr(ref, "f_n", r.n, keep_);
+    pn::Logs L;
+    L.q = array_ptr(logs["q"], r.n * nv, "log 'q'"), L.v = array_ptr(logs["v"], r.n * nv, "log 'v'");
+    L.tau = array_ptr(logs["tau"], r.n * nv, "log 'tau'");
+    L.ext = array_ptr(logs["ext"], r.n * nv, "log 'ext'");
+    L.x = array_ptr(logs["x"], r.n * 3, "log 'x'"), L.xd = array_ptr(logs["xd"], r.n * 3, "log 'xd'");
+    L.f = array_ptr(logs["f"], r.n * 2, "log 'f'"), L.fn = array_ptr(logs["fn"], r.n, "log 'fn'");
+    plant_ = std::make_unique<pn::Plant>(model_spec(model), environment(env), s, r, L,
+                                         Eigen::Map<const Eigen::VectorXd>(q0.data(), nv),
+                                         Eigen::Map<const Eigen::VectorXd>(v0.data(), nv));
+    tau_ = Eigen::VectorXd::Zero(nv);
   }
-  Eigen::MatrixXd jacobian(const Eigen::VectorXd& q) { return plant_.jacobian(q); }
+
+  // One step with a Python controller's torque; kBadTau (nothing done) unless it is a
+  // C-contiguous float64 array of nv entries, which the caller then converts.
+  int step(const py::handle& tau) {
+    if (!py::isinstance<py::array>(tau)) return pn::kBadTau;
+    auto a = py::reinterpret_borrow<py::array>(tau);
+    if (a.ndim() != 1 || a.shape(0) != plant_->nv() || !a.dtype().is(py::dtype::of<double>()) ||
+        !(a.flags() & py::array::c_style))
+      return pn::kBadTau;
+    return plant_->step(static_cast<const double*>(a.data()));
+  }
+
+  // Steps with the kernel up to k_end (exclusive), without the GIL.
+  int run(KernelHandle& h, long k_end) {
+    if (h.nv() != plant_->nv()) throw std::invalid_argument("native plant: kernel nv differs");
+    py::gil_scoped_release release;
+    pn::Plant& p = *plant_;
+    pn::Kernel& k = h.kernel();
+    while (p.k() < k_end && p.k() < p.n()) {
+      if (p.status().code != pn::kOk) return p.status().code;
+      if (!k.compute(p.obs(), tau_, h.failure())) return p.kernel_failed();
+      k.log(p.k());
+      const int code = p.step(tau_.data());
+      if (code != pn::kOk) return code;
+    }
+    return p.status().code;
+  }
+
+  // Views of the observation (writable here; the Python side marks them read-only).
+  py::dict views(py::object self) {
+    pn::Obs& o = plant_->obs_mut();
+    const long nv = plant_->nv();
+    auto view = [&](double* data, std::vector<py::ssize_t> shape) {
+      std::vector<py::ssize_t> strides(shape.size(), sizeof(double));
+      if (shape.size() == 2) strides[0] = shape[1] * sizeof(double);
+      return py::array_t<double>(shape, strides, data, self);
+    };
+    py::dict d;
+    d["q"] = view(o.q.data(), {nv}), d["v"] = view(o.v.data(), {nv});
+    d["q_ref"] = view(o.q_ref.data(), {nv}), d["v_ref"] = view(o.v_ref.data(), {nv});
+    d["a_ref"] = view(o.a_ref.data(), {nv});
+    d["x"] = view(o.x.data(), {3}), d["xd"] = view(o.xd.data(), {3});
+    d["x_ref"] = view(o.x_ref.data(), {3}), d["xd_ref"] = view(o.xd_ref.data(), {3});
+    d["xdd_ref"] = view(o.xdd_ref.data(), {3});
+    d["J"] = view(o.J.data(), {3, nv});
+    d["force"] = view(o.force.data(), {2}), d["normal"] = view(o.normal.data(), {2});
+    d["scalars"] = view(o.scalars, {4});
+    return d;
+  }
+
+  py::dict status() const {
+    const pn::Status& st = plant_->status();
+    py::dict d;
+    d["code"] = st.code;
+    d["k"] = st.k;
+    d["value"] = st.value;
+    d["done"] = plant_->done();
+    d["tau"] = Eigen::VectorXd(plant_->tau());
+    return d;
+  }
+
+  long k() const { return plant_->k(); }
+  long done() const { return plant_->done(); }
+
+ private:
+  py::dict logs_;
+  py::list keep_;
+  std::unique_ptr<pn::Plant> plant_;
+  Eigen::VectorXd tau_;
+};
+
+// Single calls of the compiled dynamics, for the cross-checks against Pinocchio's
+// Python bindings and the per-call timing in bench/bench_sim.py.
+class DynamicsCheck {
+ public:
+  explicit DynamicsCheck(const py::dict& model) : dyn_(model_spec(model)) {}
+  Eigen::VectorXd aba(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                      const Eigen::VectorXd& tau) {
+    return dyn_.aba(q, v, tau);
+  }
+  Eigen::VectorXd rnea(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                       const Eigen::VectorXd& a) {
+    return dyn_.rnea(q, v, a);
+  }
+  Eigen::VectorXd gravity(const Eigen::VectorXd& q) { return dyn_.gravity(q); }
+  Eigen::MatrixXd jacobian(const Eigen::VectorXd& q) { return dyn_.jacobian(q); }
   Eigen::Matrix4d tip(const Eigen::VectorXd& q) {
-    plant_.jacobian(q);
-    return plant_.tip().toHomogeneousMatrix();
+    dyn_.jacobian(q);
+    return dyn_.tip().toHomogeneousMatrix();
   }
-  // Mean wall time of one aba and one tip Jacobian over n calls each [us] (bench_sim.py).
+  // Mean wall time of one aba and one tip Jacobian over n calls each [us].
   py::dict timing(Eigen::VectorXd q, const Eigen::VectorXd& v, const Eigen::VectorXd& tau, long n) {
     using clock = std::chrono::steady_clock;
     double sink = 0.0;  // keeps the calls from being optimised away
     const auto t0 = clock::now();
     for (long i = 0; i < n; ++i) {
       q[0] += 1e-9;
-      sink += plant_.aba(q, v, tau)[0];
+      sink += dyn_.aba(q, v, tau)[0];
     }
     const auto t1 = clock::now();
     for (long i = 0; i < n; ++i) {
       q[0] += 1e-9;
-      sink += plant_.jacobian(q)(0, 0);
+      sink += dyn_.jacobian(q)(0, 0);
     }
     const auto t2 = clock::now();
     py::dict d;
@@ -245,27 +434,40 @@ class PlantCheck {
   }
 
  private:
-  pn::Plant plant_;
+  pn::Dynamics dyn_;
 };
 
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
-  m.doc() = "Compiled step loop of planar_ctrl (Pinocchio C++ dynamics, the paper's controllers).";
+  m.doc() = "Compiled plant and controller kernels of planar_ctrl (Pinocchio C++ dynamics).";
   m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
-  py::class_<Simulation>(m, "Simulation")
-      .def(py::init<const py::dict&, const py::dict&, const py::dict&, const py::dict&, py::dict,
-                    py::dict, const Arr&, const Arr&>(),
-           py::arg("plant"), py::arg("env"), py::arg("sim"), py::arg("controller"), py::arg("ref"),
-           py::arg("logs"), py::arg("q0"), py::arg("v0"))
-      .def("run", &Simulation::run, py::arg("k_end"))
-      .def("status", &Simulation::status);
-  py::class_<PlantCheck>(m, "Plant")
-      .def(py::init<const py::dict&>(), py::arg("plant"))
-      .def("aba", &PlantCheck::aba, py::arg("q"), py::arg("v"), py::arg("tau"))
-      .def("jacobian", &PlantCheck::jacobian, py::arg("q"))
-      .def("tip", &PlantCheck::tip, py::arg("q"))
-      .def("timing", &PlantCheck::timing, py::arg("q"), py::arg("v"), py::arg("tau"),
+  m.attr("BAD_TAU") = static_cast<int>(pn::kBadTau);
+  py::class_<KernelHandle>(m, "Kernel")
+      .def(py::init<const py::dict&, const py::handle&, py::list, long>(), py::arg("model"),
+           py::arg("spec"), py::arg("logs"), py::arg("rows"))
+      .def("evaluate", &KernelHandle::evaluate, py::arg("obs"), py::arg("row"))
+      .def("failure", &KernelHandle::failure_dict)
+      .def("states", &KernelHandle::states);
+  py::class_<Plant>(m, "Plant")
+      .def(py::init<const py::dict&, const py::dict&, const py::dict&, const py::dict&,
+                    const py::dict&, const Arr&, const Arr&>(),
+           py::arg("model"), py::arg("env"), py::arg("sim"), py::arg("ref"), py::arg("logs"),
+           py::arg("q0"), py::arg("v0"))
+      .def("step", &Plant::step, py::arg("tau"))
+      .def("run", &Plant::run, py::arg("kernel"), py::arg("k_end"))
+      .def("views", [](py::object self) { return self.cast<Plant&>().views(self); })
+      .def("status", &Plant::status)
+      .def_property_readonly("k", &Plant::k)
+      .def_property_readonly("done", &Plant::done);
+  py::class_<DynamicsCheck>(m, "Dynamics")
+      .def(py::init<const py::dict&>(), py::arg("model"))
+      .def("aba", &DynamicsCheck::aba, py::arg("q"), py::arg("v"), py::arg("tau"))
+      .def("rnea", &DynamicsCheck::rnea, py::arg("q"), py::arg("v"), py::arg("a"))
+      .def("gravity", &DynamicsCheck::gravity, py::arg("q"))
+      .def("jacobian", &DynamicsCheck::jacobian, py::arg("q"))
+      .def("tip", &DynamicsCheck::tip, py::arg("q"))
+      .def("timing", &DynamicsCheck::timing, py::arg("q"), py::arg("v"), py::arg("tau"),
            py::arg("n"));
   m.def(
       "fuzzy_evaluate",

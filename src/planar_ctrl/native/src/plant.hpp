@@ -1,12 +1,17 @@
-// The plant of the compiled loop: a Pinocchio model rebuilt from the numbers
-// of the Python model, and the contact environments.
+// The compiled plant: the arm's dynamics on Pinocchio's C++ API, the contact
+// environment, and one fixed step of the simulation.
 //
 // The model is not parsed from the URDF here: the Python side already holds the
 // validated pinocchio.Model (payload included), so its joint placements,
 // inertias, armature, gravity and tip frame are copied verbatim.  Every joint
 // must be a revolute joint about z (the Python side checks it first).
+//
+// The plant owns the state (q, v) and writes what a controller may read into
+// an observation (Obs) that Python sees as read-only views: the observation is
+// a copy, so nothing written into it can move the arm.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -16,44 +21,53 @@
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
 
 namespace planar_native {
 
 namespace pin = pinocchio;
 
-struct PlantSpec {
-  std::vector<int> parents;                // (njoints,), parents[0] = 0 (universe)
-  std::vector<pin::SE3> placements;        // (njoints,)
-  std::vector<pin::Inertia> inertias;      // (njoints,)
-  Eigen::VectorXd armature;                // (nv,)
-  Eigen::Vector3d gravity;                 // linear gravity [m/s^2]
+struct ModelSpec {
+  std::vector<int> parents;            // (njoints,), parents[0] = 0 (universe)
+  std::vector<pin::SE3> placements;    // (njoints,)
+  std::vector<pin::Inertia> inertias;  // (njoints,)
+  Eigen::VectorXd armature;            // (nv,)
+  Eigen::Vector3d gravity;             // linear gravity [m/s^2]
   int tip_parent = 0;
   pin::SE3 tip_placement = pin::SE3::Identity();
 };
 
-class Plant {
+inline pin::Model build_model(const ModelSpec& s) {
+  pin::Model model;
+  const int nj = static_cast<int>(s.parents.size());
+  if (nj < 2) throw std::invalid_argument("native plant: the model has no joint");
+  for (int i = 1; i < nj; ++i) {
+    const pin::JointIndex id =
+        model.addJoint(static_cast<pin::JointIndex>(s.parents[i]), pin::JointModelRZ(),
+                       s.placements[i], "joint" + std::to_string(i));
+    model.inertias[id] = s.inertias[i];
+  }
+  if (s.armature.size() != model.nv)
+    throw std::invalid_argument("native plant: armature must have nv entries");
+  model.armature = s.armature;
+  model.gravity.linear(s.gravity);
+  model.gravity.angular().setZero();
+  model.addFrame(pin::Frame("tip", static_cast<pin::JointIndex>(s.tip_parent),
+                                  s.tip_placement, pin::OP_FRAME));
+  return model;
+}
+
+// Pinocchio's algorithms on one model, with their own scratch data.
+class Dynamics {
  public:
-  explicit Plant(const PlantSpec& s) {
-    const int nj = static_cast<int>(s.parents.size());
-    if (nj < 2) throw std::invalid_argument("native plant: the model has no joint");
-    for (int i = 1; i < nj; ++i) {
-      const pin::JointIndex id = model_.addJoint(
-          static_cast<pin::JointIndex>(s.parents[i]), pin::JointModelRZ(), s.placements[i],
-          "joint" + std::to_string(i));
-      model_.inertias[id] = s.inertias[i];
-    }
-    if (s.armature.size() != model_.nv)
-      throw std::invalid_argument("native plant: armature must have nv entries");
-    model_.armature = s.armature;
-    model_.gravity.linear(s.gravity);
-    model_.gravity.angular().setZero();
-    tip_ = model_.addFrame(pin::Frame("tip", static_cast<pin::JointIndex>(s.tip_parent),
-                                      s.tip_placement, pin::OP_FRAME));
-    data_ = pin::Data(model_);
+  explicit Dynamics(const ModelSpec& s) : model_(build_model(s)), data_(model_) {
+    tip_ = model_.getFrameId("tip");
     J_ = pin::Data::Matrix6x::Zero(6, model_.nv);
   }
+  Dynamics(const Dynamics& o) : model_(o.model_), data_(o.model_), tip_(o.tip_), J_(o.J_) {}
 
   int nv() const { return model_.nv; }
+  const pin::Model& model() const { return model_; }
 
   // Tip Jacobian in LOCAL_WORLD_ALIGNED (6, nv) at q; also places the tip frame.
   const pin::Data::Matrix6x& jacobian(const Eigen::VectorXd& q) {
@@ -61,14 +75,21 @@ class Plant {
     pin::computeFrameJacobian(model_, data_, q, tip_, pin::LOCAL_WORLD_ALIGNED, J_);
     return J_;
   }
-
   // Tip placement of the last jacobian() call.
   const pin::SE3& tip() const { return data_.oMf[tip_]; }
-
   // Forward dynamics a = ABA(q, v, tau) [rad/s^2].
   const Eigen::VectorXd& aba(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
                              const Eigen::VectorXd& tau) {
     return pin::aba(model_, data_, q, v, tau);
+  }
+  // Inverse dynamics tau = M a + h [N m].
+  const Eigen::VectorXd& rnea(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                              const Eigen::VectorXd& a) {
+    return pin::rnea(model_, data_, q, v, a);
+  }
+  // Gravity torque G(q) [N m].
+  const Eigen::VectorXd& gravity(const Eigen::VectorXd& q) {
+    return pin::computeGeneralizedGravity(model_, data_, q);
   }
 
  private:
@@ -118,6 +139,222 @@ struct Environment {
       }
     }
   }
+};
+
+using RowJ = Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>;
+
+// What a controller reads at step k: planar_ctrl.controllers.base.ControlInput.
+struct Obs {
+  Eigen::VectorXd q, v, q_ref, v_ref, a_ref;  // (nv,)
+  Eigen::Vector3d x, xd, x_ref, xd_ref, xdd_ref;
+  RowJ J;                        // (3, nv) planar rows vx, vy, wz
+  Eigen::Vector2d force, normal;
+  double scalars[4] = {0, 0, 0, 0};  // t [s], f_n [N], f_n_ref [N], k
+  double t() const { return scalars[0]; }
+  double f_n() const { return scalars[1]; }
+  double f_n_ref() const { return scalars[2]; }
+  long k() const { return static_cast<long>(scalars[3]); }
+};
+
+// Rows of the reference, (n, ...) C-contiguous, owned by Python.
+struct Reference {
+  long n = 0;
+  const double *t = nullptr, *q = nullptr, *v = nullptr, *a = nullptr;
+  const double *x = nullptr, *xd = nullptr, *xdd = nullptr, *f_n = nullptr;
+};
+
+// Where each logged row goes, (n, ...) C-contiguous, owned by Python.
+struct Logs {
+  double *q = nullptr, *v = nullptr, *tau = nullptr, *ext = nullptr;  // (n, nv)
+  double *x = nullptr, *xd = nullptr, *f = nullptr, *fn = nullptr;    // (n, 3), (n, 3), (n, 2), (n,)
+};
+
+struct StepSpec {
+  double dt = 1e-3, max_speed = 200.0;
+  bool rk4 = true, saturate = false;
+  Eigen::VectorXd effort;  // (nv,) used when saturate
+};
+
+// Status codes of a step (planar_ctrl.sim.plant.StepCode mirrors them).
+enum Code { kOk = 0, kBadTau = 1, kTau = 2, kState = 3, kSpeed = 4, kKernel = 5, kEnded = 6 };
+
+struct Status {
+  int code = kOk;
+  long k = 0;          // the step, as the error reports it
+  double value = 0.0;  // tau^T tau, |v|^2 or max |v|
+};
+
+class Plant {
+ public:
+  Plant(const ModelSpec& model, const Environment& env, const StepSpec& spec,
+        const Reference& ref, const Logs& logs, const Eigen::VectorXd& q0,
+        const Eigen::VectorXd& v0)
+      : dyn_(model), env_(env), s_(spec), r_(ref), L_(logs), q_(q0), v_(v0) {
+    nv_ = dyn_.nv();
+    if (q0.size() != nv_ || v0.size() != nv_)
+      throw std::invalid_argument("native plant: q0 and v0 must have nv entries");
+    if (s_.saturate && s_.effort.size() != nv_)
+      throw std::invalid_argument("native plant: effort limits must have nv entries");
+    J6_.setZero(6, nv_);
+    tau_ = tau_st_ = v2_ = v3_ = v4_ = a1_ = a2_ = a3_ = a4_ = qs_ = Eigen::VectorXd::Zero(nv_);
+    o_.q = o_.v = o_.q_ref = o_.v_ref = o_.a_ref = Eigen::VectorXd::Zero(nv_);
+    o_.J = RowJ::Zero(3, nv_);
+    if (r_.n > 0) observe();
+  }
+
+  int nv() const { return nv_; }
+  long n() const { return r_.n; }
+  long k() const { return k_; }
+  long done() const { return done_; }
+  const Obs& obs() const { return o_; }
+  Obs& obs_mut() { return o_; }
+  const Status& status() const { return st_; }
+  const Eigen::VectorXd& tau() const { return tau_; }
+  const Eigen::VectorXd& q() const { return q_; }
+  const Eigen::VectorXd& v() const { return v_; }
+  const Dynamics& dynamics() const { return dyn_; }
+
+  // One step with the torque tau (nv,) held over it; the observation moves to k + 1.
+  int step(const double* tau) {
+    if (st_.code != kOk) return st_.code;
+    if (k_ >= r_.n) return fail(kEnded, k_, 0.0);
+    tau_ = Eigen::Map<const Eigen::VectorXd>(tau, nv_);
+    const double s = tau_.dot(tau_);
+    if (s - s != 0.0) return fail(kTau, k_, s);
+    if (s_.saturate) tau_ = tau_.cwiseMax(-s_.effort).cwiseMin(s_.effort);
+    log_row(k_);
+    done_ = k_ + 1;
+    integrate();
+    const double sv = v_.dot(v_), sq = q_.dot(q_);
+    if (!(sv < s_.max_speed * s_.max_speed && sq - sq == 0.0)) {
+      if ((sv + sq) - (sv + sq) != 0.0) return fail(kState, k_ + 1, sv);
+      const double vmax = v_.cwiseAbs().maxCoeff();
+      if (vmax > s_.max_speed) return fail(kSpeed, k_ + 1, vmax);
+    }
+    ++k_;
+    if (k_ < r_.n) observe();
+    return kOk;
+  }
+
+  // The kernel failed at the current step (no row logged).
+  int kernel_failed() { return fail(kKernel, k_, 0.0); }
+
+ private:
+  int fail(int code, long k, double value) {
+    st_.code = code;
+    st_.k = k;
+    st_.value = value;
+    return code;
+  }
+
+  // The observation at step k_ from the state (q_, v_); J6_ and the tip stay for stage 1.
+  void observe() {
+    J6_ = dyn_.jacobian(q_);
+    const auto& M = dyn_.tip();
+    px_ = M.translation()[0];
+    py_ = M.translation()[1];
+    env_.force(px_, py_, fx_, fy_, fn_);
+    double nx, ny;
+    env_.normal(px_, py_, nx, ny);
+    o_.q = q_;
+    o_.v = v_;
+    o_.J.row(0) = J6_.row(0);
+    o_.J.row(1) = J6_.row(1);
+    o_.J.row(2) = J6_.row(5);
+    o_.x << px_, py_, std::atan2(M.rotation()(1, 0), M.rotation()(0, 0));
+    for (int i = 0; i < 3; ++i) {  // J_p v, summed in joint order as numpy's J @ v
+      double acc = 0.0;
+      for (int j = 0; j < nv_; ++j) acc += o_.J(i, j) * v_[j];
+      o_.xd[i] = acc;
+    }
+    o_.force << fx_, fy_;
+    o_.normal << nx, ny;
+    const long k = k_;
+    o_.q_ref = Eigen::Map<const Eigen::VectorXd>(r_.q + k * nv_, nv_);
+    o_.v_ref = Eigen::Map<const Eigen::VectorXd>(r_.v + k * nv_, nv_);
+    o_.a_ref = Eigen::Map<const Eigen::VectorXd>(r_.a + k * nv_, nv_);
+    o_.x_ref = Eigen::Map<const Eigen::Vector3d>(r_.x + 3 * k);
+    o_.xd_ref = Eigen::Map<const Eigen::Vector3d>(r_.xd + 3 * k);
+    o_.xdd_ref = Eigen::Map<const Eigen::Vector3d>(r_.xdd + 3 * k);
+    o_.scalars[0] = r_.t[k];
+    o_.scalars[1] = fn_;
+    o_.scalars[2] = r_.f_n[k];
+    o_.scalars[3] = static_cast<double>(k);
+  }
+
+  void integrate() {
+    const double h = s_.dt, hh = 0.5 * h, h6 = h / 6.0;
+    // Stage 1 is at the step's (q, v): its Jacobian and tip position are observe()'s.
+    accel_at(q_, v_, J6_.row(0), J6_.row(1), px_, py_, a1_);
+    if (s_.rk4) {
+      v2_ = v_ + hh * a1_;
+      qs_ = q_ + hh * v_;
+      accel(qs_, v2_, a2_);
+      v3_ = v_ + hh * a2_;
+      qs_ = q_ + hh * v2_;
+      accel(qs_, v3_, a3_);
+      v4_ = v_ + h * a3_;
+      qs_ = q_ + h * v3_;
+      accel(qs_, v4_, a4_);
+      q_ = q_ + h6 * (v_ + 2.0 * (v2_ + v3_) + v4_);
+      v_ = v_ + h6 * (a1_ + 2.0 * (a2_ + a3_) + a4_);
+    } else {
+      v_ = v_ + h * a1_;
+      q_ = q_ + h * v_;
+    }
+  }
+
+  // a = ABA(q, v, tau + J^T f(q)): contact is part of the plant, so every stage sees it.
+  void accel(const Eigen::VectorXd& q, const Eigen::VectorXd& v, Eigen::VectorXd& a) {
+    const auto& J = dyn_.jacobian(q);
+    const auto& p = dyn_.tip().translation();
+    accel_at(q, v, J.row(0), J.row(1), p[0], p[1], a);
+  }
+
+  template <typename Row0, typename Row1>
+  void accel_at(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Row0& Jx,
+                const Row1& Jy, double px, double py, Eigen::VectorXd& a) {
+    double fx, fy, fn;
+    env_.force(px, py, fx, fy, fn);
+    if (fx != 0.0 || fy != 0.0) {
+      tau_st_ = tau_ + fx * Jx.transpose() + fy * Jy.transpose();
+      a = dyn_.aba(q, v, tau_st_);
+    } else {
+      a = dyn_.aba(q, v, tau_);
+    }
+  }
+
+  static void put(double* log, long k, int n, const double* src) {
+    if (log) std::copy(src, src + n, log + k * n);
+  }
+
+  void log_row(long k) {
+    const int n = nv_;
+    put(L_.q, k, n, q_.data());
+    put(L_.v, k, n, v_.data());
+    put(L_.tau, k, n, tau_.data());
+    put(L_.x, k, 3, o_.x.data());
+    put(L_.xd, k, 3, o_.xd.data());
+    if (fn_ != 0.0) {
+      for (int j = 0; j < n && L_.ext; ++j) L_.ext[k * n + j] = J6_(0, j) * fx_ + J6_(1, j) * fy_;
+      const double f[2] = {fx_, fy_};
+      put(L_.f, k, 2, f);
+      if (L_.fn) L_.fn[k] = fn_;
+    }
+  }
+
+  Dynamics dyn_;
+  Environment env_;
+  StepSpec s_;
+  Reference r_;
+  Logs L_;
+  Obs o_;
+  Status st_;
+  int nv_ = 0;
+  long k_ = 0, done_ = 0;
+  double px_ = 0, py_ = 0, fx_ = 0, fy_ = 0, fn_ = 0;
+  Eigen::VectorXd q_, v_, tau_, tau_st_, v2_, v3_, v4_, a1_, a2_, a3_, a4_, qs_;
+  Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor> J6_;  // rows contiguous
 };
 
 }  // namespace planar_native

@@ -1,0 +1,28 @@
+"""Simulation: a plant (compiled or Python), a driver loop, and what they read and write.
+
+See ``docs/architecture.md`` for how the pieces fit.
+"""
+
+from __future__ import annotations
+
+from .compiled import CompiledPlant
+from .config import BACKENDS, INTEGRATORS, SimConfig
+from .loop import drive
+from .plant import Plant, PlantStatus, StepCode
+from .python_plant import PythonPlant
+from .result import Reference, SimResult, build_result
+
+__all__ = [
+    "BACKENDS",
+    "INTEGRATORS",
+    "CompiledPlant",
+    "Plant",
+    "PlantStatus",
+    "PythonPlant",
+    "Reference",
+    "SimConfig",
+    "SimResult",
+    "StepCode",
+    "build_result",
+    "drive",
+]

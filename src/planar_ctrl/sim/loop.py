@@ -1,0 +1,145 @@
+"""The driver: any controller on any plant, one loop.
+
+With a kernel (the controller's compiled twin, on the compiled plant) the
+plant runs chunks of :data:`CHUNK` steps in C++ without the GIL; progress and
+Ctrl-C are handled between chunks.  Otherwise the controller's ``compute`` is
+called from Python once per step on the plant's read-only observation.  The
+plant's stopping status becomes a :class:`~planar_ctrl.errors.DivergenceError`
+carrying the partial result; an exception inside ``compute`` becomes a
+:class:`~planar_ctrl.errors.ControllerFailedError` (a controller's own
+:class:`~planar_ctrl.errors.ControllerDivergedError` stays a divergence).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..controllers.base import Controller
+from ..controllers.kernel import KernelSpec
+from ..errors import (
+    ControllerDivergedError,
+    ControllerFailedError,
+    ControllerOutputError,
+    DivergenceError,
+)
+from .plant import Plant, StepCode
+from .result import SimResult
+from .signals import SignalLog
+
+__all__ = ["CHUNK", "drive"]
+
+#: Steps per call into the compiled plant with a kernel (and the progress cadence).
+CHUNK = 1000
+_Stop = (DivergenceError, ControllerFailedError, ControllerOutputError)
+
+
+def drive(plant: Plant, controller: Controller, *, use_kernel: bool = True,
+          progress: Callable[[int, int], None] | None = None) -> SimResult:
+    """Run ``controller`` (already ``reset``) on ``plant`` to the end of its reference.
+
+    Raises:
+        DivergenceError: The state, the torque or the controller diverged.
+        ControllerFailedError: ``compute`` raised.
+        ControllerOutputError: ``compute`` returned no (nv,) real array, or its
+            signals changed names or shapes.
+        Each carries ``result``, the rows before the failure.
+    """
+    spec = controller.native_kernel() if use_kernel and plant.runs_kernels else None
+    path = "python" if spec is None else "kernel"
+    signals = SignalLog(controller.name, plant.n)
+    start = time.perf_counter()
+    try:
+        if spec is None:
+            _python_steps(plant, controller, signals, progress)
+        else:
+            _kernel_steps(plant, controller, spec, signals, progress)
+    except _Stop as err:
+        err.result = plant.result(signals.arrays, str(err), time.perf_counter() - start, path)
+        raise
+    return plant.result(signals.arrays, "completed", time.perf_counter() - start, path)
+
+
+def _python_steps(plant: Plant, controller: Controller, signals: SignalLog,
+                  progress: Callable[[int, int], None] | None) -> None:
+    name, n, nv = controller.name, plant.n, plant.nv
+    inp, scalars, compute, step = plant.inp, plant.scalars, controller.compute, plant.stepper()
+    record = signals.record
+    for k in range(n):
+        t, inp.f_n, inp.f_n_ref, _ = scalars.tolist()
+        inp.k, inp.t = k, t
+        try:
+            tau = compute(inp)
+        except ControllerDivergedError as err:
+            # A learning law that blew up or NaN fed to the fuzzy engine is a
+            # divergence of this run, not a bug: keep the rows so far.
+            raise DivergenceError(t, k, f"controller {name!r}: {err}") from err
+        except Exception as err:
+            raise ControllerFailedError(name, t, k, err) from err
+        record(k, controller.signals)
+        code = step(tau)
+        if code == StepCode.BAD_TAU:
+            code = step(_as_torque(tau, name, k, nv))
+        if code:
+            raise plant.divergence(plant.status(), name)
+        if progress is not None and k % CHUNK == 0:
+            progress(k, n)
+
+
+def _kernel_steps(plant: Plant, controller: Controller, spec: KernelSpec, signals: SignalLog,
+                  progress: Callable[[int, int], None] | None) -> None:
+    n = plant.n
+    flat = spec.flat()
+    logs = signals.allocate(spec.all_signals())
+    kernel = plant.kernel(spec, logs)
+    inp = plant.inp
+    if n:
+        inp.t, inp.f_n, inp.f_n_ref, _ = plant.scalars.tolist()
+    for part in flat:  # e.g. the warning the Python path gives on its first step
+        if part.begin is not None:
+            part.begin(inp)
+    end, code = min(1, n), 0
+    try:
+        while end <= n and n:
+            code = plant.run_kernel(kernel, end)
+            if code or end >= n:
+                break
+            if progress is not None and (end - 1) % CHUNK == 0:
+                progress(end - 1, n)
+            end = min(n, end + CHUNK)
+    finally:  # the learned state, as the Python path leaves it, even on Ctrl-C
+        for part, state in zip(flat, kernel.states(), strict=True):
+            if part.finish is not None:
+                part.finish(state)
+    if code == StepCode.KERNEL:
+        fail: dict[str, Any] = kernel.failure()
+        part = flat[int(fail["id"])]
+        cause = (part.error(int(fail["code"]), fail["info"]) if part.error is not None
+                 else RuntimeError(f"kernel {part.kind!r} failed with code {fail['code']}"))
+        k = plant.status().k
+        err = DivergenceError(float(plant.ref.t[k]), k, f"controller {controller.name!r}: {cause}")
+        raise err from cause
+    if code:
+        raise plant.divergence(plant.status(), controller.name)
+
+
+def _as_torque(tau: Any, name: str, k: int, nv: int) -> np.ndarray:
+    """``tau`` as a C-contiguous float64 (nv,) array, or a ControllerOutputError."""
+    expected = f"a real array of shape ({nv},) [N m]"
+    try:
+        arr = np.asarray(tau)
+    except Exception as err:  # e.g. a ragged list
+        raise ControllerOutputError(name, k, expected, type(tau).__name__) from err
+    if arr.dtype.kind not in "fiu" or arr.shape != (nv,):
+        got = (f"an array of shape {arr.shape} and dtype {arr.dtype}"
+               if isinstance(tau, np.ndarray) else f"{type(tau).__name__} {_short(tau)}")
+        raise ControllerOutputError(name, k, expected, got)
+    return np.ascontiguousarray(arr, dtype=np.float64)
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."

@@ -1,0 +1,146 @@
+"""The plant in pure Python on Pinocchio's bindings: the fallback and the oracle.
+
+It runs any arm (any joint Pinocchio loads) and any
+:class:`~planar_ctrl.environments.base.Environment`, including a user's.  The
+compiled plant is checked against it, array by array (``tests/test_plants.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import numpy as np
+import pinocchio as pin
+
+from ..environments.base import Environment
+from ..model import ArmModel
+from .config import SimConfig
+from .plant import Plant, PlantStatus, StepCode, read_only
+from .result import Reference
+
+__all__ = ["PythonPlant"]
+
+
+class PythonPlant(Plant):
+    """:class:`~planar_ctrl.sim.plant.Plant` on the ``pin`` bindings (see the module)."""
+
+    name: ClassVar[str] = "python"
+
+    def __init__(self, arm: ArmModel, env: Environment, ref: Reference, config: SimConfig,
+                 q0: np.ndarray | None = None, v0: np.ndarray | None = None) -> None:
+        super().__init__(arm, env, ref, config, q0, v0)
+        nv = self.nv
+        self._q, self._v = self.q0.copy(), self.v0.copy()  # the state (nq,), (nv,)
+        self._buf = {key: np.zeros(nv) for key in ("q", "v", "q_ref", "v_ref", "a_ref")}
+        self._buf.update({key: np.zeros(3) for key in ("x", "xd", "x_ref", "xd_ref", "xdd_ref")})
+        self._buf.update(J=np.zeros((3, nv)), force=np.zeros(2), normal=np.zeros(2),
+                         scalars=np.zeros(4))
+        self.inp = self.make_input(self._buf)
+        self.scalars = read_only(self._buf["scalars"])
+        self._k = self._done = 0
+        self._code, self._at, self._value = 0, 0, 0.0
+        self._tau = np.zeros(nv)
+        self._lim = arm.effort_limits if config.saturate else None
+        self._lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        self._oMf = arm.data.oMf  # Pinocchio's vector, bound once: indexing it is cheaper
+        if self.n > 0:
+            self._observe()
+
+    def _observe(self) -> None:
+        """The observation of step k from the state; J6 and the tip stay for stage 1."""
+        arm, k, b, r = self.arm, self._k, self._buf, self.ref
+        J6 = pin.computeFrameJacobian(arm.model, arm.data, self._q, arm.tip_id, self._lwa)
+        oMf = self._oMf[arm.tip_id]
+        px, py, _ = oMf.translation.tolist()  # floats: cheaper than numpy scalars
+        r0 = oMf.rotation[:2, 0].tolist()
+        fx, fy, fn = self.env.force(px, py)
+        self._J6, self._px, self._py, self._f = J6, px, py, (fx, fy, fn)
+        b["q"][:] = self._q
+        b["v"][:] = self._v
+        J = b["J"]
+        J[0:2] = J6[0:2]
+        J[2] = J6[5]
+        b["x"][:] = (px, py, math.atan2(r0[1], r0[0]))
+        np.matmul(J, self._v, out=b["xd"])
+        b["force"][:] = (fx, fy)
+        b["normal"][:] = self.env.normal(px, py)
+        for key, src in (("q_ref", r.q), ("v_ref", r.v), ("a_ref", r.a), ("x_ref", r.x),
+                         ("xd_ref", r.xd), ("xdd_ref", r.xdd)):
+            b[key][:] = src[k]
+        b["scalars"][:] = (r.t[k], fn, r.f_n[k], k)
+
+    def _accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+               J6: np.ndarray | None = None, px: float = 0.0, py: float = 0.0) -> np.ndarray:
+        # Contact is part of the plant, so it is re-evaluated at every stage.
+        arm = self.arm
+        if J6 is None:
+            J6 = pin.computeFrameJacobian(arm.model, arm.data, q, arm.tip_id, self._lwa)
+            px, py, _ = self._oMf[arm.tip_id].translation.tolist()
+        fx, fy, _ = self.env.force(px, py)
+        if fx != 0.0 or fy != 0.0:
+            tau = tau + fx * J6[0] + fy * J6[1]
+        return pin.aba(arm.model, arm.data, q, v, tau)
+
+    def _fail(self, code: int, at: int, value: float) -> int:
+        self._code, self._at, self._value = code, at, value
+        return code
+
+    def step(self, tau: Any) -> int:
+        if (type(tau) is not np.ndarray or tau.shape != (self.nv,)
+                or tau.dtype != np.float64):
+            return StepCode.BAD_TAU
+        if self._code:
+            return self._code
+        k = self._k
+        if k >= self.n:
+            return self._fail(StepCode.ENDED, k, 0.0)
+        self._tau = tau = tau.copy()
+        s = float(tau @ tau)
+        if s - s != 0.0:  # NaN or inf anywhere in tau
+            return self._fail(StepCode.TAU, k, s)
+        if self._lim is not None:
+            self._tau = tau = np.clip(tau, -self._lim, self._lim)
+        q, v, L, b = self._q, self._v, self.logs, self._buf
+        L["q"][k] = q
+        L["v"][k] = v
+        L["tau"][k] = tau
+        L["x"][k] = b["x"]
+        L["xd"][k] = b["xd"]
+        fx, fy, fn = self._f
+        if fn != 0.0:
+            L["ext"][k] = self._J6[0] * fx + self._J6[1] * fy
+            L["f"][k] = (fx, fy)
+            L["fn"][k] = fn
+        self._done = k + 1
+        h = self.config.dt
+        a1 = self._accel(q, v, tau, self._J6, self._px, self._py)
+        if self.config.integrator == "rk4":
+            hh, h6 = 0.5 * h, h / 6.0
+            v2 = v + hh * a1
+            a2 = self._accel(q + hh * v, v2, tau)
+            v3 = v + hh * a2
+            a3 = self._accel(q + hh * v2, v3, tau)
+            v4 = v + h * a3
+            a4 = self._accel(q + h * v3, v4, tau)
+            q = q + h6 * (v + 2.0 * (v2 + v3) + v4)
+            v = v + h6 * (a1 + 2.0 * (a2 + a3) + a4)
+        else:
+            v = v + h * a1
+            q = q + h * v
+        self._q, self._v = q, v
+        sv, sq = float(v @ v), float(q @ q)
+        vmax = self.config.max_speed
+        if not (sv < vmax * vmax and sq - sq == 0.0):  # catches NaN/inf and the speed bound
+            if (sv + sq) - (sv + sq) != 0.0:
+                return self._fail(StepCode.STATE, k + 1, sv)
+            top = float(np.max(np.abs(v)))
+            if top > vmax:
+                return self._fail(StepCode.SPEED, k + 1, top)
+        self._k = k + 1
+        if self._k < self.n:
+            self._observe()
+        return StepCode.OK
+
+    def status(self) -> PlantStatus:
+        return PlantStatus(self._code, self._at, self._done, self._value, self._tau.copy())
