@@ -10,9 +10,10 @@ import argparse
 import importlib
 import os
 import sys
+import traceback
 from collections.abc import Sequence
 
-from ..errors import PlanarCtrlError
+from ..errors import ControllerFailedError, PlanarCtrlError
 
 __all__ = ["build_parser", "main"]
 
@@ -29,6 +30,9 @@ def build_parser() -> argparse.ArgumentParser:
         "tasks, check its equations, replay and sweep.",
     )
     parser.add_argument("--version", action="version", version=f"planar-ctrl {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="on an error, print the whole traceback (e.g. of a controller's "
+                        "compute) after the one-line message")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in _COMMANDS:
         try:
@@ -48,7 +52,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except PlanarCtrlError as err:
-        print(f"planar-ctrl: error: {err}", file=sys.stderr)
+        line = " ".join(str(err).split())  # one line, whatever the message held
+        if isinstance(err, ControllerFailedError) and not args.debug:
+            line += " (--debug prints the traceback)"
+        print(f"planar-ctrl: error: {line}", file=sys.stderr)
+        if args.debug:
+            traceback.print_exception(err, file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("planar-ctrl: interrupted", file=sys.stderr)
