@@ -61,7 +61,8 @@ ext_modules = [
             ("NDEBUG", None),
         ],
         # No contraction into FMAs: the loop mirrors the Python one operation by operation.
-        extra_compile_args=["-O3", "-ffp-contract=off", "-Wno-deprecated-declarations"],
+        extra_compile_args=["-O3", "-ffp-contract=off", "-fno-math-errno",
+                            "-Wno-deprecated-declarations"],
         cxx_std=17,
         optional=not _REQUIRE,
     )

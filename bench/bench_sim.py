@@ -1,55 +1,69 @@
-"""Real-time factor of every registry controller on the wall task, next to MuJoCo.
+"""Real-time factor of every controller path on the wall task, next to MuJoCo.
 
 Usage::
 
-    python bench/bench_sim.py           # the paper's 20 s wall task (RK4, dt = 1 ms)
-    python bench/bench_sim.py --quick   # the first 2 s of it
-    python bench/bench_sim.py --repeat 3   # best of 3 for every row (less load noise)
+    python bench/bench_sim.py             # the paper's 20 s wall task (RK4, dt = 1 ms)
+    python bench/bench_sim.py --quick     # the first 2 s of it
+    python bench/bench_sim.py --repeat 5  # best and median of 5 for every row
 
 RTF = simulated seconds per wall-clock second of the stepping loop
-(``SimResult.rtf``: controller, contact and RK4 dynamics; no recording I/O).
-Each controller runs with the default backend (``auto``: the compiled loop of
-``planar_ctrl.native`` for proposed, nn-pid and fuzzy-pid, Python for the
-others); those three also run on the Python loop, so the speed-up of the
-compiled loop is measured side by side, in the same process.
+(``SimResult.rtf``: controller, contact at every RK4 stage, dynamics and logging;
+no recording I/O).  Every built-in controller runs three ways, side by side in
+one process:
 
-MuJoCo (the ``bench`` extra) steps the same arm, built below from an MJCF
-string that matches ``urdf/planar_3dof.urdf``: point masses at the distal link
-ends (1, 1, 0.25 kg), the 0.1 kg tip payload, hinges about z, gravity
-(0, -9.81, 0), RK4, dt = 1 ms, contacts off.  Its controller is a Python PD
-loop with the paper's gains, K_P = (31, 45, 15), K_D = (60, 80, 25), on the
-same joint reference, in this process.  Variants: free of the wall; with the
-wall spring (k_e = 1 kN/m at x_e = 1.94 m) added as J^T f once per step (ours
-evaluates it at every RK4 stage); and with MuJoCo's own gravity compensation
-(``gravcomp``), the analogue of our ``pd-gravity``, which does reach the wall
-(the plain PD arm sags and never touches it).  Before timing, M(q) and g(q) of
-the two models are compared, and the trajectories of ours and MuJoCo's are
-compared, so that "the same arm" is checked, not assumed.
+* ``[native plant, kernel]``: its C++ kernel inside the compiled plant, chunks of
+  1000 steps without the GIL (the default);
+* ``[native plant, python]``: its Python ``compute`` called once per step on the
+  compiled plant (``kernels=False``), what any user's controller gets;
+* ``[python plant]``: the pure-Python plant on Pinocchio's bindings (the oracle).
+
+A user's PD that is not built in (``bench/user_pd.py``, loaded by
+``user_pd:UserPD`` as ``--controller`` loads it) runs on the compiled plant, and the
+very same class steps MuJoCo (the ``bench`` extra) on the same arm, built below
+from an MJCF string that matches ``urdf/planar_3dof.urdf``: point masses at the
+distal link ends (1, 1, 0.25 kg), the 0.1 kg tip payload, hinges about z, gravity
+(0, -9.81, 0), RK4, dt = 1 ms, contacts off, the wall spring (k_e = 1 kN/m at
+x_e = 1.94 m) added as J^T f once per step (ours evaluates it at every RK4
+stage).  The MuJoCo loop fills only what the PD reads (q, v and the reference
+rows, prepared before timing), which favours MuJoCo.  Before timing, M(q) and
+g(q) of the two models are compared, and so are the PD trajectories, so that
+"the same arm" is checked, not assumed.
+
+The targets (issue 10) are printed at the end: every built-in kernel at RTF >= 100,
+the user's Python PD at >= 1.5x MuJoCo with the same PD, ``proposed`` >= 150.
 """
 
 from __future__ import annotations
 
 import argparse
-import functools
+import os
+import statistics
 import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, NamedTuple, TypeVar
+from typing import Any, NamedTuple
 
 import numpy as np
 
-try:  # the installed package (with its compiled loop); else this checkout's source
+try:  # the installed package (with its compiled plant); else this checkout's source
     import planar_ctrl  # noqa: F401
 except ImportError:
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # user_pd, as a user's module
 
-from planar_ctrl.controllers.registry import controller_names
+from planar_ctrl import native
+from planar_ctrl.controllers.base import ControlInput, Controller
 from planar_ctrl.run import RunSpec, load_arm, run
-from planar_ctrl.scenarios import build_task
+from planar_ctrl.scenarios import Task, build_task
+from planar_ctrl.sim.compiled import model_spec
 
-T = TypeVar("T", bound=tuple)
-TARGET_RTF = 100.0
+BUILTIN = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid", "fuzzy-pid",
+           "proposed")
+USER_PD = "user_pd:UserPD"
+TARGET_KERNEL_RTF = 100.0
+TARGET_USER_RATIO = 1.5
+TARGET_PROPOSED_RTF = 150.0
 KP = np.array((31.0, 45.0, 15.0))  # [N m/rad]
 KD = np.array((60.0, 80.0, 25.0))  # [N m s/rad]
 K_E, X_E = 1000.0, 1.94  # wall stiffness [N/m] and position [m]
@@ -82,8 +96,10 @@ MJCF = """
 """
 
 
+
+
 class Row(NamedTuple):
-    """One benchmark line."""
+    """One timed run."""
 
     name: str
     sim_seconds: float
@@ -92,6 +108,31 @@ class Row(NamedTuple):
     @property
     def rtf(self) -> float:
         return self.sim_seconds / self.wall_seconds
+
+
+class Stat(NamedTuple):
+    """Best and median of repeated runs of one row."""
+
+    name: str
+    best: float  # RTF
+    median: float  # RTF
+    us_per_step: float  # of the best run
+
+    @staticmethod
+    def of(rows: list[Row]) -> Stat:
+        rtfs = [r.rtf for r in rows]
+        top = max(rows, key=lambda r: r.rtf)
+        return Stat(rows[0].name, max(rtfs), statistics.median(rtfs),
+                    1e6 * top.wall_seconds / (top.sim_seconds / 1e-3))
+
+
+def measure(reps: int, fn: Callable[[], tuple[Row, Any]]) -> tuple[Stat, Any]:
+    """``fn`` run ``reps`` times: the stat and the second item of the last run."""
+    rows, extra = [], None
+    for _ in range(reps):
+        row, extra = fn()
+        rows.append(row)
+    return Stat.of(rows), extra
 
 
 def check_model(mj: Any, model: Any) -> tuple[float, float]:
@@ -143,21 +184,49 @@ def mujoco_pd(mj: Any, model: Any, q_ref: np.ndarray, v_ref: np.ndarray,
     return Row(label, n * model.opt.timestep, wall_s), q_log, touching
 
 
-def ours(name: str, duration: float | None, scenario: str = "wall",
-         backend: str = "auto") -> tuple[Row, np.ndarray]:
-    """Our simulator with a registry controller; the row and q (N, nv)."""
-    out = run(RunSpec(scenario=scenario, controller=name, duration=duration, backend=backend))
+def mujoco_controller(mj: Any, model: Any, ctrl: Controller, task: Task) -> tuple[Row, np.ndarray]:
+    """Step MuJoCo with a planar-ctrl controller class on the wall; the row and q (N, 3)."""
+    ref = task.reference
+    ctrl.reset(load_arm(None), 1e-3)
+    data = mj.MjData(model)
+    data.qpos[:] = ref.q[0]
+    data.qvel[:] = 0.0
+    mj.mj_forward(model, data)
+    site = model.site("tip").id
+    jacp = np.zeros((3, 3))
+    n = ref.t.shape[0]
+    q_log = np.zeros((n, 3))
+    qpos, qvel, qfrc, xpos = data.qpos, data.qvel, data.qfrc_applied, data.site_xpos
+    rows = list(zip(ref.t.tolist(), list(ref.q), list(ref.v), strict=True))  # before timing
+    z3, z2 = np.zeros(3), np.zeros(2)
+    inp = ControlInput(0, 0.0, qpos, qvel, ref.q[0], ref.v[0], ref.a[0], z3, z3, z3, z3, z3,
+                       np.zeros((3, 3)), z2, 0.0, 0.0, np.array((1.0, 0.0)))
+    compute = ctrl.compute
+    start = time.perf_counter()
+    for k, (t, qr, vr) in enumerate(rows):
+        q_log[k] = qpos
+        inp.k, inp.t, inp.q_ref, inp.v_ref = k, t, qr, vr
+        tau = compute(inp)
+        d = xpos[site, 0] - X_E
+        if d > 0.0:
+            mj.mj_jacSite(model, data, jacp, None, site)
+            tau = tau - jacp[0] * (K_E * d)  # J^T f with f = (-k_e d, 0)
+        qfrc[:] = tau
+        mj.mj_step(model, data)
+    wall_s = time.perf_counter() - start
+    return Row(f"MuJoCo + {USER_PD} (same class), wall", n * model.opt.timestep, wall_s), q_log
+
+
+def ours(name: str, duration: float | None, backend: str = "auto",
+         kernels: bool = True) -> tuple[Row, np.ndarray]:
+    """planar-ctrl with a controller on the wall task; the row and q (N, nv)."""
+    out = run(RunSpec(scenario="wall", controller=name, duration=duration, backend=backend,
+                      kernels=kernels))
     res = out.result
     dt = float(res.t[1] - res.t[0])
+    how = "python plant" if res.backend == "python" else f"native plant, {res.controller_path}"
     status = "" if out.completed else " (diverged)"
-    return (Row(f"planar-ctrl {name} [{res.backend} loop]{status}", res.steps * dt,
-                res.wall_seconds), res.q)
-
-
-def best(reps: int, fn: Callable[[], T]) -> T:
-    """The result of ``fn`` with the shortest wall time (its first item is a :class:`Row`)."""
-    results = [fn() for _ in range(reps)]
-    return min(results, key=lambda r: r[0].wall_seconds)
+    return Row(f"planar-ctrl {name} [{how}]{status}", res.steps * dt, res.wall_seconds), res.q
 
 
 def binding_floor(steps: int = 20000) -> float:
@@ -186,100 +255,98 @@ def binding_floor(steps: int = 20000) -> float:
 
 def compiled_floor(calls: int) -> tuple[float, float] | None:
     """Microseconds per C++ ``aba`` and per tip Jacobian, timed inside the extension."""
-    from planar_ctrl import native
-    from planar_ctrl.native.spec import plant_spec
-
     if not native.available():
         return None
-    plant = native.load().Plant(plant_spec(load_arm(None)))
+    dyn = native.load().Dynamics(model_spec(load_arm(None)))
     q, v, tau = np.array([0.58, -1.1, 0.52]), np.array([0.1, -0.2, 0.3]), np.zeros(3)
-    best_t = min((plant.timing(q, v, tau, calls) for _ in range(3)), key=lambda d: d["aba_us"])
+    best_t = min((dyn.timing(q, v, tau, calls) for _ in range(3)), key=lambda d: d["aba_us"])
     return float(best_t["aba_us"]), float(best_t["jacobian_us"])
 
 
+def _line(s: Stat) -> str:
+    return f"{s.name:58s} {s.best:9.1f} {s.median:9.1f} {s.us_per_step:8.1f}"
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the benchmark and print its table; the exit code (0)."""
+    """Run the benchmark and print its table and targets; the exit code (0)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="2 s of the task instead of 20 s")
-    parser.add_argument("--repeat", type=int, default=1,
-                        help="best of N runs for every row, ours and MuJoCo's (default 1)")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="runs per row; best and median are printed (default 3)")
     args = parser.parse_args(argv)
     reps = max(1, args.repeat)
     duration = 2.0 if args.quick else None
     import mujoco as mj
+    from user_pd import UserPD
 
+    load0 = os.getloadavg()
     model = mj.MjModel.from_xml_string(MJCF)
     dm, dg = check_model(mj, model)
     arm = load_arm(None)
     task = build_task("wall", arm, 1e-3, duration=duration)
     q_ref, v_ref = task.reference.q, task.reference.v
-    rows: list[Row] = []
-    python_rows: dict[str, Row] = {}
-    for name in controller_names():
-        row, q = best(reps, functools.partial(ours, name, duration))
-        rows.append(row)
-        if name == "pd":
-            q_pd_wall = q
-        if name == "pd-gravity":
-            q_pdg_wall = q
-        if "[native loop]" in row.name:  # the same run on the Python loop, for the ratio
-            python_rows[name] = best(reps, functools.partial(ours, name, duration,
-                                                             backend="python"))[0]
-            rows.append(python_rows[name])
+    built = native.available()
+    kernel_stats: dict[str, Stat] = {}
+    stats: list[Stat] = []
+    q_pd = q_user = None
+    for name in BUILTIN:
+        if built:
+            st, q = measure(reps, lambda n=name: ours(n, duration))
+            kernel_stats[name] = st
+            stats.append(st)
+            if name == "pd":
+                q_pd = q
+            stats.append(measure(reps, lambda n=name: ours(n, duration, kernels=False))[0])
+        stats.append(measure(max(1, reps // 2), lambda n=name: ours(n, duration, "python"))[0])
+    user, q_user = measure(reps, lambda: ours(USER_PD, duration))
+    stats.append(user)
     mujoco_pd(mj, model, q_ref[:200], v_ref[:200], wall=False)  # warm-up, untimed
-    mj_free, q_mj_free, _ = best(reps, lambda: mujoco_pd(mj, model, q_ref, v_ref, False))
-    mj_wall, q_mj_wall, n_pd = best(reps, lambda: mujoco_pd(mj, model, q_ref, v_ref, True))
-    grav = mj.MjModel.from_xml_string(MJCF.replace("<body ", '<body gravcomp="1" '))
-    mj_grav, q_mj_grav, n_grav = best(reps, lambda: mujoco_pd(mj, grav, q_ref, v_ref, True))
-    _, q_pd_free = ours("pd", duration, scenario="free")
-    rows += [mj_free, mj_wall, mj_grav]
+    mj_user, q_mj_user = measure(reps, lambda: mujoco_controller(mj, model, UserPD(), task))
+    mj_free, _ = measure(reps, lambda: mujoco_pd(mj, model, q_ref, v_ref, False)[:2])
+    mj_wall, q_mj_wall = measure(reps, lambda: mujoco_pd(mj, model, q_ref, v_ref, True)[:2])
+    stats += [mj_user, mj_free, mj_wall]
+    load1 = os.getloadavg()
 
-    print(f"Wall task, {rows[0].sim_seconds:.3f} simulated s, RK4, dt = 1 ms "
-          f"(MuJoCo {mj.__version__}), best of {reps}\n")
-    print(f"{'engine / controller':54s} {'sim [s]':>8s} {'wall [s]':>9s} {'RTF':>9s} "
-          f"{'us/step':>8s}")
-    for r in rows:
-        steps = r.sim_seconds / 1e-3
-        print(f"{r.name:54s} {r.sim_seconds:8.3f} {r.wall_seconds:9.3f} {r.rtf:9.1f} "
-              f"{1e6 * r.wall_seconds / steps:8.1f}")
+    sim_s = task.reference.t.shape[0] * 1e-3
+    print(f"Wall task, {sim_s:.3f} simulated s, RK4, dt = 1 ms (MuJoCo {mj.__version__}), "
+          f"{reps} runs per row; load average {load0[0]:.2f} before, {load1[0]:.2f} after "
+          f"({os.cpu_count()} cores)\n")
+    print(f"{'engine / controller [path]':58s} {'best RTF':>9s} {'median':>9s} {'us/step':>8s}")
+    for s in stats:
+        print(_line(s))
     print("\nSame arm? max |M_mj - M_pin| = "
           f"{dm:.2e} kg m^2, max |g_mj - g_pin| = {dg:.2e} N m (20 seeded poses)")
-    print(f"  PD, free space: max |q_mj - q_ours| = {np.abs(q_mj_free - q_pd_free).max():.2e} "
-          "rad (same ZOH torque, both RK4)")
-    print(f"  PD, wall:       max |q_mj - q_ours| = {np.abs(q_mj_wall - q_pd_wall).max():.2e} "
-          f"rad ({n_pd} steps in contact: the PD arm sags under gravity)")
-    print(f"  PD + gravity compensation, wall: max |q_mj - q_ours| = "
-          f"{np.abs(q_mj_grav - q_pdg_wall).max():.2e} rad ({n_grav} steps in contact; wall "
-          "force per step vs per RK4 stage, G(q) per stage vs held)")
-    proposed = next(r for r in rows if r.name.startswith("planar-ctrl proposed"))
-    for name, py_row in python_rows.items():
-        nat = next(r for r in rows if r.name.startswith(f"planar-ctrl {name} [native"))
-        print(f"{name}: compiled loop {nat.rtf:.1f} vs Python loop {py_row.rtf:.1f}, "
-              f"speed-up {nat.rtf / py_row.rtf:.1f}x")
-    if not python_rows:
-        print("(the compiled loop is not built: every row ran on the Python loop)")
-    faster = (f"MuJoCo is {mj_wall.rtf / proposed.rtf:.1f}x faster" if mj_wall.rtf > proposed.rtf
-              else f"ours is {proposed.rtf / mj_wall.rtf:.1f}x faster")
-    print(f"\n{proposed.name} / MuJoCo PD (wall) RTF ratio: {proposed.rtf / mj_wall.rtf:.3f} "
-          f"({faster}); vs MuJoCo PD (free): {proposed.rtf / mj_free.rtf:.3f}")
+    if q_pd is not None:
+        print(f"  PD, wall: max |q_mj - q_ours| = {np.abs(q_mj_wall - q_pd).max():.2e} rad; "
+              f"{USER_PD} on MuJoCo vs on ours: {np.abs(q_mj_user - q_user).max():.2e} rad "
+              "(the PD arm sags under gravity and never touches the wall)")
     floor = binding_floor(2000 if args.quick else 20000)
     print(f"Pinocchio-binding floor of one RK4 step with contact (5 Jacobians, 4 ABA, no "
-          f"controller): {1e6 * floor:.1f} us/step, i.e. RTF <= {1e-3 / floor:.0f} for any "
-          "Python loop over these bindings")
+          f"controller): {1e6 * floor:.1f} us/step, i.e. RTF <= {1e-3 / floor:.0f} for a plant "
+          "in Python over these bindings")
     cpp = compiled_floor(2000 if args.quick else 20000)
     if cpp is not None:
         aba_us, jac_us = cpp
         step = 4 * aba_us + 4 * jac_us
         print(f"Compiled (C++ Pinocchio) per call: aba {aba_us:.2f} us, computeFrameJacobian "
               f"{jac_us:.2f} us; one RK4 step with contact (4 ABA, 4 Jacobians) {step:.1f} us, "
-              f"i.e. RTF <= {1e3 / step:.0f} for the compiled loop")
-    if "[native loop]" in proposed.name:
-        spread = sorted(ours("proposed", duration)[0].rtf for _ in range(10))
-        print(f"{proposed.name} over 10 back-to-back runs: RTF min {spread[0]:.1f}, median "
-              f"{(spread[4] + spread[5]) / 2:.1f}, max {spread[-1]:.1f} (load noise)")
-    met = proposed.rtf >= TARGET_RTF
-    print(f"target: RTF >= {TARGET_RTF:g} for proposed; measured {proposed.rtf:.1f}: "
-          + ("MET" if met else f"NOT MET (a factor {TARGET_RTF / proposed.rtf:.1f} short)"))
+              f"i.e. RTF <= {1e3 / step:.0f} for the compiled plant")
+    print("\nTargets:")
+    if not built:
+        print("  (the compiled plant is not built: no kernel row; every row ran in Python)")
+    else:
+        low = min(kernel_stats.values(), key=lambda s: s.median)
+        ok = all(s.best >= TARGET_KERNEL_RTF for s in kernel_stats.values())
+        print(f"  every built-in kernel RTF >= {TARGET_KERNEL_RTF:g}: lowest best "
+              f"{min(s.best for s in kernel_stats.values()):.1f}, lowest median {low.median:.1f} "
+              f"({low.name.split()[1]}): " + ("MET" if ok else "NOT MET"))
+        prop = kernel_stats["proposed"]
+        print(f"  proposed RTF >= {TARGET_PROPOSED_RTF:g}: best {prop.best:.1f}, median "
+              f"{prop.median:.1f}: " + ("MET" if prop.best >= TARGET_PROPOSED_RTF else "NOT MET"))
+    ratio, ratio_med = user.best / mj_user.best, user.median / mj_user.median
+    print(f"  {USER_PD} on planar-ctrl / the same class on MuJoCo >= {TARGET_USER_RATIO:g}: "
+          f"{ratio:.2f} (best), {ratio_med:.2f} (median): "
+          + ("MET" if ratio >= TARGET_USER_RATIO else "NOT MET"))
     return 0
 
 

@@ -4,9 +4,10 @@ The closed loops here switch (contact on/off, the NN-PID's gain bounds and its
 rule that stops pushing a saturated neuron), so a difference of 1e-13 rad can
 grow to a visible one late in a run.  This script perturbs the initial joint
 angles by ``--eps`` [rad] (seeded normal draws), reruns the task, and prints
-the spread of the metrics next to the same run on the other simulation loop.
+the spread of the metrics next to the same run on the other plant (compiled or
+Python).
 A metric is only meaningful to the digits this spread leaves alone, and a
-difference between the two loops is a round-off difference when it falls
+difference between the two plants is a round-off difference when it falls
 inside the spread.
 
     python sims/sensitivity.py [--scenario circle] [--controller proposed] [--runs 8]
@@ -56,7 +57,7 @@ def main() -> None:
     other_backend = "python" if base.result.backend == "native" else "native"
     try:
         other_run = run(RunSpec(**{**spec.__dict__, "backend": other_backend}))
-    except ImportError:  # the compiled loop is not built: no second loop to compare
+    except ImportError:  # the compiled plant is not built: no second plant to compare
         other_run = None
     rng = np.random.default_rng(args.seed)
     moved = [run(spec, q0=q_start + args.eps * rng.standard_normal(arm.nq)) for _ in range(runs)]
@@ -66,10 +67,10 @@ def main() -> None:
             rows.setdefault(name, []).append(v)
     ref = dict(flat(other_run.metrics)) if other_run is not None else {}
     print(f"{args.scenario} / {args.controller}: {runs} runs with q0 moved by N(0, "
-          f"{args.eps:g}) rad, on the {base.result.backend} loop; beside it the unperturbed "
-          f"run on the {other_backend} loop\n")
+          f"{args.eps:g}) rad, on the {base.result.backend} plant; beside it the unperturbed "
+          f"run on the {other_backend} plant\n")
     print(f"{'metric':38s} {'unperturbed':>12s} {'min':>12s} {'max':>12s} {'spread %':>9s} "
-          f"{other_backend + ' loop':>12s} {'inside':>6s}")
+          f"{other_backend + ' plant':>12s} {'inside':>6s}")
     for name, vals in rows.items():
         lo, hi = min(vals), max(vals)
         spread = 100 * (hi - lo) / abs(vals[0]) if vals[0] else float("nan")
@@ -88,8 +89,8 @@ def main() -> None:
         late = np.flatnonzero(dq > 1e-9)
         when = (f"first above 1e-9 rad at t = {t[late[0]]:.3f} s" if late.size
                 else "never above 1e-9 rad")
-        print(f"{other_backend} loop vs {base.result.backend} loop: max |dq| = {dq.max():.2e} rad, "
-              f"max |dtau| = {dtau:.2e} N m, {when}")
+        print(f"{other_backend} plant vs {base.result.backend} plant: max |dq| = {dq.max():.2e} "
+              f"rad, max |dtau| = {dtau:.2e} N m, {when}")
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from helpers import Raises, WrongShape, Zero
+from helpers import Raises, Zero
 from numpy.testing import assert_allclose
 
 from planar_ctrl import native
@@ -82,8 +82,8 @@ def test_real_array_likes_are_accepted(arm: ArmModel, backend: str, value: Any) 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_exception_in_compute_is_a_controller_failure(arm: ArmModel, backend: str) -> None:
     """An exception inside compute is reported as the controller's, with the cause chained."""
-    with pytest.raises(ControllerFailedError,
-                       match=r"controller 'raises' raised KeyError at t=0.003 s \(step 3\)") as info:
+    match = r"controller 'raises' raised KeyError at t=0.003 s \(step 3\)"
+    with pytest.raises(ControllerFailedError, match=match) as info:
         simulate(arm, Raises(), _task(arm).env, _task(arm).reference, SimConfig(backend=backend))
     assert isinstance(info.value.__cause__, KeyError)
     assert not isinstance(info.value, DivergenceError)
@@ -130,6 +130,8 @@ class _Signals(Controller):
             del self.signals["norm"]
         elif inp.k == 2 and self.change == "text":
             self.signals["norm"] = "high"
+        elif inp.k < 2 and self.change == "late":
+            self.signals.clear()
         return np.zeros(inp.q.shape[0])
 
 
@@ -146,6 +148,7 @@ def test_declared_signals_are_recorded(arm: ArmModel) -> None:
     ("new", r"step 2: signals changed names: \['e', 'norm', 'extra'\]"),
     ("gone", r"step 2: signals changed names: \['e'\]"),
     ("text", r"step 2: signal 'norm' is str; expected a number"),
+    ("late", r"step 2: signals changed names: \['e', 'norm'\]; expected the names of step 0 \[\]"),
 ])
 def test_changing_signals_is_refused(arm: ArmModel, change: str, match: str) -> None:
     """A signal whose name set, shape or type changes between steps is a clear error."""

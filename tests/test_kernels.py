@@ -100,7 +100,8 @@ def _assert_match(arm: ArmModel, make: Any, inputs: list[ControlInput]) -> None:
 
 
 @pytest.mark.parametrize("name", KERNELED)
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=25, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(seed=st.integers(0, 2**32 - 1), steps=st.integers(1, 40))
 def test_kernel_equals_compute_step_by_step(arm: ArmModel, name: str, seed: int,
                                             steps: int) -> None:

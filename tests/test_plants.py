@@ -301,7 +301,8 @@ class _Writer(Controller):
 def test_inputs_are_read_only(arm: ArmModel, backend: str) -> None:
     """Writing into ControlInput is refused; the error names the controller and the step."""
     task = _task(arm, 0.1)
-    with pytest.raises(ControllerFailedError, match=r"'writer' raised ValueError.*step 0.*read-only"):
+    with pytest.raises(ControllerFailedError,
+                       match=r"'writer' raised ValueError.*step 0.*read-only"):
         simulate(arm, _Writer(), task.env, task.reference, SimConfig(backend=backend))
 
 

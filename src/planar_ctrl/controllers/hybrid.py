@@ -31,8 +31,8 @@ import pinocchio as pin
 from ..model import ArmModel
 from ._params import check_scalar
 from .base import ControlInput, Controller
-from .kernel import KernelSignal, KernelSpec, kernel_applies
 from .impedance import cartesian_error, check_planar_gains
+from .kernel import KernelSignal, KernelSpec, kernel_applies
 
 __all__ = ["Hybrid", "HybridConfig"]
 

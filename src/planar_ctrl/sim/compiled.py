@@ -97,7 +97,7 @@ class CompiledPlant(Plant):
         return int(self._core.step(tau))
 
     def stepper(self) -> Callable[[Any], int]:
-        return self._core.step  # type: ignore[no-any-return]
+        return self._core.step
 
     def kernel(self, spec: Any, logs: list[np.ndarray]) -> Any:
         return native.load().Kernel(self._model, spec, logs, self.n)

@@ -68,6 +68,8 @@ def _python_steps(plant: Plant, controller: Controller, signals: SignalLog,
     name, n, nv = controller.name, plant.n, plant.nv
     inp, scalars, compute, step = plant.inp, plant.scalars, controller.compute, plant.stepper()
     record = signals.record
+    bad, recording = int(StepCode.BAD_TAU), False  # locals: this loop is the hot path
+    every = CHUNK if progress is not None else 0
     for k in range(n):
         t, inp.f_n, inp.f_n_ref, _ = scalars.tolist()
         inp.k, inp.t = k, t
@@ -79,14 +81,18 @@ def _python_steps(plant: Plant, controller: Controller, signals: SignalLog,
             raise DivergenceError(t, k, f"controller {name!r}: {err}") from err
         except Exception as err:
             raise ControllerFailedError(name, t, k, err) from err
-        record(k, controller.signals)
+        sig = controller.signals
+        if sig or recording:  # a controller without signals costs one truth test
+            recording = True
+            record(k, sig)
         code = step(tau)
-        if code == StepCode.BAD_TAU:
-            code = step(_as_torque(tau, name, k, nv))
         if code:
-            raise plant.divergence(plant.status(), name)
-        if progress is not None and k % CHUNK == 0:
-            progress(k, n)
+            if code == bad:
+                code = step(_as_torque(tau, name, k, nv))
+            if code:
+                raise plant.divergence(plant.status(), name)
+        if every and k % every == 0:
+            progress(k, n)  # type: ignore[misc]
 
 
 def _kernel_steps(plant: Plant, controller: Controller, spec: KernelSpec, signals: SignalLog,

@@ -104,7 +104,7 @@ class Plant(ABC):
         self.q0 = np.array(ref.q[0] if q0 is None else q0, dtype=float)  # (nq,)
         self.v0 = np.zeros(self.nv) if v0 is None else np.array(v0, dtype=float)  # (nv,)
         self.logs: dict[str, np.ndarray] = {
-            key: np.zeros((self.n, *(self.nv if d == "nv" else d for d in shape)))
+            key: np.zeros((self.n, *(self.nv if d == "nv" else int(d) for d in shape)))
             for key, shape in LOG_KEYS.items()}
         self.inp: ControlInput
         self.scalars: np.ndarray

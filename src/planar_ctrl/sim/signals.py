@@ -56,6 +56,9 @@ class SignalLog:
         """Row ``k`` from a Python controller's ``signals`` after its ``compute``."""
         rows = self._rows
         if rows is None:
+            if k:  # step 0 published nothing: it fixed the names to none
+                raise ControllerOutputError(self.controller, k, "the names of step 0 []",
+                                            f"{list(sig)}", what="signals changed names:")
             rows = self._start(sig)
         if len(sig) != len(rows):
             self._changed(k, sig)

@@ -27,6 +27,31 @@ namespace planar_native {
 
 namespace pin = pinocchio;
 
+// The joints this plant models: revolute about z (plus the composite and mimic joints
+// Pinocchio's model code names).  A small collection makes Pinocchio's per-joint
+// dispatch cheap (the default variant holds 25 types); the algorithms and their
+// arithmetic are the same, so are the results.
+template <typename _Scalar, int _Options>
+struct JointCollectionRZTpl {
+  typedef _Scalar Scalar;
+  static constexpr int Options = _Options;
+  typedef pin::JointModelRevoluteTpl<Scalar, Options, 2> JointModelRZ;
+  typedef pin::JointDataRevoluteTpl<Scalar, Options, 2> JointDataRZ;
+  typedef pin::JointModelCompositeTpl<Scalar, Options, JointCollectionRZTpl> JointModelComposite;
+  typedef pin::JointDataCompositeTpl<Scalar, Options, JointCollectionRZTpl> JointDataComposite;
+  typedef pin::JointModelMimicTpl<Scalar, Options, JointCollectionRZTpl> JointModelMimic;
+  typedef pin::JointDataMimicTpl<Scalar, Options, JointCollectionRZTpl> JointDataMimic;
+  typedef boost::variant<JointModelRZ, boost::recursive_wrapper<JointModelComposite>,
+                         boost::recursive_wrapper<JointModelMimic>>
+      JointModelVariant;
+  typedef boost::variant<JointDataRZ, boost::recursive_wrapper<JointDataComposite>,
+                         boost::recursive_wrapper<JointDataMimic>>
+      JointDataVariant;
+};
+using Model = pin::ModelTpl<double, 0, JointCollectionRZTpl>;
+using Data = pin::DataTpl<double, 0, JointCollectionRZTpl>;
+using JointModelRZ = JointCollectionRZTpl<double, 0>::JointModelRZ;
+
 struct ModelSpec {
   std::vector<int> parents;            // (njoints,), parents[0] = 0 (universe)
   std::vector<pin::SE3> placements;    // (njoints,)
@@ -37,13 +62,13 @@ struct ModelSpec {
   pin::SE3 tip_placement = pin::SE3::Identity();
 };
 
-inline pin::Model build_model(const ModelSpec& s) {
-  pin::Model model;
+inline Model build_model(const ModelSpec& s) {
+  Model model;
   const int nj = static_cast<int>(s.parents.size());
   if (nj < 2) throw std::invalid_argument("native plant: the model has no joint");
   for (int i = 1; i < nj; ++i) {
     const pin::JointIndex id =
-        model.addJoint(static_cast<pin::JointIndex>(s.parents[i]), pin::JointModelRZ(),
+        model.addJoint(static_cast<pin::JointIndex>(s.parents[i]), JointModelRZ(),
                        s.placements[i], "joint" + std::to_string(i));
     model.inertias[id] = s.inertias[i];
   }
@@ -52,7 +77,7 @@ inline pin::Model build_model(const ModelSpec& s) {
   model.armature = s.armature;
   model.gravity.linear(s.gravity);
   model.gravity.angular().setZero();
-  model.addFrame(pin::Frame("tip", static_cast<pin::JointIndex>(s.tip_parent),
+  model.addFrame(Model::Frame("tip", static_cast<pin::JointIndex>(s.tip_parent),
                                   s.tip_placement, pin::OP_FRAME));
   return model;
 }
@@ -62,21 +87,26 @@ class Dynamics {
  public:
   explicit Dynamics(const ModelSpec& s) : model_(build_model(s)), data_(model_) {
     tip_ = model_.getFrameId("tip");
-    J_ = pin::Data::Matrix6x::Zero(6, model_.nv);
+    J_ = Data::Matrix6x::Zero(6, model_.nv);
   }
   Dynamics(const Dynamics& o) : model_(o.model_), data_(o.model_), tip_(o.tip_), J_(o.J_) {}
 
   int nv() const { return model_.nv; }
-  const pin::Model& model() const { return model_; }
+  const Model& model() const { return model_; }
 
   // Tip Jacobian in LOCAL_WORLD_ALIGNED (6, nv) at q; also places the tip frame.
-  const pin::Data::Matrix6x& jacobian(const Eigen::VectorXd& q) {
+  const Data::Matrix6x& jacobian(const Eigen::VectorXd& q) {
     J_.setZero();
     pin::computeFrameJacobian(model_, data_, q, tip_, pin::LOCAL_WORLD_ALIGNED, J_);
     return J_;
   }
-  // Tip placement of the last jacobian() call.
+  // Tip placement of the last jacobian() or tip_position() call.
   const pin::SE3& tip() const { return data_.oMf[tip_]; }
+  // Tip position at q from forward kinematics alone (the same products as jacobian()'s).
+  const Eigen::Vector3d& tip_position(const Eigen::VectorXd& q) {
+    pin::forwardKinematics(model_, data_, q);
+    return pin::updateFramePlacement(model_, data_, tip_).translation();
+  }
   // Forward dynamics a = ABA(q, v, tau) [rad/s^2].
   const Eigen::VectorXd& aba(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
                              const Eigen::VectorXd& tau) {
@@ -93,10 +123,10 @@ class Dynamics {
   }
 
  private:
-  pin::Model model_;
-  pin::Data data_;
+  Model model_;
+  Data data_;
   pin::FrameIndex tip_ = 0;
-  pin::Data::Matrix6x J_;
+  Data::Matrix6x J_;
 };
 
 // The environments of planar_ctrl.environments, same formulas and branch order.
@@ -305,10 +335,18 @@ class Plant {
   }
 
   // a = ABA(q, v, tau + J^T f(q)): contact is part of the plant, so every stage sees it.
+  // The Jacobian is computed only in contact: out of it the position decides alone.
   void accel(const Eigen::VectorXd& q, const Eigen::VectorXd& v, Eigen::VectorXd& a) {
-    const auto& J = dyn_.jacobian(q);
-    const auto& p = dyn_.tip().translation();
-    accel_at(q, v, J.row(0), J.row(1), p[0], p[1], a);
+    const Eigen::Vector3d p = dyn_.tip_position(q);
+    double fx, fy, fn;
+    env_.force(p[0], p[1], fx, fy, fn);
+    if (fx != 0.0 || fy != 0.0) {
+      const auto& J = dyn_.jacobian(q);
+      tau_st_ = tau_ + fx * J.row(0).transpose() + fy * J.row(1).transpose();
+      a = dyn_.aba(q, v, tau_st_);
+    } else {
+      a = dyn_.aba(q, v, tau_);
+    }
   }
 
   template <typename Row0, typename Row1>
