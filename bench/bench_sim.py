@@ -263,6 +263,45 @@ def compiled_floor(calls: int) -> tuple[float, float] | None:
     return float(best_t["aba_us"]), float(best_t["jacobian_us"])
 
 
+class _Constant(Controller):
+    """Returns one preallocated zero torque: the driver's own cost per step."""
+
+    name = "constant"
+
+    def reset(self, arm: Any, dt: float) -> None:
+        super().reset(arm, dt)
+        self.zero = np.zeros(arm.nv)
+
+    def compute(self, inp: ControlInput) -> np.ndarray:
+        return self.zero
+
+
+def python_path_costs(task: Task, ctrl: Controller) -> tuple[float, float, float] | None:
+    """Microseconds per step on the compiled plant: ``step`` called from a bare Python
+    loop, the driver with a constant controller, and ``ctrl.compute`` alone."""
+    if not native.available():
+        return None
+    from planar_ctrl.sim import CompiledPlant, SimConfig, drive
+
+    arm, n = load_arm(None), task.reference.t.shape[0]
+    plant = CompiledPlant(arm, task.env, task.reference, SimConfig())
+    step, zero = plant.stepper(), np.zeros(arm.nv)
+    start = time.perf_counter()
+    for _ in range(n):
+        step(zero)
+    bare = (time.perf_counter() - start) / n
+    const = _Constant()
+    const.reset(arm, 1e-3)
+    loop = drive(CompiledPlant(arm, task.env, task.reference, SimConfig()), const,
+                 use_kernel=False).wall_seconds / n
+    ctrl.reset(arm, 1e-3)
+    inp = CompiledPlant(arm, task.env, task.reference, SimConfig()).inp
+    start = time.perf_counter()
+    for _ in range(n):
+        ctrl.compute(inp)
+    return 1e6 * bare, 1e6 * loop, 1e6 * (time.perf_counter() - start) / n
+
+
 def _line(s: Stat) -> str:
     return f"{s.name:58s} {s.best:9.1f} {s.median:9.1f} {s.us_per_step:8.1f}"
 
@@ -331,6 +370,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"Compiled (C++ Pinocchio) per call: aba {aba_us:.2f} us, computeFrameJacobian "
               f"{jac_us:.2f} us; one RK4 step with contact (4 ABA, 4 Jacobians) {step:.1f} us, "
               f"i.e. RTF <= {1e3 / step:.0f} for the compiled plant")
+    costs = python_path_costs(task, UserPD())
+    if costs is not None:
+        bare, loop, pd = costs
+        print(f"A Python controller on the compiled plant, per step: plant.step from a bare "
+              f"Python loop {bare:.2f} us; the driver with a constant controller {loop:.2f} us; "
+              f"{USER_PD}.compute alone {pd:.2f} us")
     print("\nTargets:")
     if not built:
         print("  (the compiled plant is not built: no kernel row; every row ran in Python)")
