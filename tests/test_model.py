@@ -107,19 +107,6 @@ def test_external_force_sign(arm: ArmModel) -> None:
     assert xdd[0] < 0
 
 
-def test_double_pendulum_is_rejected_with_reason() -> None:
-    """example-robot-data's double pendulum (axes along x) is rejected and says why."""
-    erd = pytest.importorskip("example_robot_data")
-    from example_robot_data.robots_loader import DoublePendulumLoader, getModelPath
-
-    loader = DoublePendulumLoader
-    folder = Path(getModelPath(loader.path)) / loader.path / loader.urdf_subpath
-    path = folder / loader.urdf_filename
-    assert erd is not None and path.is_file()
-    with pytest.raises(URDFError, match=r"joint1.*about \+z"):
-        ArmModel.from_urdf(path, tip_frame="link2")
-
-
 def test_other_urdf_loads_with_its_own_geometry(other_arm: ArmModel) -> None:
     """A user URDF with offsets reports its own link lengths and yaws."""
     assert_allclose(other_arm.geometry.lengths, (0.8, 0.6, 0.3), atol=1e-12)

@@ -20,9 +20,8 @@ GOOD = bundled_urdf_path().read_text()
          'izz="-1e-06"/>\n    </inertial>\n    <visual>\n      <origin xyz="0.5',
          r"link1.*not positive definite"),
         ('<parent link="link1"/>', '<parent link="nolink"/>', r"joint2.*'nolink' does not exist"),
-        ('<axis xyz="0 0 1"/>', '<axis xyz="1 0 0"/>', r"joint1.*about \+z"),
+        ('<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>', r"joint1.*axis \[0.0, 0.0, 0.0\] is not"),
         ('type="revolute"', 'type="prismatic"', r"joint1.*'prismatic' is not supported"),
-        ('type="revolute"', 'type="continuous"', r"joint1.*continuous joints"),
         ("</robot>", "<robot", "not well-formed XML"),
     ],
 )

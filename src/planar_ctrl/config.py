@@ -7,6 +7,7 @@ parses string values by the field's annotated type and returns new configs
 
 from __future__ import annotations
 
+import collections.abc
 import dataclasses
 import math
 import types
@@ -16,14 +17,26 @@ from typing import Any
 
 from .errors import ConfigError
 
-__all__ = ["apply_overrides", "flatten", "parse_assignments", "parse_value", "to_jsonable"]
+__all__ = ["SUPPORTED_TYPES", "apply_overrides", "flatten", "parse_assignments", "parse_value",
+           "to_jsonable"]
 
 _TRUE = {"1", "true", "yes", "on"}
 _FALSE = {"0", "false", "no", "off"}
+_SCALARS = (float, int, bool, str)
+_SEQUENCES = (list, set, frozenset, collections.abc.Sequence)
+
+#: The field annotations ``--set`` parses (what :func:`parse_value` accepts).
+SUPPORTED_TYPES = ("a field annotated float, int, bool, str, Literal[...], tuple[T, ...] or "
+                   "tuple[T, T, ...] (T one of those), T | None, or a nested dataclass group")
 
 
-def _hints(cls: type) -> dict[str, Any]:
-    return typing.get_type_hints(cls)
+def _hints(cls: type, key: str, value: Any) -> dict[str, Any]:
+    try:
+        return typing.get_type_hints(cls)
+    except Exception as err:  # e.g. a name imported only under TYPE_CHECKING
+        raise ConfigError(key, value, SUPPORTED_TYPES,
+                          detail=f"the annotations of {cls.__qualname__} do not resolve: "
+                          f"{type(err).__name__}: {err}") from err
 
 
 def flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
@@ -41,22 +54,96 @@ def flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def parse_value(key: str, text: str, hint: Any) -> Any:
-    """Parse ``text`` as type ``hint`` (float, int, bool, str, tuple, optional)."""
-    origin = typing.get_origin(hint)
-    if origin in (typing.Union, types.UnionType):
-        members = [a for a in typing.get_args(hint) if a is not type(None)]
-        if text.strip().lower() in ("none", "null", ""):
-            return None
-        return parse_value(key, text, members[0])
+def _show(hint: Any) -> str:
+    """``float``, ``numpy.ndarray``, ``list[float]``: an annotation as one writes it."""
+    if isinstance(hint, type) and not typing.get_args(hint):
+        mod = hint.__module__
+        return hint.__qualname__ if mod == "builtins" else f"{mod}.{hint.__qualname__}"
+    return repr(hint).replace("typing.", "")
+
+
+def _is_union(hint: Any) -> bool:
+    return typing.get_origin(hint) in (typing.Union, types.UnionType)
+
+
+def _problem(hint: Any, item: bool = False) -> str | None:
+    """Why ``--set`` cannot parse a field annotated ``hint`` (``None``: it can).
+
+    ``item``: ``hint`` is a tuple's item type, which must be a scalar.
+    """
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if hint in _SCALARS or origin is typing.Literal:
+        return None
+    if _is_union(hint):
+        members = [a for a in args if a is not type(None)]
+        return next((p for p in (_problem(m, item) for m in members) if p), None)
+    if item:
+        return "a tuple's items must be float, int, bool, str or Literal[...]"
+    if hint is tuple or (origin is tuple and not args):
+        return "a tuple needs its item type: write tuple[float, ...]"
     if origin is tuple:
-        args = typing.get_args(hint)
-        item = args[0] if args else float
-        items = [p for p in text.replace(";", ",").split(",") if p.strip()]
-        values = tuple(parse_value(key, p.strip(), item) for p in items)
-        if args and args[-1] is not Ellipsis and len(values) != len(args):
+        items = args[:-1] if args[-1] is Ellipsis else args
+        return next((p for p in (_problem(a, True) for a in items) if p), None)
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
+        return None  # a group: its own fields are the keys
+    if hint in _SEQUENCES or origin in _SEQUENCES:
+        inner = _show(args[0]) if args else "float"
+        return f"write tuple[{inner}, ...] (a frozen config holds tuples, not lists)"
+    if hint is dict or origin is dict:
+        return "write a nested frozen dataclass (its fields are the keys a.b=...)"
+    if getattr(hint, "__module__", "") == "numpy":
+        return "write tuple[float, ...] and convert it with np.asarray in reset()"
+    return (f"--set cannot build a {_show(hint)} from text: use fields of the types above "
+            "and build it in reset()")
+
+
+def parse_value(key: str, text: str, hint: Any) -> Any:
+    """Parse ``text`` as type ``hint``: see :data:`SUPPORTED_TYPES`.
+
+    A union (``T | None``) tries its members in order; ``none``, ``null`` or an
+    empty value is ``None`` when ``None`` is a member.
+
+    Raises:
+        ConfigError: ``text`` is not a value of ``hint``, or ``hint`` is a type
+            that ``--set`` cannot parse (the message says what to write instead).
+    """
+    problem = _problem(hint)
+    if problem is not None:
+        # A string stored as-is in a field typed list or ndarray breaks later, far
+        # from the cause; refuse it here, naming the field and the fix.
+        raise ConfigError(key, text, SUPPORTED_TYPES,
+                          detail=f"{key} is annotated {_show(hint)}: {problem}")
+    return _parse(key, text, hint)
+
+
+def _parse(key: str, text: str, hint: Any) -> Any:
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if _is_union(hint):
+        if type(None) in args and text.strip().lower() in ("none", "null", ""):
+            return None
+        errors: list[ConfigError] = []
+        for member in (a for a in args if a is not type(None)):
+            try:
+                return _parse(key, text, member)
+            except ConfigError as err:
+                errors.append(err)
+        raise errors[0]  # what the first member wanted: the one the user most likely meant
+    if origin is typing.Literal:
+        word = text.strip()
+        for allowed in args:
+            if isinstance(allowed, bool):
+                if word.lower() in (_TRUE if allowed else _FALSE):
+                    return allowed
+            elif str(allowed) == word:
+                return allowed
+        raise ConfigError(key, text, "one of " + ", ".join(str(a) for a in args))
+    if origin is tuple:
+        items = [p.strip() for p in text.replace(";", ",").split(",") if p.strip()]
+        if args[-1] is Ellipsis:
+            return tuple(_parse(key, p, args[0]) for p in items)
+        if len(items) != len(args):
             raise ConfigError(key, text, f"{len(args)} comma-separated values")
-        return values
+        return tuple(_parse(key, p, a) for p, a in zip(items, args, strict=True))
     if hint is bool:
         low = text.strip().lower()
         if low in _TRUE:
@@ -79,9 +166,8 @@ def parse_value(key: str, text: str, hint: Any) -> Any:
         return value
     if hint is str:
         return text
-    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
-        raise ConfigError(key, text, "a sub-key (this is a group of parameters)")
-    return text
+    # The only annotation left that _problem accepts: a nested dataclass group.
+    raise ConfigError(key, text, "a sub-key (this is a group of parameters)")
 
 
 def apply_overrides(obj: Any, overrides: Mapping[str, Any], prefix: str = "") -> Any:
@@ -97,16 +183,20 @@ def apply_overrides(obj: Any, overrides: Mapping[str, Any], prefix: str = "") ->
     if unknown:
         raise ConfigError(prefix + unknown[0], overrides[unknown[0]],
                           "a known key: " + ", ".join(prefix + k for k in sorted(valid)))
-    hints = _hints(type(obj))
+    hints: dict[str, Any] | None = None
     changes: dict[str, Any] = {}
     nested: dict[str, dict[str, Any]] = {}
     for key, value in overrides.items():
         head, _, rest = key.partition(".")
         if rest:
             nested.setdefault(head, {})[rest] = value
+        elif isinstance(value, str):
+            # Resolved only when a string needs parsing: values that are not strings
+            # pass as they are, even for a class whose annotations do not resolve.
+            hints = _hints(type(obj), prefix + key, value) if hints is None else hints
+            changes[head] = parse_value(prefix + key, value, hints[head])
         else:
-            changes[head] = (parse_value(prefix + key, value, hints[head])
-                             if isinstance(value, str) else value)
+            changes[head] = value
     for head, sub in nested.items():
         changes[head] = apply_overrides(getattr(obj, head), sub, prefix + head + ".")
     try:

@@ -17,9 +17,14 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ConfigError, URDFError
+from .plane import Plane, joint_axis, planarize
 from .urdf_check import validate_urdf
 
-__all__ = ["BUNDLED_URDFS", "ArmModel", "LinkGeometry", "bundled_urdf_path"]
+__all__ = ["AUTO_TIP", "BUNDLED_URDFS", "ArmModel", "LinkGeometry", "bundled_urdf_path"]
+
+#: ``tip_frame`` value that picks the tip by rule (:meth:`ArmModel.from_urdf`).
+AUTO_TIP = "auto"
+_TIP_NAMES = ("tip", "ee", "end_effector", "tool0", "tcp")
 
 #: Names of the URDFs shipped with the package (``planar_ctrl.urdf``).
 BUNDLED_URDFS = ("planar_3dof.urdf", "planar_3dof_rods.urdf")
@@ -60,6 +65,42 @@ def _yaw(rotation: np.ndarray) -> float:
     return math.atan2(float(rotation[1, 0]), float(rotation[0, 0]))
 
 
+_AUTO_FRAME = "planar_ctrl_tip"  # the frame tip_frame="auto" adds to the model
+
+
+def _default_gravity(model: pin.Model) -> np.ndarray:
+    """(0, -9.81, 0) if the first joint turns about world z, else (0, 0, -9.81)."""
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    try:
+        axis = data.oMi[1].rotation @ joint_axis(model.joints[1], model.names[1], "")
+    except (URDFError, IndexError):
+        return np.array((0.0, -9.81, 0.0))  # planarize names the problem
+    return np.array((0.0, -9.81, 0.0) if abs(axis[2]) > 0.5 else (0.0, 0.0, -9.81))
+
+
+def _add_auto_tip(model: pin.Model, source: str) -> None:
+    """Add the frame ``tip_frame="auto"`` stands for (see :meth:`ArmModel.from_urdf`)."""
+    last = model.njoints - 1
+    for name in _TIP_NAMES:
+        if model.existFrame(name) and model.frames[model.getFrameId(name)].parentJoint == last:
+            f = model.frames[model.getFrameId(name)]
+            model.addFrame(pin.Frame(_AUTO_FRAME, last, f.placement, pin.FrameType.OP_FRAME),
+                           False)
+            return
+    bodies = [f for f in model.frames if f.parentJoint == last and f.type == pin.FrameType.BODY]
+    placement = bodies[-1].placement if bodies else pin.SE3.Identity()
+    # In the last joint's frame z is the joint axis: only x, y can be steered.
+    if math.hypot(*placement.translation[:2]) < 1e-9:
+        com = np.asarray(model.inertias[last].lever, dtype=float)
+        if math.hypot(com[0], com[1]) < 1e-9:
+            raise URDFError(source, "tip_frame='auto' finds no point to steer: the last link's "
+                            "frame and centre of mass lie on its joint axis; name a tip frame",
+                            element=model.names[last])
+        placement = pin.SE3(np.eye(3), np.array((2.0 * com[0], 2.0 * com[1], 0.0)))
+    model.addFrame(pin.Frame(_AUTO_FRAME, last, placement, pin.FrameType.OP_FRAME), False)
+
+
 class ArmModel:
     """A planar serial arm in Pinocchio, with a tip frame and an optional tip payload.
 
@@ -74,8 +115,11 @@ class ArmModel:
         urdf_text: The URDF text loaded.
         source: Path of the URDF (or ``"<string>"``).
         payload: Point mass added at the tip frame [kg].
-        gravity: Gravity vector in the world [m/s^2], shape (3,).
+        gravity: Gravity vector in the world [m/s^2], shape (3,) (``model.gravity`` holds
+            it in plane coordinates).
         geometry: Planar chain geometry read from the model.
+        plane: Where the arm's plane of motion lies in the world; ``model`` is
+            expressed in its coordinates (:mod:`planar_ctrl.plane`).
     """
 
     def __init__(
@@ -86,15 +130,18 @@ class ArmModel:
         urdf_text: str,
         source: str,
         payload: float,
+        plane: Plane | None = None,
     ) -> None:
         self.model = model
+        self.plane = plane if plane is not None else Plane(np.eye(3))
         self.data = model.createData()
         self.tip_frame = tip_frame
-        self.tip_id = model.getFrameId(tip_frame)
+        self.tip_id = model.getFrameId(_AUTO_FRAME if tip_frame == AUTO_TIP else tip_frame)
         self.urdf_text = urdf_text
         self.source = source
         self.payload = payload
-        self.gravity = np.array(model.gravity.linear, dtype=float)  # (3,)
+        # In the world, as from_urdf takes it (the model holds it in plane coordinates).
+        self.gravity = self.plane.rotation @ np.array(model.gravity.linear, dtype=float)  # (3,)
         self.geometry = self._read_geometry()
         self._ref = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -104,16 +151,27 @@ class ArmModel:
         path: str | Path | None = None,
         *,
         tip_frame: str = "tip",
-        gravity: Sequence[float] = (0.0, -9.81, 0.0),
+        gravity: Sequence[float] | None = None,
         payload: float = 0.1,
         urdf_text: str | None = None,
     ) -> ArmModel:
         """Load and validate a planar serial URDF.
 
+        The joints may turn about any common axis: the model is expressed in the
+        arm's plane coordinates (:func:`planar_ctrl.plane.planarize`).
+
         Args:
             path: URDF file; ``None`` loads the bundled paper arm.
-            tip_frame: Link or joint name of the end effector frame.
-            gravity: World gravity [m/s^2]; the paper's vertical plane is (0, -9.81, 0).
+            tip_frame: Link or joint name of the end effector frame, or ``"auto"``:
+                the first of ``tip``, ``ee``, ``end_effector``, ``tool0``, ``tcp``
+                that exists, else the last link's frame, moved (when it lies on the
+                last joint's axis, where it could not be steered) to the link's far
+                end, read as twice its centre of mass in the plane (the end of a
+                uniform link).
+            gravity: World gravity [m/s^2]; ``None`` picks it by rule: (0, -9.81, 0) for
+                an arm whose joints turn about world z (drawn in the x-y plane, as the
+                paper's vertical plane and the bundled arm are), else (0, 0, -9.81),
+                the URDF's usual z-up world.
             payload: Point mass added at the tip frame at load time [kg], >= 0.
             urdf_text: URDF XML given directly instead of ``path`` (e.g. from a recording).
 
@@ -123,8 +181,8 @@ class ArmModel:
         """
         if not (isinstance(payload, (int, float)) and math.isfinite(payload) and payload >= 0):
             raise ConfigError("payload", payload, "a finite mass >= 0 [kg]")
-        g = np.asarray(gravity, dtype=float)
-        if g.shape != (3,) or not np.all(np.isfinite(g)):
+        g = None if gravity is None else np.asarray(gravity, dtype=float)
+        if g is not None and (g.shape != (3,) or not np.all(np.isfinite(g))):
             raise ConfigError("gravity", gravity, "three finite numbers [m/s^2]")
         if urdf_text is None:
             file = bundled_urdf_path() if path is None else Path(path)
@@ -135,20 +193,24 @@ class ArmModel:
                 raise URDFError(source, f"cannot be read: {err.strerror or err}") from err
         else:
             source = str(path) if path is not None else "<string>"
-        validate_urdf(urdf_text, source, tip_frame=tip_frame)
+        validate_urdf(urdf_text, source, tip_frame=None if tip_frame == AUTO_TIP else tip_frame)
         try:
             model = pin.buildModelFromXML(urdf_text)
         except Exception as err:  # Pinocchio raises plain RuntimeError / ValueError
             raise URDFError(source, f"Pinocchio could not load it: {err}") from err
-        if not model.existFrame(tip_frame):
+        model.gravity.linear = _default_gravity(model) if g is None else g
+        model, plane = planarize(model, source)
+        if tip_frame == AUTO_TIP:
+            _add_auto_tip(model, source)
+        elif not model.existFrame(tip_frame):
             raise URDFError(source, f"Pinocchio has no frame {tip_frame!r}", element=tip_frame)
-        model.gravity.linear = g
+        tip_name = _AUTO_FRAME if tip_frame == AUTO_TIP else tip_frame
         if payload > 0.0:
-            frame = model.frames[model.getFrameId(tip_frame)]
+            frame = model.frames[model.getFrameId(tip_name)]
             point = pin.Inertia(float(payload), np.zeros(3), np.zeros((3, 3)))
             model.appendBodyToJoint(frame.parentJoint, point, frame.placement)
         return cls(model, tip_frame=tip_frame, urdf_text=urdf_text, source=source,
-                   payload=float(payload))
+                   payload=float(payload), plane=plane)
 
     # ------------------------------------------------------------------ sizes
     @property

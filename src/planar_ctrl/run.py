@@ -54,7 +54,9 @@ class RunSpec:
 
     Attributes:
         scenario: ``wall``, ``circle`` or ``free``.
-        controller: Registry name or ``package.module:ClassName``.
+        controller: Registry name, ``package.module:ClassName``, or a controller
+            instance (a composition ``PD() + MyFF()`` included), whose config is its
+            own: controller keys in ``overrides`` are then refused.
         urdf: URDF path; ``None`` is the bundled arm.
         tip_frame: Tip frame name.
         payload: Tip payload [kg].
@@ -70,7 +72,7 @@ class RunSpec:
     """
 
     scenario: str = "wall"
-    controller: str = DEFAULT_CONTROLLER
+    controller: str | Controller = DEFAULT_CONTROLLER
     urdf: str | None = None
     tip_frame: str = "tip"
     payload: float = 0.1
@@ -110,6 +112,10 @@ class RunSpec:
         env: dict[str, Any] = {}
         ctrl: dict[str, Any] = {}
         for key, value in self.overrides.items():
+            if key not in keys and isinstance(self.controller, Controller):
+                raise ConfigError(key, value, "a run key: " + ", ".join(sorted(keys)),
+                                  detail="the controller is an instance: set its config "
+                                  "in Python")
             if key not in keys:
                 raise ConfigError(key, value, "a known key: " + ", ".join(sorted(keys)))
             if key in SIM_KEYS:
@@ -127,11 +133,22 @@ class RunSpec:
         entry = SCENARIOS[self.scenario]
         task_cfg = apply_overrides(entry.task(), task, "scenario.")
         env_cfg = apply_overrides(entry.env_config(), env, "env.")
+        if isinstance(self.controller, Controller):
+            return spec, task_cfg, env_cfg, self.controller.config
         return spec, task_cfg, env_cfg, controller_config(self.controller, ctrl)
 
+    @property
+    def controller_name(self) -> str:
+        """The controller's name: registry name, class path, or an instance's label."""
+        c = self.controller
+        return c.label if isinstance(c, Controller) else c
 
-def valid_keys(scenario: str, controller: str) -> dict[str, Any]:
-    """Every ``--set`` key of a scenario/controller pair with its default value."""
+
+def valid_keys(scenario: str, controller: str | Controller) -> dict[str, Any]:
+    """Every ``--set`` key of a scenario/controller pair with its default value.
+
+    A controller instance brings its own config: it adds no keys.
+    """
     if scenario not in SCENARIOS:
         raise ConfigError("scenario", scenario, f"one of {sorted(SCENARIOS)}")
     entry = SCENARIOS[scenario]
@@ -139,6 +156,8 @@ def valid_keys(scenario: str, controller: str) -> dict[str, Any]:
     keys: dict[str, Any] = {k: getattr(base, k) for k in SIM_KEYS}
     keys.update(flatten(entry.task(), "scenario."))
     keys.update(flatten(entry.env_config(), "env."))
+    if isinstance(controller, Controller):
+        return keys
     cls = controller_class(controller)
     if cls.Config is not None:
         keys.update(flatten(cls.Config()))
@@ -210,7 +229,8 @@ def run(
     sim_cfg = spec.sim_config()
     task: Task = build_task(spec.scenario, arm, spec.dt, task_cfg, env_cfg, spec.duration)
     if controller is None:
-        controller = make_controller(spec.controller, config=ctrl_cfg)
+        controller = (spec.controller if isinstance(spec.controller, Controller)
+                      else make_controller(spec.controller, config=ctrl_cfg))
     error: DivergenceError | None = None
     try:
         result = simulate(arm, controller, task.env, task.reference, sim_cfg, q0=q0,
@@ -224,7 +244,7 @@ def run(
         [task.env.normal(float(p[0]), float(p[1])) for p in ref.x[:n]]).reshape(n, 2)
     scenario_json = {
         "name": spec.scenario,
-        "controller": spec.controller,
+        "controller": spec.controller_name,
         "controller_config": to_jsonable(ctrl_cfg),
         "task": to_jsonable(task_cfg),
         "env": to_jsonable(env_cfg),
@@ -233,6 +253,10 @@ def run(
         "duration": spec.duration,
         "events": task.events,
         "urdf_path": arm.source,
+        # Poses and forces are in the arm's plane coordinates: which world axes they are.
+        "plane": {"axes": list(arm.plane.axis_names()), "describe": arm.plane.describe(),
+                  **{k: v for k, v in zip(("x", "y", "normal"), arm.plane.rotation.T.tolist(),
+                                          strict=True)}},
         "overrides": {k: str(v) for k, v in spec.overrides.items()},
     }
     rec = Recording.from_result(

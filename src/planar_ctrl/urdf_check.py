@@ -18,7 +18,7 @@ from .errors import URDFError
 
 __all__ = ["UrdfSummary", "validate_urdf"]
 
-_MOVING_TYPES = {"revolute"}
+_MOVING_TYPES = {"revolute", "continuous"}
 _AXIS_TOL = 1e-9
 
 
@@ -56,7 +56,10 @@ def _parse(text: str, source: str):  # -> yourdfpy.URDF
 
 
 def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = None) -> UrdfSummary:
-    """Check that ``text`` describes a planar serial arm with joints about z.
+    """Check that ``text`` describes a serial arm of revolute joints.
+
+    Whether the axes are parallel (the arm planar) is checked on Pinocchio's model
+    by :func:`planar_ctrl.plane.planarize`, in world coordinates.
 
     Args:
         text: URDF XML.
@@ -69,8 +72,8 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
     Raises:
         URDFError: Malformed XML, a joint naming a missing link, a moving link
             without positive mass or with a non-positive-definite inertia, a
-            joint that is neither fixed nor revolute about +z, a branching chain,
-            or a missing tip frame.
+            joint that is neither fixed, revolute nor continuous, a zero or
+            non-finite axis, a branching chain, or a missing tip frame.
     """
     robot = _parse(text, source).robot
     links = {link.name: link for link in robot.links}
@@ -93,31 +96,17 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
     for joint in robot.joints:
         if joint.type == "fixed":
             continue
-        if joint.type == "continuous":
-            raise URDFError(
-                source,
-                "continuous joints are not supported (Pinocchio gives them nq=2, cos/sin): "
-                "use type='revolute' with wide limits",
-                element=joint.name,
-            )
         if joint.type not in _MOVING_TYPES:
             raise URDFError(
                 source,
-                f"joint type {joint.type!r} is not supported: allowed 'revolute' (about z) "
-                "or 'fixed'",
+                f"joint type {joint.type!r} is not supported: allowed 'revolute', "
+                "'continuous' or 'fixed'",
                 element=joint.name,
             )
         axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), float)
-        origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, float)
-        axis_in_parent = origin[:3, :3] @ (axis / np.linalg.norm(axis))
-        if not np.allclose(axis_in_parent, (0.0, 0.0, 1.0), atol=_AXIS_TOL):
-            raise URDFError(
-                source,
-                f"rotates about {np.round(axis_in_parent, 6).tolist()} in its parent frame; "
-                "planar-ctrl needs every revolute joint about +z (motion in the x-y plane). "
-                "Rotate the URDF so that its joint axes are z",
-                element=joint.name,
-            )
+        norm = float(np.linalg.norm(axis))
+        if not (np.all(np.isfinite(axis)) and norm > _AXIS_TOL):
+            raise URDFError(source, f"axis {axis.tolist()} is not a direction", element=joint.name)
         moving.append(joint.name)
 
     # Every link downstream of a moving joint moves: its inertia must be physical.
@@ -154,9 +143,12 @@ def _check_inertial(source: str, link) -> None:  # link: yourdfpy.Link
         # Pinocchio handles that, and a zero-inertia chain is caught by M(q) > 0.
         return
     mass = inertial.mass
-    if mass is None or not np.isfinite(mass) or mass <= 0.0:
-        raise URDFError(source, f"mass {mass!r} must be > 0 on a moving link", element=link.name)
     inertia = np.asarray(inertial.inertia, float)
+    if mass == 0.0 and np.all(inertia == 0.0):
+        return  # a massless marker link (e.g. a tip frame on a fixed joint), as above
+    if mass is None or not np.isfinite(mass) or mass <= 0.0:
+        raise URDFError(source, f"mass {mass!r} must be > 0 on a moving link (or 0 with a zero "
+                        "inertia, for a massless marker link)", element=link.name)
     eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
     if not np.all(np.isfinite(eig)) or eig.min() <= 0.0:
         raise URDFError(

@@ -68,6 +68,9 @@ def _entry() -> None:  # pragma: no cover - console script shim
     try:
         code = main()
         sys.stdout.flush()
+    except KeyboardInterrupt:  # during start-up (imports, parsing): no traceback either
+        print("planar-ctrl: interrupted", file=sys.stderr)
+        code = 130
     except BrokenPipeError:
         # The reader went away (`... | head`): not an error of ours, and no traceback.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

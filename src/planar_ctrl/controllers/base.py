@@ -121,6 +121,12 @@ class Controller(ABC):
     def compute(self, inp: ControlInput) -> np.ndarray:
         """Joint torque [N m] to hold over this step, a float array of shape (nv,)."""
 
+    @property
+    def label(self) -> str:
+        """What summaries and recordings call this controller: its name (a sum joins its
+        parts' names with ``+``)."""
+        return self.name
+
     def native_kernel(self) -> KernelSpec | None:
         """The compiled twin of this controller after :meth:`reset`, or ``None``.
 
@@ -191,6 +197,11 @@ class Sum(Controller):
                 sig[full] = psig[key]
         assert total is not None  # parts is non-empty (checked in __init__)
         return total.copy() if len(self.parts) == 1 else total
+
+    @property
+    def label(self) -> str:
+        # A named composition (``proposed``) keeps its name; a plain sum shows its parts.
+        return "+".join(p.label for p in self.parts) if self.name == Sum.name else self.name
 
     def native_kernel(self) -> KernelSpec | None:
         """The sum of the parts' kernels when every part has one."""
