@@ -47,7 +47,8 @@ def test_bundled_arm_is_its_own_plane(arm: ArmModel) -> None:
     assert all(arm.model.joints[i].shortname() == "JointModelRZ" for i in range(1, 4))
 
 
-def test_rotated_arm_is_the_bundled_arm_in_plane_coordinates(tmp_path: Path, arm: ArmModel) -> None:
+def test_rotated_arm_is_the_bundled_arm_in_plane_coordinates(tmp_path: Path,
+                                                              arm: ArmModel) -> None:
     """Turned to the world's y-z plane (gravity -z), the arm's plane model equals the original."""
     rot = ArmModel.from_urdf(_rotated_bundled(tmp_path))
     assert rot.plane.axis_names() == ("+y", "+z", "+x")

@@ -23,12 +23,13 @@ from typing import Any
 import numpy as np
 
 from .config import apply_overrides, flatten, parse_value, to_jsonable
-from .controllers.base import Controller
+from .controllers.base import Controller, wrong_joint_keys
 from .controllers.registry import controller_class, controller_config, make_controller
 from .errors import ConfigError, DivergenceError
 from .metrics import run_metrics
-from .model import ArmModel
+from .model import AUTO_TIP, ArmModel
 from .recording import Recording, check_writable, write_recording
+from .robots import robot_urdf
 from .scenarios import SCENARIOS, Task, build_task
 from .simulator import SimConfig, SimResult, simulate
 
@@ -57,8 +58,12 @@ class RunSpec:
         controller: Registry name, ``package.module:ClassName``, or a controller
             instance (a composition ``PD() + MyFF()`` included), whose config is its
             own: controller keys in ``overrides`` are then refused.
-        urdf: URDF path; ``None`` is the bundled arm.
-        tip_frame: Tip frame name.
+        urdf: URDF path; ``None`` is the bundled arm (or ``robot``'s).
+        robot: An example-robot-data robot by name (:func:`planar_ctrl.robots.robot_urdf`),
+            instead of ``urdf``.
+        tip_frame: Tip frame name, or ``"auto"`` (:meth:`ArmModel.from_urdf`); for a
+            ``robot``, ``"tip"`` (the default) means ``"auto"``, which prefers a frame
+            named ``tip``.
         payload: Tip payload [kg].
         dt: Step [s].
         integrator: ``rk4`` or ``euler``.
@@ -74,6 +79,7 @@ class RunSpec:
     scenario: str = "wall"
     controller: str | Controller = DEFAULT_CONTROLLER
     urdf: str | None = None
+    robot: str | None = None
     tip_frame: str = "tip"
     payload: float = 0.1
     dt: float = 1e-3
@@ -88,6 +94,9 @@ class RunSpec:
     def __post_init__(self) -> None:
         if self.scenario not in SCENARIOS:
             raise ConfigError("scenario", self.scenario, f"one of {sorted(SCENARIOS)}")
+        if self.robot is not None and self.urdf is not None:
+            raise ConfigError("robot", self.robot, "a robot or a URDF, not both",
+                              detail=f"urdf={self.urdf!r} given too")
         if not (isinstance(self.payload, (int, float)) and math.isfinite(self.payload)
                 and self.payload >= 0):
             raise ConfigError("payload", self.payload, "a finite mass >= 0 [kg]")
@@ -169,8 +178,15 @@ def _cached_arm(path: str | None, mtime: float, tip_frame: str, payload: float) 
     return ArmModel.from_urdf(path, tip_frame=tip_frame, payload=payload)
 
 
-def load_arm(urdf: str | None, tip_frame: str = "tip", payload: float = 0.1) -> ArmModel:
-    """Load (once per process, cached on path, mtime, tip and payload) an arm."""
+def load_arm(urdf: str | None, tip_frame: str = "tip", payload: float = 0.1,
+             robot: str | None = None) -> ArmModel:
+    """Load (once per process, cached on path, mtime, tip and payload) an arm.
+
+    ``robot`` names an example-robot-data robot instead of ``urdf``.
+    """
+    if robot is not None:
+        urdf = str(robot_urdf(robot))
+        tip_frame = AUTO_TIP if tip_frame == "tip" else tip_frame
     mtime = Path(urdf).stat().st_mtime if urdf is not None and Path(urdf).exists() else 0.0
     return _cached_arm(urdf, mtime, tip_frame, float(payload))
 
@@ -225,12 +241,18 @@ def run(
     if out is not None:
         check_writable(out, force)
     spec, task_cfg, env_cfg, ctrl_cfg = spec.resolved()
-    arm = load_arm(spec.urdf, spec.tip_frame, spec.payload)
+    arm = load_arm(spec.urdf, spec.tip_frame, spec.payload, spec.robot)
     sim_cfg = spec.sim_config()
     task: Task = build_task(spec.scenario, arm, spec.dt, task_cfg, env_cfg, spec.duration)
     if controller is None:
         controller = (spec.controller if isinstance(spec.controller, Controller)
                       else make_controller(spec.controller, config=ctrl_cfg))
+    wrong = wrong_joint_keys(controller, arm.nv)
+    if wrong:  # every one at once, before any work
+        raise ConfigError(", ".join(wrong), list(wrong.values()),
+                          f"{arm.nv} values each (the arm has {arm.nv} joints), or 1 for all",
+                          detail="entries given: "
+                          + ", ".join(f"{k} {n}" for k, n in wrong.items()))
     error: DivergenceError | None = None
     try:
         result = simulate(arm, controller, task.env, task.reference, sim_cfg, q0=q0,
@@ -253,6 +275,7 @@ def run(
         "duration": spec.duration,
         "events": task.events,
         "urdf_path": arm.source,
+        "robot": spec.robot,
         # Poses and forces are in the arm's plane coordinates: which world axes they are.
         "plane": {"axes": list(arm.plane.axis_names()), "describe": arm.plane.describe(),
                   **{k: v for k, v in zip(("x", "y", "normal"), arm.plane.rotation.T.tolist(),

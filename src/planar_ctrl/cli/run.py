@@ -24,8 +24,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", choices=sorted(SCENARIOS), help="task to run")
     p.add_argument("--controller", default=DEFAULT_CONTROLLER,
                    help=f"registry name or package.module:ClassName (default {DEFAULT_CONTROLLER})")
-    p.add_argument("--urdf", help="URDF of a planar arm (default: the bundled paper arm)")
-    p.add_argument("--tip-frame", default="tip", help="tip frame name (default tip)")
+    arm = p.add_mutually_exclusive_group()
+    arm.add_argument("--urdf", help="URDF of a planar serial arm, joints about any common axis "
+                     "(default: the bundled paper arm)")
+    arm.add_argument("--robot", metavar="NAME",
+                     help="an example-robot-data robot by name, e.g. double_pendulum")
+    p.add_argument("--tip-frame", default="tip",
+                   help="tip frame name, or auto (a frame named tip, ee, ..., else the last "
+                   "link's far end; the default for --robot) (default tip)")
     p.add_argument("--out", help="recording path (default: a new file under runs/)")
     p.add_argument("--integrator", choices=INTEGRATORS, default="rk4")
     p.add_argument("--dt", type=positive_float, default=1e-3, help="step [s] (default 0.001)")
@@ -61,6 +67,7 @@ def default_output(scenario: str, controller: str, folder: Path = Path("runs")) 
 
 def _run(args: argparse.Namespace) -> int:
     spec = RunSpec(scenario=args.scenario, controller=args.controller, urdf=args.urdf,
+                   robot=args.robot,
                    tip_frame=args.tip_frame, payload=args.payload, dt=args.dt,
                    integrator=args.integrator, duration=args.duration, saturate=args.saturate,
                    backend=args.backend, kernels=args.kernels,

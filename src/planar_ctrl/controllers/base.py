@@ -21,7 +21,7 @@ from ..errors import ControllerError
 from ..model import ArmModel
 from .kernel import KernelSpec, kernel_applies, sum_kernel
 
-__all__ = ["ControlInput", "Controller", "Sum"]
+__all__ = ["ControlInput", "Controller", "Sum", "wrong_joint_keys"]
 
 
 @dataclass(slots=True)
@@ -96,6 +96,9 @@ class Controller(ABC):
     name: ClassVar[str] = "controller"
     #: Frozen dataclass of parameters, or ``None``.
     Config: ClassVar[type | None] = None
+    #: Dotted config keys that hold one value per joint (or one for all): checked
+    #: against the arm's nv before a run, all at once (:func:`wrong_joint_keys`).
+    JOINT_KEYS: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, config: Any = None) -> None:
         cfg_type = type(self).Config
@@ -211,3 +214,22 @@ class Sum(Controller):
 
     def __repr__(self) -> str:
         return " + ".join(repr(p) for p in self.parts)
+
+
+def wrong_joint_keys(controller: Controller, nv: int, prefix: str = "") -> dict[str, int]:
+    """The per-joint keys (:attr:`Controller.JOINT_KEYS`) whose length is neither 1 nor
+    ``nv``, key -> length; a sum without keys of its own is searched part by part
+    (keys ``"<part>.<key>"``)."""
+    out: dict[str, int] = {}
+    keys = type(controller).JOINT_KEYS
+    if not keys and isinstance(controller, Sum):
+        for part in controller.parts:
+            out.update(wrong_joint_keys(part, nv, f"{prefix}{part.name}."))
+        return out
+    for key in keys:
+        value: Any = controller.config
+        for name in key.split("."):
+            value = getattr(value, name)
+        if len(value) not in (1, nv):
+            out[prefix + key] = len(value)
+    return out

@@ -53,6 +53,7 @@ class ComputedTorque(Controller):
 
     name = "computed-torque"
     Config = ComputedTorqueConfig
+    JOINT_KEYS = ("kp", "kd")
     config: ComputedTorqueConfig
 
     def reset(self, arm: ArmModel, dt: float) -> None:

@@ -91,6 +91,7 @@ class FuzzyPID(Controller):
 
     name = "fuzzy-pid"
     Config = FuzzyPIDConfig
+    JOINT_KEYS = ("gain",)
     config: FuzzyPIDConfig
 
     def reset(self, arm: ArmModel, dt: float) -> None:

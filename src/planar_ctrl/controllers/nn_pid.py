@@ -99,6 +99,7 @@ class NNPID(Controller):
 
     name = "nn-pid"
     Config = NNPIDConfig
+    JOINT_KEYS = ("kp", "ki", "kd", "o_min", "o_max")
     config: NNPIDConfig
 
     def reset(self, arm: ArmModel, dt: float) -> None:

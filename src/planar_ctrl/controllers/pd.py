@@ -37,6 +37,7 @@ class PD(Controller):
 
     name = "pd"
     Config = PDConfig
+    JOINT_KEYS = ("kp", "kd")
     config: PDConfig
 
     def reset(self, arm: ArmModel, dt: float) -> None:
