@@ -141,7 +141,7 @@ def test_network_guard_refuses_remote_and_allows_loopback() -> None:
     probe = _GUARD + r'''
 server = _socket.create_server(("127.0.0.1", 0))
 _socket.create_connection(server.getsockname(), timeout=2).close()
-for attempt in (lambda: _socket.create_connection(("192.0.2.1", 80), timeout=2),
+for attempt in (lambda: _socket.socket().connect(("192.0.2.1", 80)),
                 lambda: _socket.getaddrinfo("example.com", 443)):
     try:
         attempt()

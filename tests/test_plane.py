@@ -12,6 +12,7 @@ from numpy.testing import assert_allclose
 
 from planar_ctrl.errors import URDFError
 from planar_ctrl.model import ArmModel, bundled_urdf_path
+from planar_ctrl.robots import robot_urdf
 from planar_ctrl.run import RunSpec, run
 
 GOOD = bundled_urdf_path().read_text()
@@ -34,10 +35,7 @@ def _rotated_bundled(tmp_path: Path) -> Path:
 
 def _pendulum(name: str) -> Path:
     pytest.importorskip("example_robot_data")
-    from example_robot_data.robots_loader import ROBOTS, getModelPath
-
-    loader = ROBOTS[name]
-    return Path(getModelPath(loader.path)) / loader.path / loader.urdf_subpath / loader.urdf_filename
+    return robot_urdf(name)
 
 
 def test_bundled_arm_is_its_own_plane(arm: ArmModel) -> None:
@@ -150,3 +148,27 @@ def test_non_parallel_axes_are_refused_naming_the_joint() -> None:
     with pytest.raises(URDFError, match=r"\[j2\].*turns about \[1.0, 0.0, 0.0\].*not parallel to "
                                         r"'j1' \(\[0.0, 0.0, 1.0\]\)"):
         ArmModel.from_urdf(urdf_text=_two_r("0 0 1", "1 0 0"), payload=0.0)
+
+
+def test_unknown_robot_lists_the_names() -> None:
+    """An unknown example-robot-data name is a ConfigError listing the valid ones."""
+    from planar_ctrl.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"robot='nosuch'.*double_pendulum"):
+        robot_urdf("nosuch")
+
+
+def test_non_planar_robot_is_refused_naming_the_joint() -> None:
+    """A robot that is not a planar serial arm (the panda) is refused naming a joint."""
+    with pytest.raises(URDFError, match=r"\[panda_finger_joint1\].*'prismatic'"):
+        ArmModel.from_urdf(robot_urdf("panda"), tip_frame="auto")
+
+
+def test_wrong_length_keys_are_reported_at_once() -> None:
+    """Every per-joint key of the wrong length on a 2R arm is named in one error."""
+    from planar_ctrl.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"pid.kp, pid.ki, pid.kd, pid.o_min, pid.o_max, "
+                                          r"fuzzy.gain.*2 values each \(the arm has 2 joints\)"):
+        run(RunSpec("free", "proposed", robot="double_pendulum", duration=0.1))
+

@@ -88,7 +88,7 @@ def _problem(hint: Any, item: bool = False) -> str | None:
         return None  # a group: its own fields are the keys
     if hint in _SEQUENCES or origin in _SEQUENCES:
         inner = _show(args[0]) if args else "float"
-        return f"write tuple[{inner}, ...] (a frozen config holds tuples, not lists)"
+        return f"a frozen config holds tuples: write tuple[{inner}, ...]"
     if hint is dict or origin is dict:
         return "write a nested frozen dataclass (its fields are the keys a.b=...)"
     if getattr(hint, "__module__", "") == "numpy":

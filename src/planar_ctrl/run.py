@@ -243,7 +243,6 @@ def run(
     spec, task_cfg, env_cfg, ctrl_cfg = spec.resolved()
     arm = load_arm(spec.urdf, spec.tip_frame, spec.payload, spec.robot)
     sim_cfg = spec.sim_config()
-    task: Task = build_task(spec.scenario, arm, spec.dt, task_cfg, env_cfg, spec.duration)
     if controller is None:
         controller = (spec.controller if isinstance(spec.controller, Controller)
                       else make_controller(spec.controller, config=ctrl_cfg))
@@ -253,6 +252,7 @@ def run(
                           f"{arm.nv} values each (the arm has {arm.nv} joints), or 1 for all",
                           detail="entries given: "
                           + ", ".join(f"{k} {n}" for k, n in wrong.items()))
+    task: Task = build_task(spec.scenario, arm, spec.dt, task_cfg, env_cfg, spec.duration)
     error: DivergenceError | None = None
     try:
         result = simulate(arm, controller, task.env, task.reference, sim_cfg, q0=q0,
