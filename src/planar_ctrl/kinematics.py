@@ -14,6 +14,7 @@ from typing import Literal
 import numpy as np
 
 from .errors import ConfigError, UnreachableError
+from .ik_numeric import ik_numeric
 from .model import ArmModel, LinkGeometry
 
 __all__ = [
@@ -87,16 +88,20 @@ def _from_geometric(theta: np.ndarray, geo: LinkGeometry) -> np.ndarray:
     return q
 
 
-def inverse_kinematics(arm: ArmModel, target: Sequence[float], elbow: Elbow = "up") -> np.ndarray:
+def inverse_kinematics(arm: ArmModel, target: Sequence[float], elbow: Elbow = "up",
+                       seed: np.ndarray | None = None) -> np.ndarray:
     """Joint angles [rad] putting ``arm``'s tip at ``target`` = (x, y, phi), shape (nq,).
 
-    Link lengths and placement offsets are read from the model.  For a 3R arm
-    the tip orientation phi is honoured; for a 2R arm only (x, y) is (phi is
-    ignored).
+    2R and 3R arms use the paper's closed form (eq. 1-5), link lengths and
+    placement offsets read from the model: for 3R the tip orientation phi is
+    honoured, for 2R only (x, y) (phi is ignored: a 2R tip's orientation is not
+    controllable).  Other arms (more joints, or joints turning both ways) use
+    damped least squares from ``seed`` (:mod:`planar_ctrl.ik_numeric`).  Every
+    answer is checked by forward kinematics.
 
     Raises:
         UnreachableError: The target is out of reach (names the target and annulus).
-        ConfigError: Wrong target shape, non-finite input, or an arm that is not 2R/3R.
+        ConfigError: Wrong target shape or non-finite input.
     """
     t = np.asarray(target, dtype=float).ravel()
     if t.shape not in ((3,), (2,)):
@@ -106,6 +111,32 @@ def inverse_kinematics(arm: ArmModel, target: Sequence[float], elbow: Elbow = "u
     geo = arm.geometry
     x, y = t[0] - geo.base[0], t[1] - geo.base[1]
     phi = float(t[2]) if t.size == 3 else 0.0
+    n = arm.nq
+    if n in (2, 3) and geo.closed_form:
+        q = _closed_form(arm, x, y, phi, elbow)
+        if _reaches(arm, q, t):
+            return q
+    q_num = ik_numeric(arm, t, elbow=elbow, seed=seed)
+    if q_num is None and seed is not None:  # the seed may sit across a singularity
+        q_num = ik_numeric(arm, t, elbow=elbow)
+    if q_num is None:
+        r_max = float(sum(geo.lengths))
+        raise UnreachableError(tuple(t), 0.0, r_max,
+                               detail="no joint angles reach it (damped least squares)")
+    return q_num
+
+
+def _reaches(arm: ArmModel, q: np.ndarray, target: np.ndarray) -> bool:
+    """Forward kinematics puts the tip at ``target`` (phi only where it is controlled)."""
+    rows = [0, 1, 2] if arm.nq >= 3 and target.size == 3 else [0, 1]
+    err = target[rows] - arm.tip_pose(q)[rows]
+    if len(rows) == 3:
+        err[2] = math.remainder(float(err[2]), 2.0 * math.pi)
+    return bool(np.abs(err).max() < 1e-8)
+
+
+def _closed_form(arm: ArmModel, x: float, y: float, phi: float, elbow: Elbow) -> np.ndarray:
+    geo = arm.geometry
     n = arm.nq
     if n == 3:
         # Eq. 5 works with link 3's direction, which differs from the tip frame's
@@ -117,7 +148,7 @@ def inverse_kinematics(arm: ArmModel, target: Sequence[float], elbow: Elbow = "u
     if n == 2:
         theta = ik_geometric(x, y, 0.0, geo.lengths[0], geo.lengths[1], 0.0, elbow=elbow)[:2]
         return _from_geometric(theta, geo)
-    raise ConfigError("arm.nq", n, "2 or 3 joints for geometric IK")
+    raise ConfigError("arm.nq", n, "2 or 3 joints for the closed form")
 
 
 def _trig(q: np.ndarray) -> tuple[float, ...]:

@@ -52,6 +52,8 @@ class LinkGeometry:
         joint_yaws: Yaw of each joint's placement in its parent frame, rho_i [rad].
         tip_yaw: Yaw of the tip frame in the last joint frame [rad].
         base: Position (x, y) of the first joint axis in the world [m].
+        closed_form: True if every joint turns counterclockwise in the plane, so the
+            paper's closed-form IK applies (given 2 or 3 joints).
     """
 
     lengths: tuple[float, ...]
@@ -59,6 +61,7 @@ class LinkGeometry:
     joint_yaws: tuple[float, ...]
     tip_yaw: float
     base: tuple[float, float]
+    closed_form: bool = True
 
 
 def _yaw(rotation: np.ndarray) -> float:
@@ -237,8 +240,11 @@ class ArmModel:
         angles = tuple(math.atan2(p.translation[1], p.translation[0]) for p in nxt)
         yaws = tuple(_yaw(p.rotation) for p in placements)
         base = placements[0].translation
+        # Frames whose z is not the plane normal turn clockwise (or tilt): no closed form.
+        frames = [*placements, tip.placement]
+        upright = all(abs(float(p.rotation[2, 2]) - 1.0) < 1e-9 for p in frames)
         return LinkGeometry(lengths, angles, yaws, _yaw(tip.placement.rotation),
-                            (float(base[0]), float(base[1])))
+                            (float(base[0]), float(base[1])), upright)
 
     # ------------------------------------------------------------ kinematics
     def tip_pose(self, q: np.ndarray) -> np.ndarray:

@@ -26,8 +26,10 @@ from .config import apply_overrides, flatten, parse_value, to_jsonable
 from .controllers.base import Controller, wrong_joint_keys
 from .controllers.registry import controller_class, controller_config, make_controller
 from .errors import ConfigError, DivergenceError
+from .gains import GAIN_RULES, auto_gains
 from .metrics import run_metrics
 from .model import AUTO_TIP, ArmModel
+from .placement import fit_to_arm
 from .recording import Recording, check_writable, write_recording
 from .robots import robot_urdf
 from .scenarios import SCENARIOS, Task, build_task
@@ -46,7 +48,9 @@ __all__ = [
 DEFAULT_CONTROLLER = "proposed"
 #: RunSpec fields reachable as top-level ``--set`` keys.
 SIM_KEYS: tuple[str, ...] = ("payload", "dt", "integrator", "duration", "saturate", "max_speed",
-                             "backend", "kernels")
+                             "backend", "kernels", "gains")
+#: ``RunSpec.gains`` values: ``default`` is ``paper`` on the bundled arm, ``auto`` elsewhere.
+GAINS: tuple[str, ...] = ("default", *GAIN_RULES)
 
 
 @dataclass(frozen=True)
@@ -73,6 +77,9 @@ class RunSpec:
         backend: The plant: ``auto``, ``python`` or ``native``
             (:class:`~planar_ctrl.simulator.SimConfig`).
         kernels: Run a controller's compiled kernel where the plant can.
+        gains: ``auto`` (gains from the arm's inertia, :mod:`planar_ctrl.gains`),
+            ``paper`` (the configs' defaults, the paper's) or ``default``: ``paper``
+            on the bundled arm, ``auto`` on any other.  Keys you set win over both.
         overrides: Dotted-key overrides (``--set``), values as strings or typed.
     """
 
@@ -89,6 +96,7 @@ class RunSpec:
     max_speed: float = 200.0
     backend: str = "auto"
     kernels: bool = True
+    gains: str = "default"
     overrides: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -102,7 +110,14 @@ class RunSpec:
             raise ConfigError("payload", self.payload, "a finite mass >= 0 [kg]")
         if self.duration is not None and not (math.isfinite(self.duration) and self.duration > 0):
             raise ConfigError("duration", self.duration, "a finite duration > 0 [s]")
+        if self.gains not in GAINS:
+            raise ConfigError("gains", self.gains, f"one of {list(GAINS)}")
         self.sim_config()  # validates
+
+    @property
+    def user_arm(self) -> bool:
+        """True for an arm that is not the bundled one (a URDF or a robot was given)."""
+        return self.urdf is not None or self.robot is not None
 
     def sim_config(self) -> SimConfig:
         """The simulator settings of this spec."""
@@ -114,6 +129,25 @@ class RunSpec:
 
         Raises:
             ConfigError: An unknown key (the message lists every valid key) or a bad value.
+        """
+        sim, task, env, ctrl = self.split()
+        hints = typing.get_type_hints(RunSpec)
+        typed = {k: (parse_value(k, v, hints[k]) if isinstance(v, str) else v)
+                 for k, v in sim.items()}
+        spec = dataclasses.replace(self, overrides={}, **typed)
+        entry = SCENARIOS[self.scenario]
+        task_cfg = apply_overrides(entry.task(), task, "scenario.")
+        env_cfg = apply_overrides(entry.env_config(), env, "env.")
+        if isinstance(self.controller, Controller):
+            return spec, task_cfg, env_cfg, self.controller.config
+        return spec, task_cfg, env_cfg, controller_config(self.controller, ctrl)
+
+    def split(self) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any], dict[str, Any]]:
+        """``overrides`` by group: (run keys, ``scenario.*``, ``env.*``, controller keys),
+        the group prefixes removed.
+
+        Raises:
+            ConfigError: An unknown key (the message lists every valid key).
         """
         keys = valid_keys(self.scenario, self.controller)
         sim: dict[str, Any] = {}
@@ -135,16 +169,7 @@ class RunSpec:
                 env[key[len("env."):]] = value
             else:
                 ctrl[key] = value
-        hints = typing.get_type_hints(RunSpec)
-        typed = {k: (parse_value(k, v, hints[k]) if isinstance(v, str) else v)
-                 for k, v in sim.items()}
-        spec = dataclasses.replace(self, overrides={}, **typed)
-        entry = SCENARIOS[self.scenario]
-        task_cfg = apply_overrides(entry.task(), task, "scenario.")
-        env_cfg = apply_overrides(entry.env_config(), env, "env.")
-        if isinstance(self.controller, Controller):
-            return spec, task_cfg, env_cfg, self.controller.config
-        return spec, task_cfg, env_cfg, controller_config(self.controller, ctrl)
+        return sim, task, env, ctrl
 
     @property
     def controller_name(self) -> str:
@@ -240,19 +265,33 @@ def run(
     """
     if out is not None:
         check_writable(out, force)
+    _, task_keys, env_keys, ctrl_keys = spec.split()
     spec, task_cfg, env_cfg, ctrl_cfg = spec.resolved()
     arm = load_arm(spec.urdf, spec.tip_frame, spec.payload, spec.robot)
     sim_cfg = spec.sim_config()
+    scale = 1.0
+    if spec.user_arm and not task_keys and not env_keys:  # the paper's task, to this arm's reach
+        task_cfg, env_cfg, scale = fit_to_arm(arm, task_cfg, env_cfg)
+    task: Task = build_task(spec.scenario, arm, spec.dt, task_cfg, env_cfg, spec.duration)
+    rule = spec.gains if spec.gains != "default" else ("auto" if spec.user_arm else "paper")
+    auto: dict[str, Any] = {}
+    if controller is None and isinstance(spec.controller, Controller):
+        controller = spec.controller
     if controller is None:
-        controller = (spec.controller if isinstance(spec.controller, Controller)
-                      else make_controller(spec.controller, config=ctrl_cfg))
+        if rule == "auto":
+            f_max = float(task.reference.f_n.max(initial=0.0)) or 10.0 * scale
+            auto = {k: v for k, v in auto_gains(
+                spec.controller, arm, task.reference.q, spec.dt,
+                k_e=float(getattr(env_cfg, "k_e", 1000.0)), scale=scale, f_max=f_max).items()
+                if k not in ctrl_keys}  # what the user set wins
+            ctrl_cfg = controller_config(spec.controller, {**auto, **ctrl_keys})
+        controller = make_controller(spec.controller, config=ctrl_cfg)
     wrong = wrong_joint_keys(controller, arm.nv)
     if wrong:  # every one at once, before any work
         raise ConfigError(", ".join(wrong), list(wrong.values()),
                           f"{arm.nv} values each (the arm has {arm.nv} joints), or 1 for all",
                           detail="entries given: "
                           + ", ".join(f"{k} {n}" for k, n in wrong.items()))
-    task: Task = build_task(spec.scenario, arm, spec.dt, task_cfg, env_cfg, spec.duration)
     error: DivergenceError | None = None
     try:
         result = simulate(arm, controller, task.env, task.reference, sim_cfg, q0=q0,
@@ -276,6 +315,9 @@ def run(
         "events": task.events,
         "urdf_path": arm.source,
         "robot": spec.robot,
+        "payload": arm.payload,
+        "gains": {"rule": rule, "auto": to_jsonable(auto)},
+        "placement": {"scale": scale, "rule": "scaled by reach" if scale != 1.0 else "paper"},
         # Poses and forces are in the arm's plane coordinates: which world axes they are.
         "plane": {"axes": list(arm.plane.axis_names()), "describe": arm.plane.describe(),
                   **{k: v for k, v in zip(("x", "y", "normal"), arm.plane.rotation.T.tolist(),
@@ -290,6 +332,7 @@ def run(
                           wall_seconds=result.wall_seconds, status=result.status)
     metrics["backend"] = result.backend  # which plant produced the numbers (and the rtf)
     metrics["controller_path"] = result.controller_path  # kernel or per-step Python
+    metrics.update(gains=rule, task_scale=scale, payload=arm.payload)
     rec.metrics = metrics
     path = write_recording(rec, out, force=force) if out is not None else None
     return RunOutcome(spec, result, rec, metrics, path, error)

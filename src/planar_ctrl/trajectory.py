@@ -215,20 +215,21 @@ def joint_reference(
     n = cart.x.shape[0]
     q = np.empty((n, arm.nq))
     for k in range(n):
-        q[k] = inverse_kinematics(arm, cart.x[k], elbow=elbow)
+        # Seeded by the previous sample: closed-loop IK along the path where it is numeric.
+        q[k] = inverse_kinematics(arm, cart.x[k], elbow=elbow, seed=q[k - 1] if k else None)
     q = np.unwrap(q, axis=0)  # keep the branch continuous across +-pi
     if method == "numerical":
         v = np.asarray(np.gradient(q, dt, axis=0, edge_order=2))
         a = np.asarray(np.gradient(v, dt, axis=0, edge_order=2))
         return JointReference(q, v, a)
-    rows = [0, 1, 2] if arm.nq == 3 else [0, 1]  # (x, y, phi) for 3R; (x, y) for 2R
+    rows = [0, 1, 2] if arm.nq >= 3 else [0, 1]  # (x, y, phi) from 3 joints on; (x, y) for 2R
     v = np.empty_like(q)
-    Js = np.empty((n, arm.nq, arm.nv))
-    for k in range(n):
+    Js = np.empty((n, len(rows), arm.nv))
+    for k in range(n):  # the pseudo-inverse: minimal joint rates on a redundant arm
         Js[k] = arm.tip_jacobian(q[k])[rows]
-        v[k] = np.linalg.solve(Js[k], cart.xd[k][rows])
+        v[k] = np.linalg.lstsq(Js[k], cart.xd[k][rows], rcond=None)[0]
     Jdot = np.asarray(np.gradient(Js, dt, axis=0, edge_order=2))
     a = np.empty_like(q)
     for k in range(n):
-        a[k] = np.linalg.solve(Js[k], cart.xdd[k][rows] - Jdot[k] @ v[k])
+        a[k] = np.linalg.lstsq(Js[k], cart.xdd[k][rows] - Jdot[k] @ v[k], rcond=None)[0]
     return JointReference(q, v, a)
