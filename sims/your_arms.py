@@ -1,0 +1,63 @@
+"""Every built-in controller on the wall and the circle, on five arms, with no key set.
+
+The arms: the bundled paper arm, example-robot-data's ``double_pendulum`` (by
+``--robot``), a 4R arm, a 3R arm with other lengths, masses and offsets, and a 2R
+arm moving in the world's x-z plane (the last three under ``tests/data/``).  On
+each arm but the bundled one, the task is placed by the arm's reach
+(:mod:`planar_ctrl.placement`) and the gains are ``gains=auto``
+(:mod:`planar_ctrl.gains`).  Each line: the status, whether contact was reached,
+the peak normal force, the largest force error and the task scale.
+
+    python sims/your_arms.py [--quick] [--arm NAME ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from planar_ctrl.errors import PlanarCtrlError
+from planar_ctrl.run import RunSpec, run
+
+DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
+ARMS: dict[str, dict[str, Any]] = {
+    "bundled": {},
+    "double_pendulum": {"robot": "double_pendulum"},
+    "4R": {"urdf": str(DATA / "planar_4r.urdf")},
+    "3R other": {"urdf": str(DATA / "planar_3r_other.urdf"), "tip_frame": "ee"},
+    "2R x-z": {"urdf": str(DATA / "planar_2r_xz.urdf")},
+}
+CONTROLLERS = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid",
+               "fuzzy-pid", "proposed")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print one line per arm, task and controller; 0."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="3 s of each task")
+    parser.add_argument("--arm", action="append", choices=sorted(ARMS), help="only these arms")
+    args = parser.parse_args(argv)
+    duration = 3.0 if args.quick else None
+    print(f"{'arm':16s} {'task':6s} {'controller':16s} {'status':10s} {'contact':7s} "
+          f"{'peak f [N]':>10s} {'max|F^d-f| [N]':>14s} {'scale':>6s}")
+    for name, keys in ARMS.items():
+        if args.arm and name not in args.arm:
+            continue
+        for scenario in ("wall", "circle"):
+            for controller in CONTROLLERS:
+                try:
+                    out = run(RunSpec(scenario, controller, duration=duration, **keys))
+                except PlanarCtrlError as err:
+                    print(f"{name:16s} {scenario:6s} {controller:16s} error: {err}")
+                    continue
+                m, f = out.metrics, out.result.f_n
+                status = "completed" if out.completed else f"diverged at {out.error.t:.4g} s"
+                print(f"{name:16s} {scenario:6s} {controller:16s} {status:10s} "
+                      f"{'yes' if f.max() > 0 else 'no':7s} {f.max():10.3f} "
+                      f"{m['max_abs_force_error']:14.3g} {m['task_scale']:6.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
