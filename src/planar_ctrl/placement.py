@@ -5,7 +5,8 @@ base at the origin).  For another arm, with no ``scenario.*`` or ``env.*`` key
 set, every position of the task -- home, start, stop, the wall's ``x_e``, the
 circle's centre and radius, the bore -- is scaled about the arm's base by the
 ratio of reaches ``s = reach / 2.25 m`` (reach: the sum of its link lengths),
-orientations kept.  The wall spring keeps ``k_e``, so the desired force, which
+orientations kept.  Setting a key that places the task (:data:`PLACEMENT_KEYS`)
+turns this off; other keys (durations, elbow, stiffness) keep it.  The wall spring keeps ``k_e``, so the desired force, which
 the reference's 10 mm (times s) inside the wall sets, becomes ``10 s`` N.  If a
 point of the task is then out of reach, s is lowered in steps of 5 % of it
 (down to 40 %) until the whole path is reachable.
@@ -22,10 +23,15 @@ from .errors import UnreachableError
 from .kinematics import inverse_kinematics
 from .model import ArmModel
 
-__all__ = ["PAPER_REACH", "Placement", "fit_to_arm"]
+__all__ = ["PAPER_REACH", "PLACEMENT_KEYS", "Placement", "fit_to_arm"]
 
 #: The bundled arm's reach [m]: 1 + 1 + 0.25.
 PAPER_REACH = 2.25
+#: Keys (``scenario.*`` and ``env.*`` without the prefix) that place the task: setting
+#: any of them means the user places it, and nothing is scaled.  Durations, the
+#: elbow or the stiffness leave the placement on.
+PLACEMENT_KEYS = frozenset(("home", "start", "stop", "center", "radius", "start_angle",
+                            "x_e", "center_x", "center_y"))
 _PATH_SAMPLES = 24
 
 

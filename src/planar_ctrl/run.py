@@ -29,7 +29,7 @@ from .errors import ConfigError, DivergenceError
 from .gains import GAIN_RULES, auto_gains
 from .metrics import run_metrics
 from .model import AUTO_TIP, ArmModel
-from .placement import fit_to_arm
+from .placement import PLACEMENT_KEYS, fit_to_arm
 from .recording import Recording, check_writable, write_recording
 from .robots import robot_urdf
 from .scenarios import SCENARIOS, Task, build_task
@@ -270,7 +270,8 @@ def run(
     arm = load_arm(spec.urdf, spec.tip_frame, spec.payload, spec.robot)
     sim_cfg = spec.sim_config()
     scale = 1.0
-    if spec.user_arm and not task_keys and not env_keys:  # the paper's task, to this arm's reach
+    placed_by_user = set(task_keys) & PLACEMENT_KEYS or set(env_keys) & PLACEMENT_KEYS
+    if spec.user_arm and not placed_by_user:  # the paper's task, to this arm's reach
         task_cfg, env_cfg, scale = fit_to_arm(arm, task_cfg, env_cfg)
     task: Task = build_task(spec.scenario, arm, spec.dt, task_cfg, env_cfg, spec.duration)
     rule = spec.gains if spec.gains != "default" else ("auto" if spec.user_arm else "paper")
