@@ -6,8 +6,9 @@ set, every position of the task -- home, start, stop, the wall's ``x_e``, the
 circle's centre and radius, the bore -- is scaled about the arm's base by the
 ratio of reaches ``s = reach / 2.25 m`` (reach: the sum of its link lengths),
 orientations kept.  Setting a key that places the task (:data:`PLACEMENT_KEYS`)
-turns this off; other keys (durations, elbow, stiffness) keep it.  The wall spring keeps ``k_e``, so the desired force, which
-the reference's 10 mm (times s) inside the wall sets, becomes ``10 s`` N.  If a
+turns this off; other keys (durations, elbow, stiffness) keep it.  The wall
+spring keeps ``k_e``, so the desired force, which the reference's 10 mm (times s)
+inside the wall sets, becomes ``10 s`` N.  If a
 point of the task is then out of reach, s is lowered in steps of 5 % of it
 (down to 40 %) until the whole path is reachable.
 """
