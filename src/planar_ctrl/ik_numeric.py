@@ -77,7 +77,7 @@ def _seeds(nv: int, elbow: str) -> list[np.ndarray]:
     return bends
 
 
-def ik_numeric(arm: ArmModel, target: Sequence[float], *, elbow: str = "up",
+def ik_numeric(arm: ArmModel, target: Sequence[float] | np.ndarray, *, elbow: str = "up",
                seed: np.ndarray | None = None) -> np.ndarray | None:
     """Joint angles [rad] (nq,) putting the tip at ``target`` (x, y, phi), or ``None``.
 

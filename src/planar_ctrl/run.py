@@ -279,14 +279,15 @@ def run(
     if controller is None and isinstance(spec.controller, Controller):
         controller = spec.controller
     if controller is None:
+        name = str(spec.controller)  # an instance was taken just above
         if rule == "auto":
             f_max = float(task.reference.f_n.max(initial=0.0)) or 10.0 * scale
             auto = {k: v for k, v in auto_gains(
-                spec.controller, arm, task.reference.q, spec.dt,
+                name, arm, task.reference.q, spec.dt,
                 k_e=float(getattr(env_cfg, "k_e", 1000.0)), scale=scale, f_max=f_max).items()
                 if k not in ctrl_keys}  # what the user set wins
-            ctrl_cfg = controller_config(spec.controller, {**auto, **ctrl_keys})
-        controller = make_controller(spec.controller, config=ctrl_cfg)
+            ctrl_cfg = controller_config(name, {**auto, **ctrl_keys})
+        controller = make_controller(name, config=ctrl_cfg)
     wrong = wrong_joint_keys(controller, arm.nv)
     if wrong:  # every one at once, before any work
         raise ConfigError(", ".join(wrong), list(wrong.values()),
