@@ -151,3 +151,19 @@ def test_unreachable_target_is_refused(four_r: ArmModel) -> None:
     assert ik_numeric(four_r, (3.0, 0.0, 0.0)) is None
     with pytest.raises(UnreachableError, match=r"\(3.0, 0.0, 0.0\) is unreachable"):
         inverse_kinematics(four_r, (3.0, 0.0, 0.0))
+
+
+def test_divergence_at_the_stability_bound_names_its_cause() -> None:
+    """The paper's gains on another arm diverge; the error gives the eigenvalue and the keys."""
+    out = run(RunSpec("wall", "proposed", duration=1.0, **ARMS["3R other"],
+                      overrides={"gains": "paper"}))
+    assert out.error is not None
+    assert "likely cause: the sampled loop's stability bound" in str(out.error)
+    assert "lower pid.kd or pid.o_max (or dt), or set gains=auto" in str(out.error)
+    assert out.error.result is not None and out.error.result.steps == out.result.steps
+
+
+def test_no_hint_when_the_bound_is_not_the_cause() -> None:
+    """A divergence from an absurd max_speed is not blamed on the damping."""
+    out = run(RunSpec("wall", "pd", duration=1.0, max_speed=1e-6))
+    assert out.error is not None and "likely cause" not in str(out.error)

@@ -38,7 +38,8 @@ import numpy as np
 
 from .model import ArmModel
 
-__all__ = ["BANDWIDTH", "GAIN_RULES", "MARGIN", "ZETA", "Bandwidth", "auto_gains"]
+__all__ = ["BANDWIDTH", "GAIN_RULES", "MARGIN", "ZETA", "Bandwidth", "auto_gains",
+           "stability_hint"]
 
 BANDWIDTH = 10.0  # [rad/s] the target bandwidth of every loop
 ZETA = 1.0  # damping ratio
@@ -134,3 +135,40 @@ def describe(keys: Mapping[str, Any]) -> str:
     """The keys as ``--set`` would take them, for summaries."""
     return " ".join(f"{k}={','.join(map(str, v)) if isinstance(v, tuple) else v}"
                     for k, v in keys.items())
+
+
+#: Where each built-in keeps its joint damping, and the multiplier bound on it.
+_DAMPING: dict[str, tuple[str, str | None]] = {
+    "pd": ("kd", None), "pd-gravity": ("kd", None), "nn-pid": ("kd", "o_max"),
+    "proposed": ("pid.kd", "pid.o_max"),
+}
+
+
+def stability_hint(name: str, config: Any, arm: ArmModel, q0: np.ndarray, dt: float) -> str | None:
+    """Why a run of ``name`` likely diverged, if its joint damping breaks the sampled-loop
+    bound at the start pose: the largest eigenvalue of ``dt M(q0)⁻¹ K_D`` (at the
+    NN-PID's ``o_max``) and the keys that lower it; ``None`` when it is inside the bound."""
+    if name not in _DAMPING or config is None:
+        return None
+    key, bound = _DAMPING[name]
+
+    def get(path: str) -> np.ndarray:
+        value: Any = config
+        for part in path.split("."):
+            value = getattr(value, part)
+        v = np.asarray(value, dtype=float)
+        return np.full(arm.nv, float(v[0])) if v.size == 1 else v
+
+    try:
+        kd = get(key) * (get(bound) if bound else 1.0)
+        lam = float(np.linalg.eigvals(dt * np.linalg.solve(arm.mass_matrix(q0), np.diag(kd))
+                                      ).real.max())
+    except (ValueError, np.linalg.LinAlgError):  # sizes that do not fit: reported elsewhere
+        return None
+    if lam < 1.9:
+        return None
+    keys = key + (f" or {bound}" if bound else "")
+    return (f"likely cause: the sampled loop's stability bound; the largest eigenvalue of "
+            f"dt M^-1 K_D at the start pose is {lam:.3g} (the torque held over a step needs < 2): "
+            f"lower {keys} (or dt), or set gains=auto")
+

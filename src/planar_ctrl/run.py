@@ -26,7 +26,7 @@ from .config import apply_overrides, flatten, parse_value, to_jsonable
 from .controllers.base import Controller, wrong_joint_keys
 from .controllers.registry import controller_class, controller_config, make_controller
 from .errors import ConfigError, DivergenceError
-from .gains import GAIN_RULES, auto_gains
+from .gains import GAIN_RULES, auto_gains, stability_hint
 from .metrics import run_metrics
 from .model import AUTO_TIP, ArmModel
 from .placement import PLACEMENT_KEYS, fit_to_arm
@@ -299,8 +299,12 @@ def run(
         result = simulate(arm, controller, task.env, task.reference, sim_cfg, q0=q0,
                           progress=progress)
     except DivergenceError as err:
-        error = err
-        result = err.result
+        error, result = err, err.result
+        hint = stability_hint(spec.controller_name, controller.config, arm,
+                              task.reference.q[0] if q0 is None else q0, spec.dt)
+        if hint is not None:  # the same error, told why
+            error = DivergenceError(err.t, err.step, f"{err.what}; {hint}")
+            error.result, error.__cause__ = result, err.__cause__
     n = result.steps
     ref = task.reference
     force_ref = -ref.f_n[:n, None] * np.array(

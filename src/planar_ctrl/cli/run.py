@@ -36,7 +36,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--integrator", choices=INTEGRATORS, default="rk4")
     p.add_argument("--dt", type=positive_float, default=1e-3, help="step [s] (default 0.001)")
     p.add_argument("--duration", type=positive_float, help="simulated time [s] (default: task)")
-    p.add_argument("--payload", type=nonneg_float, default=0.1, help="tip payload [kg]")
+    p.add_argument("--payload", type=nonneg_float, default=0.1,
+                   help="point mass added at the tip [kg] (default 0.1, the paper's arm's; "
+                   "--payload 0 for none)")
     p.add_argument("--saturate", action="store_true", help="clip torques to URDF effort limits")
     p.add_argument("--backend", choices=BACKENDS, default="auto",
                    help="plant: native (compiled; revolute-about-z arms on the wall, circle or "
@@ -100,6 +102,10 @@ def _print_summary(scenario: str, controller: str, m: dict) -> None:
     print(f"  steps {m['steps']}, wall {m['wall_seconds']:.3f} s, real-time factor "
           f"{rtf:.1f} ({m.get('backend', 'python')} plant, {m.get('controller_path', 'python')} "
           "controller)" if rtf else f"  steps {m['steps']}")
+    scale = m.get("task_scale", 1.0)
+    placed = f", task scaled by {scale:.3g} to the arm's reach" if scale != 1.0 else ""
+    print(f"  payload {m.get('payload', 0.0):g} kg at the tip, gains {m.get('gains', 'paper')}"
+          f"{placed}")
     print(f"  max |joint error| [rad]   {_fmt(m['max_abs_joint_error'])}")
     print(f"  max tip error [m]         {m['max_tip_error']:.4g}")
     print(f"  max |force error| [N]     {m['max_abs_force_error']:.4g}")
