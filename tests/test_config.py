@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
 import pytest
 
-from planar_ctrl.config import apply_overrides, flatten, parse_assignments
+from planar_ctrl.config import apply_overrides, flatten, parse_assignments, parse_value
 from planar_ctrl.controllers.proposed import ProposedConfig
+from planar_ctrl.controllers.registry import controller_names
 from planar_ctrl.errors import ConfigError
 from planar_ctrl.run import RunSpec, valid_keys
 
@@ -61,3 +66,90 @@ def test_parse_assignments_requires_key_value() -> None:
     assert parse_assignments(["a=1", "b.c=x,y"]) == {"a": "1", "b.c": "x,y"}
     with pytest.raises(ConfigError, match="KEY=VALUE"):
         parse_assignments(["novalue"])
+
+
+class _Gains:
+    """A custom class (not a dataclass), not a type --set parses."""
+
+    def __init__(self, kp: float = 1.0) -> None:
+        self.kp = kp
+
+
+@dataclass(frozen=True)
+class _Odd:
+    """One field of each annotation --set refuses, and a few it accepts."""
+
+    bare: tuple = (1.0, 2.0)
+    lst: list[float] = field(default_factory=lambda: [1.0, 2.0])
+    bare_list: list = field(default_factory=list)
+    dct: dict = field(default_factory=dict)
+    arr: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    custom: _Gains | None = None
+    nested: tuple[list[float], ...] = ()
+    mode: Literal["joint", "task"] = "joint"
+    level: Literal[1, 2] = 1
+    pair: tuple[float, int] = (0.5, 1)
+    either: int | float = 0
+
+
+@pytest.mark.parametrize(
+    ("key", "match"),
+    [("bare", r"bare is annotated tuple: a tuple needs its item type: write "
+      r"tuple\[float, \.\.\.\]"),
+     ("lst", r"lst is annotated list\[float\]: .*write tuple\[float, \.\.\.\]"),
+     ("bare_list", r"bare_list is annotated list: .*write tuple\[float, \.\.\.\]"),
+     ("dct", r"dct is annotated dict: write a nested frozen dataclass"),
+     ("arr", r"arr is annotated numpy\.ndarray: write tuple\[float, \.\.\.\] and convert"),
+     ("custom", r"custom is annotated .*_Gains \| None: --set cannot build a .*_Gains"),
+     ("nested", r"a tuple's items must be float, int, bool, str or Literal")],
+)
+def test_unparseable_annotation_is_a_clear_error(key: str, match: str) -> None:
+    """A string for a field --set cannot parse names the key, its annotation and the fix."""
+    with pytest.raises(ConfigError, match=match) as info:
+        apply_overrides(_Odd(), {key: "1,2"})
+    message = str(info.value)
+    assert message.startswith(f"invalid {key}='1,2': allowed a field annotated float, int, bool")
+    assert "tuple[T, ...]" in message and "T | None" in message and "\n" not in message
+
+
+def test_values_that_are_not_strings_pass_through() -> None:
+    """A typed value goes to the dataclass as it is, whatever the annotation."""
+    gains = _Gains(2.0)
+    cfg = apply_overrides(_Odd(), {"lst": [3.0], "dct": {"a": 1}, "custom": gains})
+    assert cfg.lst == [3.0] and cfg.dct == {"a": 1} and cfg.custom is gains
+
+
+def test_literal_fields_parse_and_list_their_values() -> None:
+    """A Literal field takes one of its values (str or int) and a bad one lists them."""
+    cfg = apply_overrides(_Odd(), {"mode": "task", "level": "2"})
+    assert cfg.mode == "task" and cfg.level == 2
+    with pytest.raises(ConfigError, match=r"invalid mode='cartesian': allowed one of joint, task"):
+        apply_overrides(_Odd(), {"mode": "cartesian"})
+
+
+def test_fixed_tuple_items_and_unions_take_their_own_types() -> None:
+    """tuple[float, int] parses each item by its type; int | float tries int, then float."""
+    cfg = apply_overrides(_Odd(), {"pair": "1.5, 2", "either": "2.5"})
+    assert cfg.pair == (1.5, 2) and isinstance(cfg.pair[1], int) and cfg.either == 2.5
+    with pytest.raises(ConfigError, match="2 comma-separated values"):
+        apply_overrides(_Odd(), {"pair": "1"})
+    assert parse_value("x", "", float | None) is None
+
+
+def test_unresolvable_annotations_are_a_config_error() -> None:
+    """A config whose annotations do not resolve is a ConfigError, not a NameError."""
+    ns: dict[str, Any] = {}
+    exec("from __future__ import annotations\nfrom dataclasses import dataclass\n"
+         "@dataclass(frozen=True)\nclass Hidden:\n    kp: Missing = None\n", ns)
+    with pytest.raises(ConfigError, match=r"annotations of Hidden do not resolve: NameError"):
+        apply_overrides(ns["Hidden"](), {"kp": "1"})
+
+
+def test_every_built_in_config_field_is_parseable() -> None:
+    """Every --set key of every scenario and built-in controller has a supported annotation."""
+    for name in controller_names():
+        for scenario in ("wall", "circle", "free"):
+            for key, value in valid_keys(scenario, name).items():
+                text = ",".join(map(str, value)) if isinstance(value, tuple) else str(value)
+                spec = RunSpec(scenario=scenario, controller=name, overrides={key: text})
+                spec.resolved()  # parses its default back by the annotation

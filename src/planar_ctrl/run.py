@@ -59,7 +59,8 @@ class RunSpec:
 
     Attributes:
         scenario: ``wall``, ``circle`` or ``free``.
-        controller: Registry name, ``package.module:ClassName``, or a controller
+        controller: Registry name, ``path/to/file.py:ClassName``,
+            ``package.module:ClassName``, or a controller
             instance (a composition ``PD() + MyFF()`` included), whose config is its
             own: controller keys in ``overrides`` are then refused.
         urdf: URDF path; ``None`` is the bundled arm (or ``robot``'s).

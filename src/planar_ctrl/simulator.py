@@ -18,7 +18,7 @@ import numpy as np
 from . import native
 from .controllers.base import Controller
 from .environments.base import Environment
-from .errors import ConfigError
+from .errors import ConfigError, ControllerFailedError, PlanarCtrlError
 from .model import ArmModel
 from .sim import (
     BACKENDS,
@@ -90,5 +90,10 @@ def simulate(
     """
     cfg = config or SimConfig()
     plant = make_plant(arm, env, ref, cfg, q0, v0)
-    controller.reset(arm, dt=cfg.dt)
+    try:
+        controller.reset(arm, dt=cfg.dt)
+    except PlanarCtrlError:
+        raise
+    except Exception as err:  # a bug in a user's reset: the controller's, in one line
+        raise ControllerFailedError(controller.name, 0.0, 0, err) from err
     return drive(plant, controller, use_kernel=cfg.kernels, progress=progress)

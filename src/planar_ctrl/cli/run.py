@@ -23,7 +23,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                        "space) with a controller; write an HDF5 recording; print a summary.")
     p.add_argument("scenario", choices=sorted(SCENARIOS), help="task to run")
     p.add_argument("--controller", default=DEFAULT_CONTROLLER,
-                   help=f"registry name or package.module:ClassName (default {DEFAULT_CONTROLLER})")
+                   help="registry name, path/to/file.py:ClassName or package.module:ClassName "
+                   f"(default {DEFAULT_CONTROLLER}; docs/controllers.md)")
     arm = p.add_mutually_exclusive_group()
     arm.add_argument("--urdf", help="URDF of a planar serial arm, joints about any common axis "
                      "(default: the bundled paper arm)")
@@ -58,7 +59,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def default_output(scenario: str, controller: str, folder: Path = Path("runs")) -> Path:
     """``runs/<scenario>-<controller>.h5``, numbered so that nothing is overwritten."""
     folder.mkdir(parents=True, exist_ok=True)
-    stem = f"{scenario}-{re.sub(r'[^A-Za-z0-9_.-]+', '_', controller)}"
+    # A class given by path or module is named by its class: runs/wall-MyPD.h5.
+    label = controller.rsplit(":", 1)[-1] if ":" in controller else controller
+    stem = f"{scenario}-{re.sub(r'[^A-Za-z0-9_.-]+', '_', label)}"
     path = folder / f"{stem}.h5"
     i = 1
     while path.exists():

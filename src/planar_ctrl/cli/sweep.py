@@ -33,7 +33,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "as runs finish.")
     p.add_argument("scenario", choices=sorted(SCENARIOS), help="task to run")
     p.add_argument("--controller", default=DEFAULT_CONTROLLER,
-                   help=f"registry name or package.module:ClassName (default {DEFAULT_CONTROLLER})")
+                   help="registry name, path/to/file.py:ClassName or package.module:ClassName "
+                   f"(default {DEFAULT_CONTROLLER}; docs/controllers.md)")
     p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
                    help=_GRID_HELP)
     p.add_argument("--random", action="append", default=[], metavar="KEY=LO:HI[:log]",

@@ -14,8 +14,9 @@
   modification time: loading it twice gives the same class, editing it reloads it;
   sibling modules stay as first imported (``sys.modules``), as in any process;
 * ``package.module:ClassName``: an import, with the current directory importable as
-  ``python -m`` makes it, appended to ``sys.path`` so that it never shadows an
-  installed package.
+  ``python -m`` makes it.  Where it is not on ``sys.path`` yet (the ``planar-ctrl``
+  script, a notebook elsewhere), it is appended, so that it never shadows an
+  installed package for the rest of the process.
 
 Every failure is one :class:`~planar_ctrl.errors.ConfigError` line naming the string,
 the allowed forms and the reason, the cause chained (``planar-ctrl --debug`` prints it).
@@ -23,6 +24,7 @@ the allowed forms and the reason, the cause chained (``planar-ctrl --debug`` pri
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import hashlib
 import importlib
@@ -154,7 +156,7 @@ def _load_file(name: str, target: str) -> tuple[ModuleType, str]:
         else:  # the last good version, whose classes may still be in use
             sys.modules[module_name] = previous
         _drop_first(folder)
-        raise _error(name, _import_failure(f"importing {resolved}", err)) from err
+        raise _error(name, _import_failure(f"importing {resolved}", err, folder)) from err
     _drop_first(folder)
     if folder not in sys.path:
         sys.path.append(folder)
@@ -186,18 +188,21 @@ def _import_module(name: str, target: str) -> ModuleType:
             raise _error(name, f"module {target} is not importable: no module named "
                          f"{missing!r} on sys.path (the current directory {cwd} "
                          "included)") from err
-        raise _error(name, _import_failure(f"importing module {target}", err)) from err
+        raise _error(name, _import_failure(f"importing module {target}", err, cwd)) from err
     except (Exception, SystemExit) as err:
-        raise _error(name, _import_failure(f"importing module {target}", err)) from err
+        raise _error(name, _import_failure(f"importing module {target}", err, cwd)) from err
 
 
-def _import_failure(what: str, err: BaseException) -> str:
+def _import_failure(what: str, err: BaseException, folder: str) -> str:
     if isinstance(err, SyntaxError):
         return f"{what}: syntax error in {err.filename} line {err.lineno}: {err.msg}"
-    # The innermost frame of the user's code, not of importlib's machinery.
+    # The innermost line of the user's own code (in ``folder``), not of importlib's
+    # machinery or of a library it called (numpy's __getattr__, say).
     frames = [f for f in traceback.extract_tb(err.__traceback__)
               if not f.filename.startswith("<frozen")]
-    at = f" at {frames[-1].filename} line {frames[-1].lineno}" if frames else ""
+    own = [f for f in frames if folder and f.filename.startswith(folder + os.sep)]
+    pick = own or frames
+    at = f" at {pick[-1].filename} line {pick[-1].lineno}" if pick else ""
     return f"{what} raised {type(err).__name__}{at}: {err}"
 
 
@@ -218,6 +223,16 @@ def _pick_class(name: str, module: ModuleType, attr: str, where: str) -> type[Co
     if inspect.isabstract(obj):
         missing = ", ".join(sorted(getattr(obj, "__abstractmethods__", ())))
         raise _error(name, f"{attr} in {where} is abstract: it does not define {missing}")
+    cfg = obj.Config
+    if cfg is not None:
+        # Checked here, once: every caller (valid_keys, make_controller) builds Config().
+        if not (isinstance(cfg, type) and dataclasses.is_dataclass(cfg)):
+            raise _error(name, f"{attr}.Config must be a dataclass or None, got {cfg!r}")
+        try:
+            cfg()
+        except Exception as err:
+            raise _error(name, f"{attr}.Config() must build the defaults (a default for every "
+                         f"field), but it raised {type(err).__name__}: {err}") from err
     return obj
 
 
