@@ -63,7 +63,7 @@ def test_rotated_arm_runs_the_wall_task_as_the_bundled_one(tmp_path: Path) -> No
     """The paper's wall task on the rotated arm gives the bundled arm's run (compiled plant)."""
     path = str(_rotated_bundled(tmp_path))
     a = run(RunSpec("wall", "proposed", duration=8.0)).result
-    b = run(RunSpec("wall", "proposed", urdf=path, duration=8.0)).result
+    b = run(RunSpec("wall", "proposed", urdf=path, duration=8.0, gains="paper")).result
     assert b.backend == a.backend
     assert_allclose(b.q, a.q, rtol=0, atol=1e-9)
     assert_allclose(b.f_n, a.f_n, rtol=0, atol=1e-6)
@@ -170,5 +170,5 @@ def test_wrong_length_keys_are_reported_at_once() -> None:
 
     with pytest.raises(ConfigError, match=r"pid.kp, pid.ki, pid.kd, pid.o_min, pid.o_max, "
                                           r"fuzzy.gain.*2 values each \(the arm has 2 joints\)"):
-        run(RunSpec("free", "proposed", robot="double_pendulum", duration=0.1))
+        run(RunSpec("free", "proposed", robot="double_pendulum", duration=0.1, gains="paper"))
 

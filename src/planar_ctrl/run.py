@@ -28,7 +28,7 @@ from .controllers.registry import controller_class, controller_config, make_cont
 from .errors import ConfigError, DivergenceError
 from .gains import GAIN_RULES, auto_gains, stability_hint
 from .metrics import run_metrics
-from .model import AUTO_TIP, ArmModel
+from .model import AUTO_TIP, BUNDLED_URDFS, ArmModel, bundled_urdf_path
 from .placement import PLACEMENT_KEYS, fit_to_arm
 from .recording import Recording, check_writable, write_recording
 from .robots import robot_urdf
@@ -117,8 +117,11 @@ class RunSpec:
 
     @property
     def user_arm(self) -> bool:
-        """True for an arm that is not the bundled one (a URDF or a robot was given)."""
-        return self.urdf is not None or self.robot is not None
+        """True for an arm that is not the paper's: a robot, or a URDF other than the two
+        bundled readings of the paper's arm (compared by content, wherever it lies)."""
+        if self.robot is not None:
+            return True
+        return self.urdf is not None and not _is_bundled(self.urdf)
 
     def sim_config(self) -> SimConfig:
         """The simulator settings of this spec."""
@@ -197,6 +200,15 @@ def valid_keys(scenario: str, controller: str | Controller) -> dict[str, Any]:
     if cls.Config is not None:
         keys.update(flatten(cls.Config()))
     return keys
+
+
+@functools.lru_cache(maxsize=16)
+def _is_bundled(urdf: str) -> bool:
+    try:
+        text = Path(urdf).read_bytes()
+    except OSError:
+        return False  # load_arm reports it
+    return any(text == bundled_urdf_path(name).read_bytes() for name in BUNDLED_URDFS)
 
 
 @functools.lru_cache(maxsize=8)
