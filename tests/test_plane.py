@@ -172,3 +172,18 @@ def test_wrong_length_keys_are_reported_at_once() -> None:
                                           r"fuzzy.gain.*2 values each \(the arm has 2 joints\)"):
         run(RunSpec("free", "proposed", robot="double_pendulum", duration=0.1, gains="paper"))
 
+
+
+def test_pendulum_replay_finds_its_package_meshes() -> None:
+    """The replay of a robot's run draws its package:// meshes, found beside its URDF."""
+    import warnings
+
+    from planar_ctrl.errors import PlanarCtrlWarning
+    from planar_ctrl.replay.scene import build_scene
+
+    out = run(RunSpec("free", "pd-gravity", robot="double_pendulum", duration=0.2))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PlanarCtrlWarning)
+        scene = build_scene(out.recording)
+    meshes = [c for c in scene.commands if hasattr(c, "object") and "visuals" in c.path.lower()]
+    assert meshes, "no visual was drawn"

@@ -111,9 +111,23 @@ def _rgba(material: etree._Element | None, named: dict[str, tuple[float, ...]]
     return (values[0], values[1], values[2], values[3])
 
 
+def _package_path(name: str, base_dir: Path | None) -> Path | None:
+    """``package://PKG/rest`` resolved against the URDF's own folders: the nearest
+    ancestor named PKG (as ROS packages install their URDFs beside their meshes)."""
+    pkg, _, rest = name.removeprefix("package://").partition("/")
+    for folder in ([base_dir, *base_dir.parents] if base_dir is not None else []):
+        if folder.name == pkg and (folder / rest).is_file():
+            return folder / rest
+    return None
+
+
 def _mesh(elem: etree._Element, base_dir: Path | None) -> tuple[mg.Geometry, np.ndarray] | None:
     name = elem.get("filename", "")
     path = Path(name.removeprefix("file://"))
+    if name.startswith("package://"):
+        found = _package_path(name, base_dir)
+        if found is not None:
+            name, path = str(found), found
     if not path.is_absolute() and base_dir is not None and "://" not in name:
         path = base_dir / path
     loaders = {".stl": mg.StlMeshGeometry, ".obj": mg.ObjMeshGeometry, ".dae": mg.DaeMeshGeometry}
