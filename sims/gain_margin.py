@@ -30,9 +30,9 @@ def survives(j: int, m: float, arm_keys: dict[str, str | None], duration: float 
     for key in ("kp", "ki", "kd"):
         g = np.array(getattr(base, key))
         g[j] *= m
-        scaled[key] = ",".join(f"{x:.9g}" for x in g)
+        scaled[f"nn-pid.{key}"] = ",".join(f"{x:.9g}" for x in g)
     spec = RunSpec(controller="nn-pid", duration=duration, **arm_keys,  # type: ignore[arg-type]
-                   overrides={"learn": "false", **scaled})
+                   overrides={"nn-pid.learn": "false", **scaled})
     return run(spec).error is None
 
 

@@ -57,8 +57,11 @@ def test_run_spec_splits_keys_by_namespace() -> None:
 def test_valid_keys_cover_every_namespace() -> None:
     """valid_keys has sim, scenario, env and controller keys for the circle task."""
     keys = valid_keys("circle", "proposed")
-    for key in ("payload", "integrator", "scenario.radius", "env.radius", "pid.kd", "fuzzy.beta"):
+    for key in ("sim.payload", "sim.integrator", "scenario.radius", "env.radius", "nn-pid.kd",
+                "fuzzy-pid.beta"):
         assert key in keys
+    old = valid_keys("circle", "proposed", aliases=True)
+    assert {"payload", "pid.kd", "fuzzy.beta"} <= set(old) and "pid.kd" not in keys
 
 
 def test_parse_assignments_requires_key_value() -> None:
@@ -153,3 +156,31 @@ def test_every_built_in_config_field_is_parseable() -> None:
                 text = ",".join(map(str, value)) if isinstance(value, tuple) else str(value)
                 spec = RunSpec(scenario=scenario, controller=name, overrides={key: text})
                 spec.resolved()  # parses its default back by the annotation
+
+
+@pytest.mark.parametrize("controller,key,field", [
+    ("nn-pid", "nn-pid.kd", "kd"), ("proposed", "nn-pid.kd", "pid.kd"),
+    ("proposed", "fuzzy-pid.gain", "fuzzy.gain"), ("pd", "pd.kp", "kp")])
+def test_a_parameter_has_one_key_wherever_its_controller_appears(controller: str, key: str,
+                                                                 field: str) -> None:
+    """The tuned PID's K_D is nn-pid.kd alone or inside proposed; it reaches the same field."""
+    _, _, _, cfg = RunSpec(controller=controller, overrides={key: "7"}).resolved()
+    assert flatten(cfg)[field] == (7.0,)
+
+
+@pytest.mark.parametrize("old,new", [("kd", "nn-pid.kd"), ("dt", "sim.dt"),
+                                     ("duration", "sim.duration")])
+def test_earlier_keys_warn_with_the_new_name(old: str, new: str) -> None:
+    """A key of an earlier release still works and warns naming the key to use."""
+    from planar_ctrl.errors import PlanarCtrlWarning
+
+    value = "0.001" if old in ("dt", "duration") else "7"
+    with pytest.warns(PlanarCtrlWarning, match=rf"'{old}' is deprecated: use '{new}'"):
+        RunSpec(controller="nn-pid", overrides={old: value}).resolved()
+
+
+def test_a_controller_field_named_dt_is_not_the_step() -> None:
+    """sim.dt is the step; <controller>.<field> is the controller's own (no capture)."""
+    spec, _, _, _ = RunSpec(controller="nn-pid", overrides={"sim.dt": "0.0005"}).resolved()
+    assert spec.dt == 0.0005
+

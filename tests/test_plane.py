@@ -168,8 +168,9 @@ def test_wrong_length_keys_are_reported_at_once() -> None:
     """Every per-joint key of the wrong length on a 2R arm is named in one error."""
     from planar_ctrl.errors import ConfigError
 
-    with pytest.raises(ConfigError, match=r"pid.kp, pid.ki, pid.kd, pid.o_min, pid.o_max, "
-                                          r"fuzzy.gain.*2 values each \(the arm has 2 joints\)"):
+    with pytest.raises(ConfigError, match=r"nn-pid.kp, nn-pid.ki, nn-pid.kd, nn-pid.o_min, "
+                                          r"nn-pid.o_max, fuzzy-pid.gain.*2 values each "
+                                          r"\(the arm has 2 joints\)"):
         run(RunSpec("free", "proposed", robot="double_pendulum", duration=0.1, gains="paper"))
 
 

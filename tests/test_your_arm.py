@@ -101,7 +101,7 @@ def test_auto_gains_keep_the_stated_margin(arm_name: str) -> None:
 
 def test_user_gain_keys_win_over_auto() -> None:
     """A gain the user sets is kept; the others come from the rule."""
-    out = run(RunSpec("wall", "pd", duration=0.05, **ARMS["2R x-z"], overrides={"kp": "7,8"}))
+    out = run(RunSpec("wall", "pd", duration=0.05, **ARMS["2R x-z"], overrides={"pd.kp": "7,8"}))
     cfg = out.recording.scenario["controller_config"]
     assert cfg["kp"] == [7.0, 8.0] and len(cfg["kd"]) == 2
     assert out.recording.scenario["gains"]["rule"] == "auto"
@@ -110,7 +110,7 @@ def test_user_gain_keys_win_over_auto() -> None:
 def test_gains_paper_keeps_the_paper_gains() -> None:
     """``gains=paper`` on a user arm keeps the configs' defaults (and says if they misfit)."""
     out = run(RunSpec("wall", "pd", duration=0.05, **ARMS["3R other"],
-                      overrides={"gains": "paper"}))
+                      overrides={"sim.gains": "paper"}))
     assert out.recording.scenario["controller_config"]["kp"] == [31.0, 45.0, 15.0]
 
 
@@ -156,10 +156,10 @@ def test_unreachable_target_is_refused(four_r: ArmModel) -> None:
 def test_divergence_at_the_stability_bound_names_its_cause() -> None:
     """The paper's gains on another arm diverge; the error gives the eigenvalue and the keys."""
     out = run(RunSpec("wall", "proposed", duration=1.0, **ARMS["3R other"],
-                      overrides={"gains": "paper"}))
+                      overrides={"sim.gains": "paper"}))
     assert out.error is not None
     assert "likely cause: the sampled loop's stability bound" in str(out.error)
-    assert "lower pid.kd or pid.o_max (or dt), or set gains=auto" in str(out.error)
+    assert "lower nn-pid.kd or nn-pid.o_max (or sim.dt), or set sim.gains=auto" in str(out.error)
     assert out.error.result is not None and out.error.result.steps == out.result.steps
 
 

@@ -1,9 +1,9 @@
-"""Gains for an arm that is not the paper's (``gains=auto``).
+"""Gains for an arm that is not the paper's (``sim.gains=auto``).
 
 The paper's gains are tuned for its arm, and sit at the edge of the sampled
 loop's stability there (docs/paper-notes.md, "Gain multiplier bound"); on
-another arm they diverge within milliseconds.  ``gains=auto`` (the default for
-every arm but the bundled one; ``--set gains=paper`` keeps the paper's) derives
+another arm they diverge within milliseconds.  ``sim.gains=auto`` (the default
+for every arm but the bundled one; ``--set sim.gains=paper`` keeps the paper's) derives
 them from the arm's inertia along the task, by one rule for every built-in
 controller:
 
@@ -31,7 +31,7 @@ controller:
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -71,7 +71,7 @@ def _t(values: np.ndarray) -> tuple[float, ...]:
 
 def auto_gains(name: str, arm: ArmModel, q_path: np.ndarray, dt: float, *, k_e: float = 1000.0,
                scale: float = 1.0, f_max: float = 10.0) -> dict[str, Any]:
-    """The ``--set`` keys ``gains=auto`` gives controller ``name`` on ``arm``.
+    """The config keys ``sim.gains=auto`` gives controller ``name`` on ``arm``.
 
     Args:
         q_path: The task's joint reference (N, nq).
@@ -144,7 +144,8 @@ _DAMPING: dict[str, tuple[str, str | None]] = {
 }
 
 
-def stability_hint(name: str, config: Any, arm: ArmModel, q0: np.ndarray, dt: float) -> str | None:
+def stability_hint(name: str, config: Any, arm: ArmModel, q0: np.ndarray, dt: float,
+                   key_name: Callable[[str], str] = str) -> str | None:
     """Why a run of ``name`` likely diverged, if its joint damping breaks the sampled-loop
     bound at the start pose: the largest eigenvalue of ``dt M(q0)⁻¹ K_D`` (at the
     NN-PID's ``o_max``) and the keys that lower it; ``None`` when it is inside the bound."""
@@ -167,8 +168,8 @@ def stability_hint(name: str, config: Any, arm: ArmModel, q0: np.ndarray, dt: fl
         return None
     if lam < 1.9:
         return None
-    keys = key + (f" or {bound}" if bound else "")
+    keys = key_name(key) + (f" or {key_name(bound)}" if bound else "")
     return (f"likely cause: the sampled loop's stability bound; the largest eigenvalue of "
             f"dt M^-1 K_D at the start pose is {lam:.3g} (the torque held over a step needs < 2): "
-            f"lower {keys} (or dt), or set gains=auto")
+            f"lower {keys} (or sim.dt), or set sim.gains=auto")
 

@@ -61,8 +61,8 @@ QUICK_OVERRIDES: dict[str, dict[str, float]] = {
 #: Fig. 5 ablation under the other reading of eq. 9's gains: no integral action
 #: (section 4 gives only "the PD gains"); (label, controller, file tag, overrides).
 ABLATION_VARIANTS: tuple[tuple[str, str, str, dict[str, str]], ...] = (
-    ("nn-pid (K_I = 0)", "nn-pid", "ki0", {"ki": "0,0,0"}),
-    ("proposed (K_I = 0)", "proposed", "ki0", {"pid.ki": "0,0,0"}),
+    ("nn-pid (K_I = 0)", "nn-pid", "ki0", {"nn-pid.ki": "0,0,0"}),
+    ("proposed (K_I = 0)", "proposed", "ki0", {"nn-pid.ki": "0,0,0"}),
 )
 #: The runs the paper shows figures of.
 PAPER_RUNS: tuple[tuple[str, str], ...] = (("wall", "proposed"), ("circle", "proposed"),

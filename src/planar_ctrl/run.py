@@ -22,11 +22,12 @@ from typing import Any
 
 import numpy as np
 
-from .config import apply_overrides, flatten, parse_value, to_jsonable
+from .config import apply_overrides, parse_value, to_jsonable
 from .controllers.base import Controller, wrong_joint_keys
-from .controllers.registry import controller_class, controller_config, make_controller
+from .controllers.registry import controller_config, make_controller
 from .errors import ConfigError, DivergenceError
 from .gains import GAIN_RULES, auto_gains, stability_hint
+from .keys import KeyTable, key_table
 from .metrics import run_metrics
 from .model import AUTO_TIP, BUNDLED_URDFS, ArmModel, bundled_urdf_path
 from .placement import PLACEMENT_KEYS, fit_to_arm
@@ -153,26 +154,20 @@ class RunSpec:
         Raises:
             ConfigError: An unknown key (the message lists every valid key).
         """
-        keys = valid_keys(self.scenario, self.controller)
-        sim: dict[str, Any] = {}
-        task: dict[str, Any] = {}
-        env: dict[str, Any] = {}
-        ctrl: dict[str, Any] = {}
+        table = key_table_of(self.scenario, self.controller)
+        groups: dict[str, dict[str, Any]] = {"sim": {}, "scenario": {}, "env": {},
+                                             "controller": {}}
         for key, value in self.overrides.items():
-            if key not in keys and isinstance(self.controller, Controller):
-                raise ConfigError(key, value, "a run key: " + ", ".join(sorted(keys)),
-                                  detail="the controller is an instance: set its config "
-                                  "in Python")
-            if key not in keys:
-                raise ConfigError(key, value, "a known key: " + ", ".join(sorted(keys)))
-            if key in SIM_KEYS:
-                sim[key] = value
-            elif key.startswith("scenario."):
-                task[key[len("scenario."):]] = value
-            elif key.startswith("env."):
-                env[key[len("env."):]] = value
-            else:
-                ctrl[key] = value
+            try:
+                _, where = table.lookup(key, value)
+            except ConfigError as err:
+                if isinstance(self.controller, Controller):
+                    raise ConfigError(key, value, err.allowed,
+                                      detail="the controller is an instance: set its config "
+                                      "in Python") from err
+                raise
+            groups[where.group][where.field] = value
+        sim, task, env, ctrl = (groups[g] for g in ("sim", "scenario", "env", "controller"))
         return sim, task, env, ctrl
 
     @property
@@ -182,24 +177,22 @@ class RunSpec:
         return c.label if isinstance(c, Controller) else c
 
 
-def valid_keys(scenario: str, controller: str | Controller) -> dict[str, Any]:
-    """Every ``--set`` key of a scenario/controller pair with its default value.
-
-    A controller instance brings its own config: it adds no keys.
-    """
+def key_table_of(scenario: str, controller: str | Controller) -> KeyTable:
+    """The ``--set`` keys of a scenario/controller pair (:mod:`planar_ctrl.keys`)."""
     if scenario not in SCENARIOS:
         raise ConfigError("scenario", scenario, f"one of {sorted(SCENARIOS)}")
     entry = SCENARIOS[scenario]
     base = RunSpec(scenario=scenario)
-    keys: dict[str, Any] = {k: getattr(base, k) for k in SIM_KEYS}
-    keys.update(flatten(entry.task(), "scenario."))
-    keys.update(flatten(entry.env_config(), "env."))
-    if isinstance(controller, Controller):
-        return keys
-    cls = controller_class(controller)
-    if cls.Config is not None:
-        keys.update(flatten(cls.Config()))
-    return keys
+    return key_table(entry.task(), entry.env_config(), controller,
+                     {k: getattr(base, k) for k in SIM_KEYS})
+
+
+def valid_keys(scenario: str, controller: str | Controller, *,
+               aliases: bool = False) -> dict[str, Any]:
+    """Every ``--set`` key of a scenario/controller pair with its default value (with
+    ``aliases``, the earlier keys too).  An instance brings its own config: no keys of its own.
+    """
+    return key_table_of(scenario, controller).defaults(aliases=aliases)
 
 
 @functools.lru_cache(maxsize=16)
@@ -301,7 +294,9 @@ def run(
                 if k not in ctrl_keys}  # what the user set wins
             ctrl_cfg = controller_config(name, {**auto, **ctrl_keys})
         controller = make_controller(name, config=ctrl_cfg)
-    wrong = wrong_joint_keys(controller, arm.nv)
+    names = key_table_of(spec.scenario, spec.controller)
+    wrong = {names.public("controller", k): n
+             for k, n in wrong_joint_keys(controller, arm.nv).items()}
     if wrong:  # every one at once, before any work
         raise ConfigError(", ".join(wrong), list(wrong.values()),
                           f"{arm.nv} values each (the arm has {arm.nv} joints), or 1 for all",
@@ -314,7 +309,8 @@ def run(
     except DivergenceError as err:
         error, result = err, err.result
         hint = stability_hint(spec.controller_name, controller.config, arm,
-                              task.reference.q[0] if q0 is None else q0, spec.dt)
+                              task.reference.q[0] if q0 is None else q0, spec.dt,
+                              lambda field: names.public("controller", field))
         if hint is not None:  # the same error, told why
             error = DivergenceError(err.t, err.step, f"{err.what}; {hint}")
             error.result, error.__cause__ = result, err.__cause__

@@ -11,7 +11,9 @@ import importlib
 import os
 import sys
 import traceback
+import warnings
 from collections.abc import Sequence
+from typing import TextIO
 
 from ..errors import ControllerFailedError, PlanarCtrlError
 
@@ -45,8 +47,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warning(message: Warning | str, category: type[Warning], filename: str,
+                      lineno: int, file: TextIO | None = None, line: str | None = None) -> None:
+    print(f"planar-ctrl: warning: {' '.join(str(message).split())}", file=file or sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code."""
+    warnings.showwarning = _one_line_warning  # the CLI's warnings are one line each
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -99,6 +99,9 @@ class Controller(ABC):
     #: Dotted config keys that hold one value per joint (or one for all): checked
     #: against the arm's nv before a run, all at once (:func:`wrong_joint_keys`).
     JOINT_KEYS: ClassVar[tuple[str, ...]] = ()
+    #: Config groups that are parts with registry names of their own, (group, name):
+    #: their fields' ``--set`` keys are ``<name>.<field>`` (:mod:`planar_ctrl.keys`).
+    KEY_PARTS: ClassVar[tuple[tuple[str, str], ...]] = ()
 
     def __init__(self, config: Any = None) -> None:
         cfg_type = type(self).Config

@@ -29,6 +29,7 @@ class Proposed(Sum):
     name = "proposed"
     Config = ProposedConfig
     JOINT_KEYS = ("pid.kp", "pid.ki", "pid.kd", "pid.o_min", "pid.o_max", "fuzzy.gain")
+    KEY_PARTS = (("pid", "nn-pid"), ("fuzzy", "fuzzy-pid"))
     config: ProposedConfig
 
     def __init__(self, config: ProposedConfig | None = None) -> None:

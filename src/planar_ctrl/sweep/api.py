@@ -96,7 +96,7 @@ def sweep(scenario: str, controllers: str | Sequence[str] = DEFAULT_CONTROLLER, 
     Args:
         scenario: ``wall``, ``circle`` or ``free``.
         controllers: One registry name or several (crossed with everything else).
-        grid: ``{key: [values]}``, e.g. ``{"env.k_e": [500, 1000], "kp": [(31, 45, 15)]}``;
+        grid: ``{key: [values]}``, e.g. ``{"env.k_e": [500, 1000], "pd.kp": [(31, 45, 15)]}``;
             a string value is parsed like ``--grid`` (``"500,1000"``).
         random: ``{key: (lo, hi)}`` or ``(lo, hi, "log")``, or ``"LO:HI[:log]"``.
         samples: Random draws (needed with ``random``), seeded by ``seed``.

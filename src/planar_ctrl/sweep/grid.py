@@ -24,7 +24,8 @@ from .. import __version__
 from ..config import flatten, to_jsonable
 from ..controllers.registry import controller_class
 from ..errors import ConfigError, SweepError
-from ..run import SIM_KEYS, RunSpec, valid_keys
+from ..keys import Key
+from ..run import SIM_KEYS, RunSpec, key_table_of, valid_keys
 from .axes import GridAxis, RandomAxis, to_text
 
 __all__ = ["ParameterSpace", "RunPoint", "resolved_values"]
@@ -38,6 +39,13 @@ def resolved_values(spec: RunSpec) -> dict[str, Any]:
     values.update(flatten(env_cfg, "env."))
     values.update(flatten(ctrl_cfg))
     return values
+
+
+def _value_key(_name: str, key: Key) -> str:
+    """Where :func:`resolved_values` holds a key's value (its pre-namespace spelling, which
+    the run ids of earlier sweeps were hashed from)."""
+    return {"sim": "", "scenario": "scenario.", "env": "env.", "controller": ""}[key.group] \
+        + key.field
 
 
 def _column_value(value: Any) -> Any:
@@ -130,13 +138,13 @@ class ParameterSpace:
         known: dict[str, dict[str, Any]] = {}
         for name in self.controllers:
             controller_class(name)  # an unknown name lists the registered ones
-            known[name] = valid_keys(self.scenario, name)
+            known[name] = valid_keys(self.scenario, name, aliases=True)
             first: list[tuple[str, Any]] = [(a.key, a.values[0]) for a in self.grid]
             first += [(a.key, a.lo) for a in self.random]
             for key, value in first:
                 if key not in known[name]:
                     raise ConfigError(key, value, f"a known key for {self.scenario}/{name}: "
-                                      + ", ".join(sorted(known[name])))
+                                      + ", ".join(sorted(valid_keys(self.scenario, name))))
         return known
 
     def _draws(self, defaults: Mapping[str, Any]) -> list[dict[str, Any]]:
@@ -196,7 +204,9 @@ class ParameterSpace:
              "params": to_jsonable(values)},
             sort_keys=True, separators=(",", ":"), default=str)
         run_id = hashlib.sha1(canonical.encode()).hexdigest()[:16]
-        params = tuple((k, _column_value(values[k])) for k in overrides)
+        table = key_table_of(self.scenario, controller)
+        field = {k: _value_key(*table.lookup(k)) for k in overrides}
+        params = tuple((k, _column_value(values[field[k]])) for k in overrides)
         # The canonical text (not the user's spelling) is what the worker re-parses.
-        canon = tuple((k, to_text(values[k])) for k in overrides)
+        canon = tuple((k, to_text(values[field[k]])) for k in overrides)
         return RunPoint(run_id, self.scenario, controller, canon, params, urdf, self.tip_frame)
