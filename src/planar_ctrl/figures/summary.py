@@ -112,8 +112,8 @@ def render_markdown(tables: Mapping[str, Any], level: int = 2) -> str:
              table4_markdown(tables["table4"]["ours"]), "",
              f"{h} Ablation (Fig. 5): `nn-pid` alone vs `proposed` on the wall", "",
              ablation_markdown(tables["ablation"]["ours"]), "",
-             "`(K_I = 0)`: the same controllers without integral action (`ki=0,0,0`, "
-             "`pid.ki=0,0,0`), the PD reading of section 4's \"the PD gains are\". "
+             "`(K_I = 0)`: the same controllers without integral action (`nn-pid.ki=0,0,0` "
+             "under both), the PD reading of section 4's \"the PD gains are\". "
              "The paper's ratio compares its Fig. 5 \"minimum error\" with Table 3's start "
              "row.", "", "The same wall runs, summarised:", "",
              comparison_markdown({k: v for k, v in tables["ablation"]["ours_summary"].items()
