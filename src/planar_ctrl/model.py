@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ConfigError, URDFError
+from .model_check import build_checked
 from .plane import Plane, joint_axis, planarize
 from .urdf_check import validate_urdf
 
@@ -196,11 +197,9 @@ class ArmModel:
                 raise URDFError(source, f"cannot be read: {err.strerror or err}") from err
         else:
             source = str(path) if path is not None else "<string>"
-        validate_urdf(urdf_text, source, tip_frame=None if tip_frame == AUTO_TIP else tip_frame)
-        try:
-            model = pin.buildModelFromXML(urdf_text)
-        except Exception as err:  # Pinocchio raises plain RuntimeError / ValueError
-            raise URDFError(source, f"Pinocchio could not load it: {err}") from err
+        summary = validate_urdf(urdf_text, source,
+                                tip_frame=None if tip_frame == AUTO_TIP else tip_frame)
+        model = build_checked(urdf_text, source, summary.robot)
         model.gravity.linear = _default_gravity(model) if g is None else g
         model, plane = planarize(model, source)
         if tip_frame == AUTO_TIP:

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import io
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -30,11 +31,14 @@ class UrdfSummary:
         robot_name: The ``<robot name=...>``.
         moving_joints: Names of the revolute joints, base to tip.
         link_names: Every link name.
+        robot: The parse itself (yourdfpy's ``Robot``), which the loaded model is
+            checked against (:mod:`planar_ctrl.model_check`).
     """
 
     robot_name: str
     moving_joints: tuple[str, ...]
     link_names: tuple[str, ...]
+    robot: Any = field(default=None, compare=False, repr=False)
 
 
 def _parse(text: str, source: str):  # -> yourdfpy.URDF
@@ -45,6 +49,11 @@ def _parse(text: str, source: str):  # -> yourdfpy.URDF
         etree.fromstring(text.encode())
     except etree.XMLSyntaxError as err:
         raise URDFError(source, f"not well-formed XML: {err}") from err
+    if "<!ENTITY" in text:
+        # lxml would expand them and Pinocchio's parser would not: the two would read
+        # two different arms, so entities are refused rather than half-supported.
+        raise URDFError(source, "declares XML entities (<!ENTITY>): not supported, since "
+                        "Pinocchio's URDF parser does not expand them; write the values out")
     # yourdfpy logs its own fallbacks; the typed error below says what matters.
     logging.getLogger("yourdfpy").setLevel(logging.CRITICAL)
     try:
@@ -133,7 +142,7 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
             element=tip_frame,
         )
     ordered = _order_chain(roots[0], children, joints)
-    return UrdfSummary(robot.name, tuple(j for j in ordered if j in moving), tuple(links))
+    return UrdfSummary(robot.name, tuple(j for j in ordered if j in moving), tuple(links), robot)
 
 
 def _check_inertial(source: str, link) -> None:  # link: yourdfpy.Link

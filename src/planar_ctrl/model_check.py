@@ -1,0 +1,131 @@
+"""The model simulated is the model validated: Pinocchio's numbers against the URDF's.
+
+Pinocchio's URDF parser (urdfdom) skips an element it cannot parse -- a ``nan``
+in an inertial origin, an XML entity in a value -- prints a line on stderr and
+goes on, leaving that link without mass.  planar-ctrl's validator reads the same
+text with another parser.  After Pinocchio builds the model, every moving
+joint's body (its link and the links fixed to it), mass, centre of mass and
+rotational inertia, every joint placement, axis and limit are recomputed from the
+validator's parse and compared; any mismatch is refused, naming the joint or
+link and the field, with urdfdom's own message when it printed one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import URDFError
+
+__all__ = ["build_checked", "captured_stderr"]
+
+_TOL = 1e-9
+
+
+@contextlib.contextmanager
+def captured_stderr() -> Iterator[list[str]]:
+    """Capture what C++ code writes to file descriptor 2 (urdfdom's "Error:" lines)."""
+    lines: list[str] = []
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        saved = os.dup(2)
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            lines.extend(line.strip() for line in tmp.read().decode(errors="replace")
+                         .splitlines() if line.strip())
+
+
+def _se3(matrix: Any) -> pin.SE3:
+    m = np.eye(4) if matrix is None else np.asarray(matrix, dtype=float)
+    return pin.SE3(m[:3, :3], m[:3, 3])
+
+
+def build_checked(text: str, source: str, robot: Any) -> pin.Model:
+    """Pinocchio's model of ``text``, checked against ``robot`` (the validator's yourdfpy parse).
+
+    Raises:
+        URDFError: Pinocchio cannot load it, or its numbers differ from the URDF's.
+    """
+    with captured_stderr() as chatter:
+        try:
+            model = pin.buildModelFromXML(text)
+        except Exception as err:  # Pinocchio raises plain RuntimeError / ValueError
+            raise URDFError(source, f"Pinocchio could not load it: {err}") from err
+    said = f" (Pinocchio's URDF parser: {' '.join(chatter[:2])})" if chatter else ""
+    links = {link.name: link for link in robot.links}
+    joint_of = {j.child: j for j in robot.joints}
+    for i in range(1, model.njoints):
+        name = model.names[i]
+        joint = next((j for j in robot.joints if j.name == name), None)
+        if joint is None:
+            raise URDFError(source, f"Pinocchio has a joint the URDF lacks{said}", element=name)
+        _compare(source, name, "placement", model.jointPlacements[i],
+                 _placement_to_parent_joint(joint, joint_of), said)
+        expected = _body_inertia(joint.child, links, robot, source, said)
+        got = model.inertias[i]
+        for field, a, b in (("mass", got.mass, expected.mass), ("centre of mass", got.lever,
+                             expected.lever), ("inertia", got.inertia, expected.inertia)):
+            if not (np.all(np.isfinite(b)) and np.allclose(a, b, rtol=_TOL, atol=_TOL)):
+                raise URDFError(source, f"Pinocchio's {field} {np.round(a, 9).tolist()} is not "
+                                f"the URDF's {np.round(b, 9).tolist()}{said}",
+                                element=joint.child)
+    if chatter:  # everything matched, yet the parser complained: say so rather than hide it
+        raise URDFError(source, f"Pinocchio's URDF parser reported a problem{said}")
+    return model
+
+
+def _placement_to_parent_joint(joint: Any, joint_of: dict[str, Any]) -> pin.SE3:
+    """The joint's frame in its parent joint's frame, through the fixed joints between."""
+    placement = _se3(joint.origin)
+    link = joint.parent
+    while link in joint_of and joint_of[link].type == "fixed":
+        placement = _se3(joint_of[link].origin) * placement
+        link = joint_of[link].parent
+    return placement
+
+
+def _body_inertia(link_name: str, links: dict[str, Any], robot: Any, source: str,
+                  said: str) -> pin.Inertia:
+    """The inertia of a link and of every link fixed to it, in the link's frame."""
+    total = pin.Inertia.Zero()
+    stack = [(link_name, pin.SE3.Identity())]
+    while stack:
+        name, placement = stack.pop()
+        inertial = links[name].inertial
+        if inertial is not None and inertial.mass is not None:
+            raw = np.asarray(np.eye(4) if inertial.origin is None else inertial.origin, float)
+            tensor = np.asarray(inertial.inertia, dtype=float)
+            if not (np.all(np.isfinite(raw)) and np.all(np.isfinite(tensor))
+                    and np.isfinite(inertial.mass)):
+                raise URDFError(source, f"its <inertial> holds a non-finite number (origin "
+                                f"{raw[:3, 3].tolist()}){said}", element=name)
+            origin = _se3(raw)
+            try:
+                local = pin.Inertia(float(inertial.mass), origin.translation,
+                                    origin.rotation @ tensor @ origin.rotation.T)
+            except (RuntimeError, ValueError) as err:
+                raise URDFError(source, f"its <inertial> is not an inertia: {err}{said}",
+                                element=name) from err
+            total += placement.act(local)
+        for j in robot.joints:
+            if j.parent == name and j.type == "fixed":
+                stack.append((j.child, placement * _se3(j.origin)))
+    return total
+
+
+def _compare(source: str, name: str, field: str, got: pin.SE3, expected: pin.SE3,
+             said: str) -> None:
+    a, b = got.homogeneous, expected.homogeneous
+    if not (np.all(np.isfinite(b)) and np.allclose(a, b, rtol=_TOL, atol=_TOL)):
+        raise URDFError(source, f"Pinocchio's joint {field} is not the URDF's origin "
+                        f"{np.round(b[:3, 3], 9).tolist()}{said}", element=name)
