@@ -8,6 +8,7 @@ formulas live in :mod:`planar_ctrl.kinematics` to be *checked against* this.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -21,7 +22,8 @@ from .model_check import build_checked
 from .plane import Plane, joint_axis, planarize
 from .urdf_check import validate_urdf
 
-__all__ = ["AUTO_TIP", "BUNDLED_URDFS", "ArmModel", "LinkGeometry", "bundled_urdf_path"]
+__all__ = ["AUTO_TIP", "BUNDLED_URDFS", "MAX_URDF_BYTES", "ArmModel", "LinkGeometry",
+           "bundled_urdf_path", "read_urdf"]
 
 #: ``tip_frame`` value that picks the tip by rule (:meth:`ArmModel.from_urdf`).
 AUTO_TIP = "auto"
@@ -63,6 +65,46 @@ class LinkGeometry:
     tip_yaw: float
     base: tuple[float, float]
     closed_form: bool = True
+
+
+#: The largest URDF file read [bytes]; a URDF of a planar arm is a few kB.
+MAX_URDF_BYTES = 16 * 1024 * 1024
+
+
+def read_urdf(path: Path) -> str:
+    """The text of a URDF file: a regular file of at most :data:`MAX_URDF_BYTES`, UTF-8.
+
+    Raises:
+        URDFError: Missing, not a regular file (a device, a folder), too large, or
+            not UTF-8 (a declared other encoding, or a UTF-16 byte order mark).
+    """
+    source = str(path)
+    try:
+        if not path.is_file():
+            raise URDFError(source, "is not a regular file" if path.exists() else
+                            "cannot be read: No such file or directory")
+        with path.open("rb") as f:
+            data = f.read(MAX_URDF_BYTES + 1)
+    except OSError as err:
+        raise URDFError(source, f"cannot be read: {err.strerror or err}") from err
+    if len(data) > MAX_URDF_BYTES:
+        raise URDFError(source, f"is larger than {MAX_URDF_BYTES // 2**20} MiB: not a URDF "
+                        "planar-ctrl reads")
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise URDFError(source, "is UTF-16: planar-ctrl reads UTF-8 URDFs (convert it, e.g. "
+                        "iconv -f UTF-16 -t UTF-8)")
+    declaration = data[:200].decode("ascii", errors="replace").split("?>")[0]
+    match = re.search(r"encoding\s*=\s*[\"']([^\"']+)", declaration)
+    if match:
+        declared = match.group(1).lower()
+        if declared.replace("-", "").replace("_", "") not in ("utf8", "ascii", "usascii"):
+            raise URDFError(source, f"declares the encoding {declared!r}: planar-ctrl reads "
+                            f"UTF-8 URDFs (convert it, e.g. iconv -f {declared} -t UTF-8)")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise URDFError(source, f"is not UTF-8 (byte {err.start}): planar-ctrl reads UTF-8 "
+                        "URDFs") from err
 
 
 def _yaw(rotation: np.ndarray) -> float:
@@ -191,10 +233,7 @@ class ArmModel:
         if urdf_text is None:
             file = bundled_urdf_path() if path is None else Path(path)
             source = str(file)
-            try:
-                urdf_text = file.read_text()
-            except OSError as err:
-                raise URDFError(source, f"cannot be read: {err.strerror or err}") from err
+            urdf_text = read_urdf(file)
         else:
             source = str(path) if path is not None else "<string>"
         summary = validate_urdf(urdf_text, source,

@@ -17,10 +17,13 @@ import numpy as np
 
 from .errors import URDFError
 
-__all__ = ["UrdfSummary", "validate_urdf"]
+__all__ = ["MAX_JOINTS", "UrdfSummary", "validate_urdf"]
 
 _MOVING_TYPES = {"revolute", "continuous"}
 _AXIS_TOL = 1e-9
+#: Moving joints planar-ctrl simulates at most: Pinocchio's Data alone takes seconds per
+#: model past a few hundred joints, and no planar arm needs that many.
+MAX_JOINTS = 64
 
 
 @dataclass(frozen=True)
@@ -94,6 +97,13 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
             if name not in links:
                 raise URDFError(source, f"{role} link {name!r} does not exist", element=joint.name)
         children.setdefault(joint.parent, []).append(joint.name)
+    seen_child: dict[str, str] = {}
+    for joint in robot.joints:  # a link that is the child of two joints closes a loop
+        if joint.child in seen_child:
+            raise URDFError(source, f"link {joint.child!r} is the child of both "
+                            f"{seen_child[joint.child]!r} and {joint.name!r}: a closed kinematic "
+                            "loop; planar-ctrl needs a serial chain", element=joint.child)
+        seen_child[joint.child] = joint.name
     child_links = {j.child for j in robot.joints}
     roots = [name for name in links if name not in child_links]
     if len(roots) != 1:
@@ -118,15 +128,15 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
             raise URDFError(source, f"axis {axis.tolist()} is not a direction", element=joint.name)
         moving.append(joint.name)
 
-    # Every link downstream of a moving joint moves: its inertia must be physical.
-    def mark(link_name: str) -> None:
-        for jname in children.get(link_name, []):
-            moving_links.add(joints[jname].child)
-            mark(joints[jname].child)
-
-    for jname in moving:
-        moving_links.add(joints[jname].child)
-        mark(joints[jname].child)
+    # Every link downstream of a moving joint moves: its inertia must be physical.  Walked
+    # with a stack, not recursion: a chain of any depth is fine.
+    stack = [joints[jname].child for jname in moving]
+    while stack:
+        link_name = stack.pop()
+        if link_name in moving_links:
+            continue
+        moving_links.add(link_name)
+        stack.extend(joints[j].child for j in children.get(link_name, []))
     for name in sorted(moving_links):
         _check_inertial(source, links[name])
 
@@ -135,6 +145,9 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
             raise URDFError(source, "branches: planar-ctrl needs a serial chain", element=link_name)
     if not moving:
         raise URDFError(source, "has no revolute joint")
+    if len(moving) > MAX_JOINTS:
+        raise URDFError(source, f"has {len(moving)} moving joints: planar-ctrl simulates chains "
+                        f"of at most {MAX_JOINTS}")
     if tip_frame is not None and tip_frame not in links and tip_frame not in joints:
         raise URDFError(
             source,
