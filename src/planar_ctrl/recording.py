@@ -170,6 +170,10 @@ def write_recording(rec: Recording, path: str | Path, *, force: bool = False) ->
             h5.flush()
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
+        # mkstemp makes it 0600; a recording gets what any file the user writes gets.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         if force:
             os.replace(tmp, target)
         else:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 from pathlib import Path
@@ -57,17 +58,24 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def default_output(scenario: str, controller: str, folder: Path = Path("runs")) -> Path:
-    """``runs/<scenario>-<controller>.h5``, numbered so that nothing is overwritten."""
+    """``runs/<scenario>-<controller>.h5``, numbered so that nothing is overwritten.
+
+    The name is reserved at once (an empty file created exclusively), so two runs started
+    together get two names; the run then replaces its own reservation.
+    """
     folder.mkdir(parents=True, exist_ok=True)
     # A class given by path or module is named by its class: runs/wall-MyPD.h5.
     label = controller.rsplit(":", 1)[-1] if ":" in controller else controller
     stem = f"{scenario}-{re.sub(r'[^A-Za-z0-9_.-]+', '_', label)}"
     path = folder / f"{stem}.h5"
     i = 1
-    while path.exists():
-        path = folder / f"{stem}-{i}.h5"
-        i += 1
-    return path
+    while True:
+        try:
+            os.close(os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+            return path
+        except FileExistsError:
+            path = folder / f"{stem}-{i}.h5"
+            i += 1
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -78,10 +86,15 @@ def _run(args: argparse.Namespace) -> int:
                    backend=args.backend, kernels=args.kernels,
                    overrides=parse_assignments(args.set))
     spec.resolved()  # reject bad keys before touching the file system
+    reserved = not args.out  # a default name is ours: reserved empty, replaced by the run
     out = Path(args.out) if args.out else default_output(args.scenario, args.controller)
     progress = Progress(f"{args.scenario}/{args.controller}", quiet=args.quiet)
     try:
-        outcome = run(spec, out=out, force=args.force, progress=progress)
+        outcome = run(spec, out=out, force=args.force or reserved, progress=progress)
+    except BaseException:
+        if reserved and out.is_file() and out.stat().st_size == 0:
+            out.unlink()  # the reservation of a run that wrote nothing
+        raise
     finally:
         progress.close()
     summary = {**outcome.metrics, "recording": str(outcome.path)}

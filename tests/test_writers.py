@@ -1,0 +1,49 @@
+"""Concurrent and failing writers: no name taken twice, nothing left behind, the user's umask."""
+
+from __future__ import annotations
+
+import os
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _cli(cwd: Path, *args: str) -> subprocess.Popen[str]:
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "tests")}
+    return subprocess.Popen([sys.executable, "-m", "planar_ctrl", *args], cwd=cwd, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_two_runs_started_together_get_two_default_names(tmp_path: Path) -> None:
+    """Two `run` with the default output, started at once, both succeed with their own file."""
+    procs = [_cli(tmp_path, "run", "free", "--controller", "pd", "--duration", "0.3", "--quiet")
+             for _ in range(2)]
+    for p in procs:
+        _, err = p.communicate(timeout=120)
+        assert p.returncode == 0, err
+    files = sorted(f.name for f in (tmp_path / "runs").iterdir())
+    assert files == ["free-pd-1.h5", "free-pd.h5"]
+    assert all((tmp_path / "runs" / f).stat().st_size > 1000 for f in files)
+
+
+def test_a_failed_run_leaves_no_reservation(tmp_path: Path) -> None:
+    """A run whose controller fails removes the empty file that reserved its default name."""
+    p = _cli(tmp_path, "run", "free", "--controller", "helpers:Raises", "--duration", "0.3",
+             "--quiet")
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 2 and "raised KeyError" in err
+    assert list((tmp_path / "runs").iterdir()) == []
+
+
+def test_recordings_follow_the_umask(tmp_path: Path) -> None:
+    """A recording gets 0666 & ~umask, like any file the user writes (not mkstemp's 0600)."""
+    out = tmp_path / "r.h5"
+    p = _cli(tmp_path, "run", "free", "--controller", "pd", "--duration", "0.1", "--quiet",
+             "--out", str(out))
+    p.communicate(timeout=120)
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~umask
