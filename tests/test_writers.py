@@ -47,3 +47,40 @@ def test_recordings_follow_the_umask(tmp_path: Path) -> None:
     umask = os.umask(0)
     os.umask(umask)
     assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~umask
+
+
+def test_a_name_too_long_is_refused_before_the_run(tmp_path: Path) -> None:
+    """A name whose temporary twin would not fit is refused up front: exit 2, nothing run."""
+    out = tmp_path / ("a" * 250 + ".h5")
+    p = _cli(tmp_path, "run", "wall", "--controller", "pd", "--quiet", "--out", str(out))
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 2 and "the name is too long" in err
+    assert len(err.strip().splitlines()) == 1 and not any(tmp_path.iterdir())
+
+
+def test_a_write_that_fails_after_the_run_keeps_the_result(tmp_path: Path,
+                                                           monkeypatch: object) -> None:
+    """If writing fails after the simulation, the recording is kept in the temp folder, named."""
+    import pytest
+
+    from planar_ctrl import recording
+    from planar_ctrl import run as run_mod
+    from planar_ctrl.errors import RecordingError
+    from planar_ctrl.recording import read_recording
+
+    real = recording.write_recording
+    target = tmp_path / "r.h5"
+
+    def flaky(rec: object, path: object, *, force: bool = False) -> Path:
+        if Path(str(path)) == target:
+            raise RecordingError(str(path), "write failed: [Errno 28] No space left on device")
+        return real(rec, path, force=force)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(run_mod, "write_recording", flaky)  # type: ignore[attr-defined]
+    with pytest.raises(RecordingError, match=r"No space left.*the run was kept at (\S+)") as info:
+        run_mod.run(run_mod.RunSpec("free", "pd", duration=0.1), out=target)
+    kept = Path(str(info.value).rsplit("kept at ", 1)[1])
+    try:
+        assert read_recording(kept).steps == 101
+    finally:
+        kept.unlink()

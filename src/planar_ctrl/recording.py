@@ -123,13 +123,29 @@ class Recording:
                    package_versions=package_versions())
 
 
+#: What the temporary name adds to a recording's name: ``.NAME.<8 random>.tmp``.
+_TMP_EXTRA = len("..xxxxxxxx.tmp")
+
+
 def check_writable(path: str | Path, force: bool = False) -> Path:
-    """Fail early, before a run, if ``path`` exists and ``force`` is off."""
+    """Fail early, before a run, if ``path`` could not be written: it exists and ``force`` is
+    off, its folder is missing or not writable, or its (temporary) name is too long."""
     target = Path(path)
     if target.exists() and not force:
         raise RecordingExistsError(str(target))
-    if not target.parent.exists():
-        raise RecordingError(str(target), f"folder {target.parent} does not exist")
+    folder = target.parent
+    if not folder.exists():
+        raise RecordingError(str(target), f"folder {folder} does not exist")
+    if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
+        raise RecordingError(str(target), f"folder {folder} is not writable")
+    try:
+        name_max = os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        name_max = 255
+    if len(target.name.encode()) + _TMP_EXTRA > name_max:
+        raise RecordingError(str(target), f"the name is too long for this file system: at most "
+                             f"{name_max - _TMP_EXTRA} bytes (the write goes through a "
+                             "temporary name beside it)")
     return target
 
 

@@ -14,6 +14,8 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import os
+import tempfile
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -25,7 +27,7 @@ import numpy as np
 from .config import apply_overrides, parse_value, to_jsonable
 from .controllers.base import Controller, wrong_joint_keys
 from .controllers.registry import controller_config, make_controller
-from .errors import ConfigError, DivergenceError
+from .errors import ConfigError, DivergenceError, RecordingError, RecordingExistsError
 from .gains import GAIN_RULES, auto_gains, stability_hint
 from .keys import KeyTable, key_table
 from .metrics import run_metrics
@@ -349,5 +351,22 @@ def run(
     metrics["controller_path"] = result.controller_path  # kernel or per-step Python
     metrics.update(gains=rule, task_scale=scale, payload=arm.payload)
     rec.metrics = metrics
-    path = write_recording(rec, out, force=force) if out is not None else None
+    path = _write_or_keep(rec, out, force) if out is not None else None
     return RunOutcome(spec, result, rec, metrics, path, error)
+
+
+def _write_or_keep(rec: Recording, out: str | Path, force: bool) -> Path:
+    """Write the recording to ``out``; if that fails after the run, keep it in the temporary
+    folder and say where, so that a finished simulation is never lost."""
+    try:
+        return write_recording(rec, out, force=force)
+    except RecordingExistsError:
+        raise
+    except RecordingError as err:
+        keep = Path(tempfile.gettempdir()) / f"planar-ctrl-{os.getpid()}-{Path(out).name[-80:]}"
+        try:
+            write_recording(rec, keep, force=True)
+        except RecordingError:
+            raise err from None
+        raise RecordingError(str(out), f"{err}; the run was kept at {keep}") from err
+
