@@ -231,9 +231,12 @@ def read_recording(path: str | Path) -> Recording:
     with h5:
         if _text(h5.attrs.get("format", "")) != FORMAT:
             raise RecordingError(str(p), f"not a planar-ctrl recording (no format={FORMAT!r})")
+        _check_version(h5.attrs.get("format_version"), str(p))
         missing = [n for n in DATASETS if n not in h5]
         if missing:
             raise RecordingError(str(p), f"missing dataset(s) {missing}")
+        for name in DATASETS:
+            _check_dataset(h5[name], name, str(p))
         need = ("scenario", "urdf", "tip_frame", "payload_mass", "gravity", "dt", "integrator",
                 "status")
         absent = [a for a in need if a not in h5.attrs]
@@ -245,6 +248,7 @@ def read_recording(path: str | Path) -> Recording:
             if "controller" in h5:
                 def visit(name: str, obj: Any) -> None:
                     if isinstance(obj, h5py.Dataset):
+                        _check_dataset(obj, f"controller/{name}", str(p))
                         signals[name] = np.asarray(obj[()], dtype=float)
                 h5["controller"].visititems(visit)
             attrs = h5.attrs
@@ -257,10 +261,54 @@ def read_recording(path: str | Path) -> Recording:
                 metrics=json.loads(_text(attrs.get("metrics", "{}"))),
                 package_versions=json.loads(_text(attrs.get("package_versions", "{}"))),
                 path=str(p))
-        except (OSError, ValueError, KeyError) as err:
+        except (OSError, ValueError, KeyError, TypeError) as err:
             raise RecordingError(str(p), f"corrupt content ({err})") from err
-    n = data["t"].shape[0]
-    short = [k for k, v in data.items() if v.shape[0] != n]
-    if short:
-        raise RecordingError(str(p), f"dataset(s) {short} do not have {n} rows like 't'")
+    for key in ("scenario", "metrics", "package_versions"):
+        value = getattr(rec, key)
+        if not isinstance(value, dict):
+            raise RecordingError(str(p), f"attribute {key!r} is JSON {type(value).__name__}, "
+                                 "not an object")
+    _check_shapes(data, {k: v for k, v in signals.items()}, str(p))
     return rec
+
+
+def _check_version(value: Any, path: str) -> None:
+    """Refuse a format version this reader does not know, naming both."""
+    if value is None:
+        return  # the first recordings wrote none: version 1
+    if isinstance(value, (bytes, str)) or not float(np.asarray(value)).is_integer():
+        raise RecordingError(path, f"format_version {value!r} is not an integer (this reader "
+                             f"reads format_version {FORMAT_VERSION})")
+    if int(np.asarray(value)) > FORMAT_VERSION:
+        raise RecordingError(path, f"format_version {int(np.asarray(value))} is newer than this "
+                             f"reader's {FORMAT_VERSION}: update planar-ctrl to read it")
+
+
+def _check_dataset(obj: Any, name: str, path: str) -> None:
+    import h5py
+
+    if not isinstance(obj, h5py.Dataset):
+        raise RecordingError(path, f"{name!r} is a {type(obj).__name__}, not a dataset")
+    if obj.dtype.names is not None or obj.dtype.kind not in "fiub":
+        raise RecordingError(path, f"dataset {name!r} has dtype {obj.dtype}: a numeric array "
+                             "is needed")
+
+
+def _check_shapes(data: dict[str, np.ndarray], signals: dict[str, np.ndarray], path: str) -> None:
+    """Every array one row per step, with the columns its name implies."""
+    t = data["t"]
+    if t.ndim != 1 or t.shape[0] < 1:
+        raise RecordingError(path, f"dataset 't' has shape {t.shape}: (N,) with N >= 1 is needed")
+    n, nv = t.shape[0], (data["q"].shape[1] if data["q"].ndim == 2 else -1)
+    columns = {"q": nv, "v": nv, "tau": nv, "tau_ext": nv, "q_ref": nv, "v_ref": nv,
+               "a_ref": nv, "x": 3, "xd": 3, "x_ref": 3, "xd_ref": 3, "force": 2,
+               "force_ref": 2, "f_n": None, "f_n_ref": None}
+    for key, cols in columns.items():
+        want = (n,) if cols is None else (n, cols)
+        if data[key].shape != want or (cols is not None and cols < 1):
+            raise RecordingError(path, f"dataset {key!r} has shape {data[key].shape}; {want} is "
+                                 "needed (one row per step)")
+    for key, arr in signals.items():
+        if arr.ndim < 1 or arr.shape[0] != n:
+            raise RecordingError(path, f"signal 'controller/{key}' has shape {arr.shape}: "
+                                 f"{n} rows are needed")
