@@ -141,3 +141,30 @@ def test_main_bad_table_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
         main(["fuzzy", "surface", "--table", "3", "--points", "5"])  # type: ignore[operator]
     assert exc.value.code == 2
     assert "choose from 1, 2" in capsys.readouterr().err
+
+
+def test_out_files_are_never_overwritten_without_force(tmp_path: Path) -> None:
+    """`fuzzy export/surface --out` refuse an existing file (exit 2) and replace it with --force."""
+    from planar_ctrl.cli import main
+
+    out = tmp_path / "t1.json"
+    out.write_text("mine")
+    assert main(["fuzzy", "export", "--table", "1", "--out", str(out)]) == 2
+    assert out.read_text() == "mine"
+    assert main(["fuzzy", "export", "--table", "1", "--out", str(out), "--force"]) == 0
+    assert out.read_text() != "mine"
+    png = tmp_path / "s.png"
+    png.write_bytes(b"mine")
+    assert main(["fuzzy", "surface", "--table", "2", "--points", "5", "--out", str(png)]) == 2
+    assert png.read_bytes() == b"mine"
+
+
+def test_unknown_figure_extension_is_one_line(tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    """A surface --out with an unknown extension lists the allowed ones (no traceback)."""
+    from planar_ctrl.cli import main
+
+    assert main(["fuzzy", "surface", "--table", "1", "--out", str(tmp_path / "s.xyz")]) == 2
+    err = capsys.readouterr().err
+    assert "a file name ending in one of" in err and ".png" in err
+    assert not list(tmp_path.iterdir())  # no temporary file left behind

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -49,6 +51,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     ex.add_argument("--table", type=int, choices=(1, 2), required=True)
     ex.add_argument("--format", choices=("json", "fis"), default="json")
     ex.add_argument("--out", metavar="FILE", help="write here instead of stdout")
+    ex.add_argument("--force", action="store_true", help="overwrite an existing --out")
     ex.set_defaults(func=_export)
 
     sf = sub.add_parser("surface", help="evaluate the output over a K x K input grid",
@@ -62,17 +65,48 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     sf.add_argument("--out", metavar="FILE",
                     help="file to write (PNG default: fuzzy-table<N>-surface.png; with --json "
                     "the JSON goes here instead of stdout)")
+    sf.add_argument("--force", action="store_true", help="overwrite an existing --out")
     sf.set_defaults(func=_surface)
 
 
-def _write(path: str, data: str | Figure) -> None:
+def _write(path: str, data: str | Figure, force: bool = False) -> None:
+    """Write a new file atomically (a temporary twin, then a rename), never silently over one."""
+    target = Path(path)
+    if target.exists() and not force:
+        raise ConfigError("--out", path, "a new file, or --force to overwrite it")
+    if not isinstance(data, str):
+        kinds = sorted(data.canvas.get_supported_filetypes())
+        if target.suffix.lower().lstrip(".") not in kinds:
+            raise ConfigError("--out", path, "a file name ending in one of "
+                              + ", ".join("." + k for k in kinds))
     try:
-        if isinstance(data, str):
-            Path(path).write_text(data, encoding="utf-8")
-        else:
-            data.savefig(path, dpi=120)
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix,
+                                        dir=target.parent if str(target.parent) else ".")
+        os.close(fd)
     except OSError as err:
         raise ConfigError("--out", path, "a writable file path", detail=str(err)) from err
+    tmp = Path(tmp_name)
+    try:
+        if isinstance(data, str):
+            tmp.write_text(data, encoding="utf-8")
+        else:
+            data.savefig(tmp, dpi=120)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        if force:
+            os.replace(tmp, target)
+        else:
+            os.link(tmp, target)  # fails if it appeared meanwhile: never overwrite
+            tmp.unlink()
+    except FileExistsError as err:
+        tmp.unlink(missing_ok=True)
+        raise ConfigError("--out", path, "a new file, or --force to overwrite it") from err
+    except BaseException as err:
+        tmp.unlink(missing_ok=True)
+        if isinstance(err, OSError):
+            raise ConfigError("--out", path, "a writable file path", detail=str(err)) from err
+        raise
 
 
 def _export(args: argparse.Namespace) -> int:
@@ -81,13 +115,13 @@ def _export(args: argparse.Namespace) -> int:
         text = json.dumps(to_json(system), indent=2) + "\n"
     else:
         text = to_fis(system, name=f"planar_ctrl_table{args.table}")
-    return _emit(args.out, text)
+    return _emit(args.out, text, args.force)
 
 
-def _emit(out: str | None, text: str) -> int:
+def _emit(out: str | None, text: str, force: bool = False) -> int:
     """Write ``text`` to ``out`` (printing its path) or to stdout."""
     if out:
-        _write(out, text)
+        _write(out, text, force)
         print(out)
     else:
         sys.stdout.write(text)
@@ -102,7 +136,7 @@ def _surface(args: argparse.Namespace) -> int:
     out = system.evaluate_many(e[:, None], de[None, :])
     if args.json:
         text = json.dumps({"e": e.tolist(), "de": de.tolist(), "out": out.tolist()}) + "\n"
-        return _emit(args.out, text)
+        return _emit(args.out, text, args.force)
     # Figure + Agg canvas directly: no pyplot state, no global backend switch for the caller.
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -118,6 +152,6 @@ def _surface(args: argparse.Namespace) -> int:
     title = "Table 1: fuzzy PID" if args.table == 1 else "Table 2: fuzzy gain"
     ax.set_title(f"{title} ({args.points}x{args.points}, exact centroid)")
     path = args.out or f"fuzzy-table{args.table}-surface.png"
-    _write(path, fig)
+    _write(path, fig, args.force)
     print(path)
     return 0
