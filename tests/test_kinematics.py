@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -103,3 +104,27 @@ def test_printed_jacobian_transpose_is_wrong_in_rows_1_and_2(arm: ArmModel) -> N
                                      - arm.tip_jacobian(q)[:2].T))
     assert np.all(err[:2] > 0.1)
     assert np.all(err[2] < 1e-12)
+
+
+def test_huge_orientation_is_wrapped(arm: ArmModel) -> None:
+    """phi = 1e300 rad is an angle: the IK answer is finite and FK gives the wrapped phi back."""
+    import math
+
+    q = inverse_kinematics(arm, (1.0, 0.5, 1e300))
+    assert np.all(np.isfinite(q)) and np.all(np.abs(q) < 2 * math.pi)
+    pose = arm.tip_pose(q)
+    wrapped = math.remainder(1e300, 2 * math.pi)  # what 1e300 rad is, as an angle
+    assert abs(math.remainder(pose[2] - wrapped, 2 * math.pi)) < 1e-9
+
+
+def test_ik_cli_refuses_angles_beyond_the_urdf_limits(tmp_path: Path) -> None:
+    """`ik` on an arm whose joint 1 is limited to +-0.1 rad refuses, naming the joint."""
+    from planar_ctrl.cli import main
+    from planar_ctrl.model import bundled_urdf_path
+
+    text = bundled_urdf_path().read_text().replace(
+        'lower="-6.283185307179586" upper="6.283185307179586" effort="200"',
+        'lower="-0.1" upper="0.1" effort="200"', 1)
+    path = tmp_path / "tight.urdf"
+    path.write_text(text)
+    assert main(["ik", "1.95", "0.05", "0", "--urdf", str(path)]) == 2

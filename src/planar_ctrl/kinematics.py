@@ -108,6 +108,9 @@ def inverse_kinematics(arm: ArmModel, target: Sequence[float], elbow: Elbow = "u
         raise ConfigError("target", list(t), "(x, y, phi) [m, m, rad]")
     if not np.all(np.isfinite(t)):
         raise ConfigError("target", t.tolist(), "finite numbers")
+    if t.size == 3:  # an orientation is an angle: 1e300 rad is some angle in (-pi, pi]
+        t = t.copy()
+        t[2] = math.remainder(float(t[2]), 2.0 * math.pi)
     geo = arm.geometry
     x, y = t[0] - geo.base[0], t[1] - geo.base[1]
     phi = float(t[2]) if t.size == 3 else 0.0

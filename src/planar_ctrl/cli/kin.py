@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..audit import jacobian_check
+from ..errors import UnreachableError
 from ..kinematics import ELBOWS, inverse_kinematics
 from ..model import ArmModel
 from ._common import finite_float, positive_int, print_json
@@ -40,6 +41,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def _ik(args: argparse.Namespace) -> int:
     arm = ArmModel.from_urdf(args.urdf, tip_frame=args.tip_frame, payload=0.0)
     q = inverse_kinematics(arm, (args.x, args.y, args.phi), elbow=args.elbow)
+    lo, hi = arm.model.lowerPositionLimit, arm.model.upperPositionLimit
+    outside = [f"{arm.model.names[j + 1]} {q[j]:+.6g} rad outside [{lo[j]:.6g}, {hi[j]:.6g}]"
+               for j in range(arm.nq) if lo[j] < hi[j] and not lo[j] <= q[j] <= hi[j]]
+    if outside:
+        raise UnreachableError((args.x, args.y, args.phi), 0.0, float(sum(arm.geometry.lengths)),
+                               detail="beyond the URDF's joint limits: " + "; ".join(outside))
     if args.json:
         print_json({"q": q.tolist(), "elbow": args.elbow})
     else:
