@@ -110,3 +110,11 @@ def test_devices_and_huge_files_are_not_read_without_bound(tmp_path: Path) -> No
         f.truncate(MAX_URDF_BYTES + 1)
     with pytest.raises(URDFError, match=r"larger than 16 MiB"):
         ArmModel.from_urdf(big)
+
+
+def test_limits_with_lower_above_upper_are_refused() -> None:
+    """A revolute limit with lower > upper is refused naming the joint."""
+    bad = GOOD.replace('lower="-6.283185307179586" upper="6.283185307179586" effort="200"',
+                       'lower="1" upper="-1" effort="200"', 1)
+    with pytest.raises(URDFError, match=r"\[joint1\].*lower=1.0 upper=-1.0"):
+        ArmModel.from_urdf(urdf_text=bad)

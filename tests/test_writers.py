@@ -84,3 +84,28 @@ def test_a_write_that_fails_after_the_run_keeps_the_result(tmp_path: Path,
         assert read_recording(kept).steps == 101
     finally:
         kept.unlink()
+
+
+def test_runs_that_cannot_fit_are_refused_before_any_work() -> None:
+    """A step count below 2 or a run beyond half the memory is a ConfigError naming the keys."""
+    import pytest
+
+    from planar_ctrl.errors import ConfigError
+    from planar_ctrl.run import RunSpec, run
+
+    with pytest.raises(ConfigError, match=r"sim.dt=100.0.*gives 1 sample"):
+        run(RunSpec("wall", "pd", dt=100.0))
+    with pytest.raises(ConfigError, match=r"sim.duration=1e\+08 s at sim.dt=0.001 s is "
+                                          r"100000000000 steps.*half of this machine's memory"):
+        run(RunSpec("wall", "pd", duration=1e8))
+
+
+def test_negative_seeds_are_refused_at_the_cli(tmp_path: Path) -> None:
+    """`sweep --seed -1` and `jacobian-check --seed -1` exit 2 before any work."""
+    for args in (["jacobian-check", "--seed", "-1"],
+                 ["sweep", "wall", "--grid", "sim.duration=0.1", "--seed", "-1", "--out",
+                  str(tmp_path / "s.csv")]):
+        p = _cli(tmp_path, *args)
+        _, err = p.communicate(timeout=120)
+        assert p.returncode == 2 and "-1" in err, err
+    assert not (tmp_path / "s.csv").exists()

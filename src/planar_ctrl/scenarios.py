@@ -7,6 +7,7 @@ A scenario turns its frozen config into an environment and a sampled
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -160,6 +161,33 @@ class Task:
     events: dict[str, float]
 
 
+#: Bytes a run holds per step and joint count (references, logs and the recording's copy).
+def _bytes_per_row(nv: int) -> int:
+    return 8 * 2 * (7 * nv + 20)
+
+
+def check_run_size(n: int, nv: int, duration: float, dt: float) -> None:
+    """Refuse, before any work, a run of fewer than 2 samples or one that would not fit in
+    half of this machine's memory.
+
+    Raises:
+        ConfigError: Naming ``sim.duration`` / ``sim.dt``, the steps and the limit.
+    """
+    if n < 2:
+        raise ConfigError("sim.dt", dt, f"a step that fits at least once in sim.duration="
+                          f"{duration:g} s (it gives {n} sample)")
+    try:
+        limit = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 2
+    except (OSError, ValueError):
+        limit = 8 * 2**30
+    need = n * _bytes_per_row(nv)
+    if need > limit:
+        raise ConfigError("sim.duration", duration,
+                          f"a run that fits in memory: sim.duration={duration:g} s at "
+                          f"sim.dt={dt:g} s is {n - 1} steps, about {need / 2**30:.3g} GiB; the "
+                          f"limit is {limit / 2**30:.3g} GiB (half of this machine's memory)")
+
+
 def build_task(
     name: str,
     arm: ArmModel,
@@ -188,6 +216,7 @@ def build_task(
     if not (math.isfinite(total) and total > 0):
         raise ConfigError("duration", duration, "a finite duration > 0 [s]")
     n = round(total / dt) + 1
+    check_run_size(n, arm.nv, total, dt)
     t = np.arange(n) * dt  # (N,)
     cart = path.sample(t)
     waypoints = [("home", cfg.home)] + [

@@ -126,6 +126,12 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
         norm = float(np.linalg.norm(axis))
         if not (np.all(np.isfinite(axis)) and norm > _AXIS_TOL):
             raise URDFError(source, f"axis {axis.tolist()} is not a direction", element=joint.name)
+        limit = joint.limit
+        lo = getattr(limit, "lower", None) if limit is not None else None
+        hi = getattr(limit, "upper", None) if limit is not None else None
+        if lo is not None and hi is not None and (not np.isfinite([lo, hi]).all() or lo > hi):
+            raise URDFError(source, f"limit lower={lo!r} upper={hi!r}: lower must not exceed "
+                            "upper (and both be finite)", element=joint.name)
         moving.append(joint.name)
 
     # Every link downstream of a moving joint moves: its inertia must be physical.  Walked

@@ -8,7 +8,7 @@ from ..audit import jacobian_check
 from ..errors import UnreachableError
 from ..kinematics import ELBOWS, inverse_kinematics
 from ..model import ArmModel
-from ._common import finite_float, positive_int, print_json
+from ._common import finite_float, nonneg_int, positive_int, print_json
 
 __all__ = ["add_parser"]
 
@@ -33,7 +33,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     j.add_argument("--urdf", help="URDF (default: the bundled arm)")
     j.add_argument("--tip-frame", default="tip")
     j.add_argument("--samples", type=positive_int, default=1000)
-    j.add_argument("--seed", type=int, default=0)
+    j.add_argument("--seed", type=nonneg_int, default=0, help="seed, >= 0 (default 0)")
     j.add_argument("--json", action="store_true")
     j.set_defaults(func=_jacobian)
 

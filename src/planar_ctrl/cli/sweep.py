@@ -40,7 +40,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--random", action="append", default=[], metavar="KEY=LO:HI[:log]",
                    help="draw KEY uniformly (log-uniformly) in [LO, HI] (repeatable)")
     p.add_argument("--samples", type=positive_int, help="random draws (with --random)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random draws (default 0)")
+    p.add_argument("--seed", type=nonneg_int, default=0,
+                   help="seed of the random draws, >= 0 (default 0)")
     p.add_argument("--out", required=True, help="results table: .parquet, .pq or .csv")
     p.add_argument("--workers", type=positive_int,
                    help="local worker processes (default: one per core)")
