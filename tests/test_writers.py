@@ -109,3 +109,28 @@ def test_negative_seeds_are_refused_at_the_cli(tmp_path: Path) -> None:
         _, err = p.communicate(timeout=120)
         assert p.returncode == 2 and "-1" in err, err
     assert not (tmp_path / "s.csv").exists()
+
+
+def test_a_write_killed_midway_is_cleaned_by_the_next(tmp_path: Path) -> None:
+    """A SIGKILL during the HDF5 write leaves a temp; the next write there removes it."""
+    import signal
+    import time
+
+    out = tmp_path / "r.h5"
+    # The writer dies at its flush, as a SIGKILL would take it: its temporary stays behind.
+    script = ("import os, signal\nimport h5py\n"
+              "def die(self):\n    os.kill(os.getpid(), signal.SIGKILL)\n"
+              "h5py.File.flush = die\n"
+              "from planar_ctrl.run import RunSpec, run\n"
+              f"run(RunSpec('free', 'pd', duration=0.1), out={str(out)!r})\n")
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr
+    stale = list(tmp_path.glob(".r.h5.*.tmp"))
+    assert len(stale) == 1 and not out.exists()
+    time.sleep(0.1)
+    p = _cli(tmp_path, "run", "free", "--controller", "pd", "--duration", "0.1", "--quiet",
+             "--out", str(out))
+    p.communicate(timeout=120)
+    assert p.returncode == 0 and out.exists()
+    assert list(tmp_path.glob(".r.h5.*.tmp")) == []

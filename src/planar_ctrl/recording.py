@@ -9,6 +9,7 @@ and an existing recording is never replaced without ``force``.
 
 from __future__ import annotations
 
+import glob
 import json
 import os
 import tempfile
@@ -159,7 +160,10 @@ def write_recording(rec: Recording, path: str | Path, *, force: bool = False) ->
     import h5py
 
     target = check_writable(path, force)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
+    _remove_stale_temps(target)
+    # The writer's pid is in the name, so a later write can tell a stale temporary (its
+    # process killed mid-write) from one being written now.
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.{os.getpid()}.", suffix=".tmp",
                                     dir=target.parent)
     os.close(fd)
     tmp = Path(tmp_name)
@@ -205,6 +209,21 @@ def write_recording(rec: Recording, path: str | Path, *, force: bool = False) ->
         raise
     rec.path = str(target)
     return target
+
+
+def _remove_stale_temps(target: Path) -> None:
+    """Remove ``.NAME.<pid>.*.tmp`` left beside ``target`` by writers that no longer run."""
+    prefix = f".{target.name}."
+    for tmp in target.parent.glob(f"{glob.escape(prefix)}*.tmp"):
+        pid_text = tmp.name[len(prefix):].split(".", 1)[0]
+        if not pid_text.isdigit():
+            continue
+        try:
+            os.kill(int(pid_text), 0)
+        except ProcessLookupError:
+            tmp.unlink(missing_ok=True)  # its writer is gone: the file is garbage
+        except PermissionError:
+            continue  # another user's live process
 
 
 def _text(value: Any) -> str:
