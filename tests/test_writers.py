@@ -134,3 +134,18 @@ def test_a_write_killed_midway_is_cleaned_by_the_next(tmp_path: Path) -> None:
     p.communicate(timeout=120)
     assert p.returncode == 0 and out.exists()
     assert list(tmp_path.glob(".r.h5.*.tmp")) == []
+
+
+def test_save_runs_never_overwrites_an_earlier_sweeps_recordings(tmp_path: Path) -> None:
+    """A second `sweep --save-runs DIR` over the same runs is refused without --force/--resume."""
+    args = ["sweep", "free", "--controller", "pd", "--grid", "sim.duration=0.05",
+            "--workers", "1", "--quiet", "--save-runs", str(tmp_path / "runs")]
+    first = _cli(tmp_path, *args, "--out", str(tmp_path / "a.csv"))
+    _, err = first.communicate(timeout=300)
+    assert first.returncode == 0, err
+    saved = {f: f.stat().st_mtime_ns for f in (tmp_path / "runs").iterdir()}
+    second = _cli(tmp_path, *args, "--out", str(tmp_path / "b.csv"))
+    _, err = second.communicate(timeout=300)
+    assert second.returncode == 2 and "already holds the recordings" in err
+    assert {f: f.stat().st_mtime_ns for f in (tmp_path / "runs").iterdir()} == saved
+    assert not (tmp_path / "b.csv").exists()

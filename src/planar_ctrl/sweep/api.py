@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -69,6 +70,13 @@ def prepare(space: ParameterSpace, *, out: str | Path | None = None, resume: boo
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise SweepError(f"cannot create the recordings folder {folder}: {err}") from err
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise SweepError(f"the recordings folder {folder} is not writable")
+    if not (resume or force):  # a recording already there is a run of an earlier sweep
+        taken = sorted(p.run_id for p in points if (folder / f"{p.run_id}.h5").exists())
+        if taken:
+            raise SweepError(f"{folder} already holds the recordings of {len(taken)} of these "
+                             f"runs (e.g. {taken[0]}.h5); pass --resume or --force")
     return points, table, str(folder)
 
 

@@ -105,6 +105,9 @@ class ResultsTable:
                                  "it or --force (force=True) to overwrite it")
         elif not self.path.parent.exists():
             raise SweepError(f"{self.path}: directory {self.path.parent} does not exist")
+        folder = self.path.parent
+        if not os.access(folder, os.W_OK | os.X_OK):  # before the first point runs
+            raise SweepError(f"{self.path}: directory {folder} is not writable")
 
     def __len__(self) -> int:
         return len(self._rows)
