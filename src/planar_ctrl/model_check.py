@@ -6,7 +6,8 @@ goes on, leaving that link without mass.  planar-ctrl's validator reads the same
 text with another parser.  After Pinocchio builds the model, every moving
 joint's body (its link and the links fixed to it), mass, centre of mass and
 rotational inertia, every joint placement, axis and limit are recomputed from the
-validator's parse and compared; any mismatch is refused, naming the joint or
+validator's parse and compared (and every axis and revolute limit); any mismatch
+is refused, naming the joint or
 link and the field, with urdfdom's own message when it printed one.
 """
 
@@ -71,6 +72,7 @@ def build_checked(text: str, source: str, robot: Any) -> pin.Model:
             raise URDFError(source, f"Pinocchio has a joint the URDF lacks{said}", element=name)
         _compare(source, name, "placement", model.jointPlacements[i],
                  _placement_to_parent_joint(joint, joint_of), said)
+        _compare_axis_and_limits(source, name, model, i, joint, said)
         expected = _body_inertia(joint.child, links, robot, source, said)
         got = model.inertias[i]
         for field, a, b in (("mass", got.mass, expected.mass), ("centre of mass", got.lever,
@@ -121,6 +123,27 @@ def _body_inertia(link_name: str, links: dict[str, Any], robot: Any, source: str
             if j.parent == name and j.type == "fixed":
                 stack.append((j.child, placement * _se3(j.origin)))
     return total
+
+
+def _compare_axis_and_limits(source: str, name: str, model: pin.Model, i: int, joint: Any,
+                             said: str) -> None:
+    """The joint turns about the URDF's axis, within the URDF's limits."""
+    from .plane import joint_axis
+
+    axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+    axis = axis / np.linalg.norm(axis)
+    got = joint_axis(model.joints[i], name, source)
+    if not np.allclose(got, axis, rtol=_TOL, atol=_TOL):
+        raise URDFError(source, f"Pinocchio's axis {np.round(got, 9).tolist()} is not the "
+                        f"URDF's {np.round(axis, 9).tolist()}{said}", element=name)
+    limit = joint.limit
+    if joint.type != "revolute" or limit is None or limit.lower is None or limit.upper is None:
+        return
+    iq = model.joints[i].idx_q
+    got_lim = (float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq]))
+    if not np.allclose(got_lim, (limit.lower, limit.upper), rtol=_TOL, atol=_TOL):
+        raise URDFError(source, f"Pinocchio's limits {got_lim} are not the URDF's "
+                        f"{(limit.lower, limit.upper)}{said}", element=name)
 
 
 def _compare(source: str, name: str, field: str, got: pin.SE3, expected: pin.SE3,
