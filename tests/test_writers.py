@@ -76,7 +76,7 @@ def test_a_write_that_fails_after_the_run_keeps_the_result(tmp_path: Path,
             raise RecordingError(str(path), "write failed: [Errno 28] No space left on device")
         return real(rec, path, force=force)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(run_mod, "write_recording", flaky)  # type: ignore[attr-defined]
+    monkeypatch.setattr(recording, "write_recording", flaky)  # type: ignore[attr-defined]
     with pytest.raises(RecordingError, match=r"No space left.*the run was kept at (\S+)") as info:
         run_mod.run(run_mod.RunSpec("free", "pd", duration=0.1), out=target)
     kept = Path(str(info.value).rsplit("kept at ", 1)[1])

@@ -8,7 +8,6 @@ formulas live in :mod:`planar_ctrl.kinematics` to be *checked against* this.
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -17,17 +16,16 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .arm_rules import AUTO_FRAME, AUTO_TIP, add_auto_tip, default_gravity
 from .errors import ConfigError, URDFError
 from .model_check import build_checked
-from .plane import Plane, joint_axis, planarize
+from .plane import Plane, planarize
 from .urdf_check import validate_urdf
+from .urdf_file import MAX_URDF_BYTES, read_urdf
 
 __all__ = ["AUTO_TIP", "BUNDLED_URDFS", "MAX_URDF_BYTES", "ArmModel", "LinkGeometry",
            "bundled_urdf_path", "read_urdf"]
 
-#: ``tip_frame`` value that picks the tip by rule (:meth:`ArmModel.from_urdf`).
-AUTO_TIP = "auto"
-_TIP_NAMES = ("tip", "ee", "end_effector", "tool0", "tcp")
 
 #: Names of the URDFs shipped with the package (``planar_ctrl.urdf``).
 BUNDLED_URDFS = ("planar_3dof.urdf", "planar_3dof_rods.urdf")
@@ -67,84 +65,9 @@ class LinkGeometry:
     closed_form: bool = True
 
 
-#: The largest URDF file read [bytes]; a URDF of a planar arm is a few kB.
-MAX_URDF_BYTES = 16 * 1024 * 1024
-
-
-def read_urdf(path: Path) -> str:
-    """The text of a URDF file: a regular file of at most :data:`MAX_URDF_BYTES`, UTF-8.
-
-    Raises:
-        URDFError: Missing, not a regular file (a device, a folder), too large, or
-            not UTF-8 (a declared other encoding, or a UTF-16 byte order mark).
-    """
-    source = str(path)
-    try:
-        if not path.is_file():
-            raise URDFError(source, "is not a regular file" if path.exists() else
-                            "cannot be read: No such file or directory")
-        with path.open("rb") as f:
-            data = f.read(MAX_URDF_BYTES + 1)
-    except OSError as err:
-        raise URDFError(source, f"cannot be read: {err.strerror or err}") from err
-    if len(data) > MAX_URDF_BYTES:
-        raise URDFError(source, f"is larger than {MAX_URDF_BYTES // 2**20} MiB: not a URDF "
-                        "planar-ctrl reads")
-    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
-        raise URDFError(source, "is UTF-16: planar-ctrl reads UTF-8 URDFs (convert it, e.g. "
-                        "iconv -f UTF-16 -t UTF-8)")
-    declaration = data[:200].decode("ascii", errors="replace").split("?>")[0]
-    match = re.search(r"encoding\s*=\s*[\"']([^\"']+)", declaration)
-    if match:
-        declared = match.group(1).lower()
-        if declared.replace("-", "").replace("_", "") not in ("utf8", "ascii", "usascii"):
-            raise URDFError(source, f"declares the encoding {declared!r}: planar-ctrl reads "
-                            f"UTF-8 URDFs (convert it, e.g. iconv -f {declared} -t UTF-8)")
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError as err:
-        raise URDFError(source, f"is not UTF-8 (byte {err.start}): planar-ctrl reads UTF-8 "
-                        "URDFs") from err
-
-
 def _yaw(rotation: np.ndarray) -> float:
     return math.atan2(float(rotation[1, 0]), float(rotation[0, 0]))
 
-
-_AUTO_FRAME = "planar_ctrl_tip"  # the frame tip_frame="auto" adds to the model
-
-
-def _default_gravity(model: pin.Model) -> np.ndarray:
-    """(0, -9.81, 0) if the first joint turns about world z, else (0, 0, -9.81)."""
-    data = model.createData()
-    pin.forwardKinematics(model, data, pin.neutral(model))
-    try:
-        axis = data.oMi[1].rotation @ joint_axis(model.joints[1], model.names[1], "")
-    except (URDFError, IndexError):
-        return np.array((0.0, -9.81, 0.0))  # planarize names the problem
-    return np.array((0.0, -9.81, 0.0) if abs(axis[2]) > 0.5 else (0.0, 0.0, -9.81))
-
-
-def _add_auto_tip(model: pin.Model, source: str) -> None:
-    """Add the frame ``tip_frame="auto"`` stands for (see :meth:`ArmModel.from_urdf`)."""
-    last = model.njoints - 1
-    for name in _TIP_NAMES:
-        if model.existFrame(name) and model.frames[model.getFrameId(name)].parentJoint == last:
-            f = model.frames[model.getFrameId(name)]
-            model.addFrame(pin.Frame(_AUTO_FRAME, last, f.placement, pin.FrameType.OP_FRAME),
-                           False)
-            return
-    bodies = [f for f in model.frames if f.parentJoint == last and f.type == pin.FrameType.BODY]
-    placement = bodies[-1].placement if bodies else pin.SE3.Identity()
-    # In the last joint's frame z is the joint axis: only x, y can be steered.
-    if math.hypot(*placement.translation[:2]) < 1e-9:
-        com = np.asarray(model.inertias[last].lever, dtype=float)
-        if math.hypot(com[0], com[1]) < 1e-9:
-            raise URDFError(source, "tip_frame='auto' finds no point to steer: the last link's "
-                            "frame and centre of mass lie on its joint axis; name a tip frame",
-                            element=model.names[last])
-        placement = pin.SE3(np.eye(3), np.array((2.0 * com[0], 2.0 * com[1], 0.0)))
-    model.addFrame(pin.Frame(_AUTO_FRAME, last, placement, pin.FrameType.OP_FRAME), False)
 
 
 class ArmModel:
@@ -182,7 +105,7 @@ class ArmModel:
         self.plane = plane if plane is not None else Plane(np.eye(3))
         self.data = model.createData()
         self.tip_frame = tip_frame
-        self.tip_id = model.getFrameId(_AUTO_FRAME if tip_frame == AUTO_TIP else tip_frame)
+        self.tip_id = model.getFrameId(AUTO_FRAME if tip_frame == AUTO_TIP else tip_frame)
         self.urdf_text = urdf_text
         self.source = source
         self.payload = payload
@@ -239,13 +162,13 @@ class ArmModel:
         summary = validate_urdf(urdf_text, source,
                                 tip_frame=None if tip_frame == AUTO_TIP else tip_frame)
         model = build_checked(urdf_text, source, summary.robot)
-        model.gravity.linear = _default_gravity(model) if g is None else g
+        model.gravity.linear = default_gravity(model) if g is None else g
         model, plane = planarize(model, source)
         if tip_frame == AUTO_TIP:
-            _add_auto_tip(model, source)
+            add_auto_tip(model, source)
         elif not model.existFrame(tip_frame):
             raise URDFError(source, f"Pinocchio has no frame {tip_frame!r}", element=tip_frame)
-        tip_name = _AUTO_FRAME if tip_frame == AUTO_TIP else tip_frame
+        tip_name = AUTO_FRAME if tip_frame == AUTO_TIP else tip_frame
         if payload > 0.0:
             frame = model.frames[model.getFrameId(tip_name)]
             point = pin.Inertia(float(payload), np.zeros(3), np.zeros((3, 3)))

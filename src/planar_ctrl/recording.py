@@ -32,6 +32,7 @@ __all__ = [
     "check_writable",
     "package_versions",
     "read_recording",
+    "write_or_keep",
     "write_recording",
 ]
 
@@ -209,6 +210,27 @@ def write_recording(rec: Recording, path: str | Path, *, force: bool = False) ->
         raise
     rec.path = str(target)
     return target
+
+
+def write_or_keep(rec: Recording, path: str | Path, *, force: bool = False) -> Path:
+    """:func:`write_recording`, and if that fails (after a run that cannot be redone cheaply)
+    the recording kept in the temporary folder, the error saying where.
+
+    Raises:
+        RecordingExistsError: ``path`` exists and ``force`` is False.
+        RecordingError: The write failed; the message names where the recording was kept.
+    """
+    try:
+        return write_recording(rec, path, force=force)
+    except RecordingExistsError:
+        raise
+    except RecordingError as err:
+        keep = Path(tempfile.gettempdir()) / f"planar-ctrl-{os.getpid()}-{Path(path).name[-80:]}"
+        try:
+            write_recording(rec, keep, force=True)
+        except RecordingError:
+            raise err from None
+        raise RecordingError(str(path), f"{err}; the run was kept at {keep}") from err
 
 
 def _remove_stale_temps(target: Path) -> None:

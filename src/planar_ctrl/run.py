@@ -14,8 +14,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import os
-import tempfile
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -27,16 +25,17 @@ import numpy as np
 from .config import apply_overrides, parse_value, to_jsonable
 from .controllers.base import Controller, wrong_joint_keys
 from .controllers.registry import controller_config, make_controller
-from .errors import ConfigError, DivergenceError, RecordingError, RecordingExistsError
+from .errors import ConfigError, DivergenceError
 from .gains import GAIN_RULES, auto_gains, stability_hint
 from .keys import KeyTable, key_table
 from .metrics import run_metrics
-from .model import AUTO_TIP, BUNDLED_URDFS, ArmModel, bundled_urdf_path
+from .model import AUTO_TIP, ArmModel
 from .placement import PLACEMENT_KEYS, fit_to_arm
-from .recording import Recording, check_writable, write_recording
+from .recording import Recording, check_writable, write_or_keep
 from .robots import robot_urdf
 from .scenarios import SCENARIOS, Task, build_task
 from .simulator import SimConfig, SimResult, simulate
+from .urdf_file import is_bundled
 
 __all__ = [
     "DEFAULT_CONTROLLER",
@@ -124,7 +123,7 @@ class RunSpec:
         bundled readings of the paper's arm (compared by content, wherever it lies)."""
         if self.robot is not None:
             return True
-        return self.urdf is not None and not _is_bundled(self.urdf)
+        return self.urdf is not None and not is_bundled(self.urdf)
 
     def sim_config(self) -> SimConfig:
         """The simulator settings of this spec."""
@@ -195,15 +194,6 @@ def valid_keys(scenario: str, controller: str | Controller, *,
     ``aliases``, the earlier keys too).  An instance brings its own config: no keys of its own.
     """
     return key_table_of(scenario, controller).defaults(aliases=aliases)
-
-
-@functools.lru_cache(maxsize=16)
-def _is_bundled(urdf: str) -> bool:
-    try:
-        text = Path(urdf).read_bytes()
-    except OSError:
-        return False  # load_arm reports it
-    return any(text == bundled_urdf_path(name).read_bytes() for name in BUNDLED_URDFS)
 
 
 @functools.lru_cache(maxsize=8)
@@ -351,22 +341,5 @@ def run(
     metrics["controller_path"] = result.controller_path  # kernel or per-step Python
     metrics.update(gains=rule, task_scale=scale, payload=arm.payload)
     rec.metrics = metrics
-    path = _write_or_keep(rec, out, force) if out is not None else None
+    path = write_or_keep(rec, out, force=force) if out is not None else None
     return RunOutcome(spec, result, rec, metrics, path, error)
-
-
-def _write_or_keep(rec: Recording, out: str | Path, force: bool) -> Path:
-    """Write the recording to ``out``; if that fails after the run, keep it in the temporary
-    folder and say where, so that a finished simulation is never lost."""
-    try:
-        return write_recording(rec, out, force=force)
-    except RecordingExistsError:
-        raise
-    except RecordingError as err:
-        keep = Path(tempfile.gettempdir()) / f"planar-ctrl-{os.getpid()}-{Path(out).name[-80:]}"
-        try:
-            write_recording(rec, keep, force=True)
-        except RecordingError:
-            raise err from None
-        raise RecordingError(str(out), f"{err}; the run was kept at {keep}") from err
-
