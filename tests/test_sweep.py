@@ -234,3 +234,15 @@ def test_report_rejects_unknown_columns(tmp_path: Path) -> None:
     with pytest.raises(SweepError, match="swept keys: payload"):
         report(out, x="nope")
     assert report(out, figures=tmp_path / "f").metrics == ("max_tip_error",)
+
+
+def test_sweep_on_a_robot_by_name(tmp_path: Path) -> None:
+    """`sweep --robot double_pendulum` runs on the robot, placed and with auto gains."""
+    from planar_ctrl.cli import main
+
+    out = tmp_path / "s.csv"
+    assert main(["sweep", "free", "--controller", "pd-gravity", "--robot", "double_pendulum",
+                 "--grid", "sim.duration=0.1", "--workers", "1", "--out", str(out),
+                 "--quiet"]) == 0
+    rows = pd.read_csv(out)
+    assert list(rows["status"]) == ["completed"] and list(rows["gains"]) == ["auto"]

@@ -9,6 +9,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
 
+from ..robots import robot_urdf
 from ..run import DEFAULT_CONTROLLER
 from ..scenarios import SCENARIOS
 from ..sweep.api import prepare
@@ -53,8 +54,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="overwrite an existing --out")
     p.add_argument("--retries", type=nonneg_int, default=3,
                    help="extra attempts of a run whose worker died (default 3)")
-    p.add_argument("--urdf", help="URDF of a planar arm (default: the bundled paper arm)")
-    p.add_argument("--tip-frame", default="tip", help="tip frame name (default tip)")
+    arm = p.add_mutually_exclusive_group()
+    arm.add_argument("--urdf", help="URDF of a planar arm (default: the bundled paper arm)")
+    arm.add_argument("--robot", metavar="NAME",
+                     help="an example-robot-data robot by name, e.g. double_pendulum")
+    p.add_argument("--tip-frame", default="tip",
+                   help="tip frame name, or auto (the default for --robot) (default tip)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_sweep)
 
@@ -90,10 +95,13 @@ def _sigterm_as_interrupt() -> Iterator[None]:
 
 
 def _sweep(args: argparse.Namespace) -> int:
+    urdf, tip = args.urdf, args.tip_frame
+    if args.robot is not None:  # a robot is its URDF file, found by its loader
+        urdf, tip = str(robot_urdf(args.robot)), ("auto" if tip == "tip" else tip)
     space = ParameterSpace(
         args.scenario, (args.controller,), tuple(parse_grid(g) for g in args.grid),
         tuple(parse_random(r) for r in args.random), samples=args.samples, seed=args.seed,
-        urdf=args.urdf, tip_frame=args.tip_frame)
+        urdf=urdf, tip_frame=tip)
     cluster = ClusterConfig(args.workers, args.scheduler, args.retries)
     points, table, runs_dir = prepare(space, out=args.out, resume=args.resume,
                                       force=args.force, save_runs=args.save_runs)
