@@ -149,3 +149,25 @@ def test_save_runs_never_overwrites_an_earlier_sweeps_recordings(tmp_path: Path)
     assert second.returncode == 2 and "already holds the recordings" in err
     assert {f: f.stat().st_mtime_ns for f in (tmp_path / "runs").iterdir()} == saved
     assert not (tmp_path / "b.csv").exists()
+
+
+def test_ctrl_c_during_an_import_that_swallows_it_still_stops(tmp_path: Path,
+                                                              monkeypatch: object) -> None:
+    """A Ctrl-C inside yourdfpy's import (trimesh guards imports with `except BaseException`)
+    is raised once the import is done, not lost."""
+    import pytest
+
+    from planar_ctrl import urdf_check
+
+    (tmp_path / "yourdfpy.py").write_text(
+        "import os, signal, time\n"
+        "try:  # as trimesh guards its optional imports\n"
+        "    os.kill(os.getpid(), signal.SIGINT)\n"
+        "    time.sleep(0.05)\n"
+        "except BaseException:\n"
+        "    pass\n")
+    monkeypatch.syspath_prepend(str(tmp_path))  # type: ignore[attr-defined]
+    monkeypatch.delitem(sys.modules, "yourdfpy", raising=False)  # type: ignore[attr-defined]
+    with pytest.raises(KeyboardInterrupt):
+        urdf_check._import_yourdfpy()
+    sys.modules.pop("yourdfpy", None)  # the fake; monkeypatch restores the real one

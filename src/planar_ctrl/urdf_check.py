@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import io
 import logging
+import signal
+import sys
+import threading
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -44,8 +47,34 @@ class UrdfSummary:
     robot: Any = field(default=None, compare=False, repr=False)
 
 
+def _import_yourdfpy() -> Any:
+    """yourdfpy, imported with Ctrl-C held until the import is done.
+
+    It imports trimesh, whose optional imports (scipy, ...) are guarded by
+    ``except BaseException``: a Ctrl-C arriving meanwhile would be swallowed and the
+    run go on.  During the import the handler only notes the signal; the
+    KeyboardInterrupt is raised right after.  Imported here, not at the top: it costs
+    ~0.3 s and only loading needs it.
+    """
+    if "yourdfpy" in sys.modules:
+        return sys.modules["yourdfpy"]
+    if threading.current_thread() is not threading.main_thread():
+        import yourdfpy  # signal handlers belong to the main thread
+
+        return yourdfpy
+    noted: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: noted.append(signum))
+    try:
+        import yourdfpy
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if noted and previous is signal.default_int_handler:
+        raise KeyboardInterrupt
+    return yourdfpy
+
+
 def _parse(text: str, source: str):  # -> yourdfpy.URDF
-    import yourdfpy  # local: importing it costs ~0.3 s and only loading needs it
+    yourdfpy = _import_yourdfpy()
     from lxml import etree
 
     try:
