@@ -9,7 +9,6 @@ and an existing recording is never replaced without ``force``.
 
 from __future__ import annotations
 
-import glob
 import json
 import os
 import tempfile
@@ -22,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from .errors import RecordingError, RecordingExistsError, RecordingNotFoundError
+from .files import write_new
 from .simulator import SimResult
 
 __all__ = [
@@ -125,8 +125,9 @@ class Recording:
                    package_versions=package_versions())
 
 
-#: What the temporary name adds to a recording's name: ``.NAME.<8 random>.tmp``.
-_TMP_EXTRA = len("..xxxxxxxx.tmp")
+#: What the temporary name adds to a recording's name, besides the pid:
+#: ``.NAME.<pid>.<8 random>.tmp`` (:func:`planar_ctrl.files.write_new`).
+_TMP_EXTRA = len("...xxxxxxxx.tmp")
 
 
 def check_writable(path: str | Path, force: bool = False) -> Path:
@@ -144,9 +145,10 @@ def check_writable(path: str | Path, force: bool = False) -> Path:
         name_max = os.pathconf(folder, "PC_NAME_MAX")
     except (OSError, ValueError):
         name_max = 255
-    if len(target.name.encode()) + _TMP_EXTRA > name_max:
+    extra = _TMP_EXTRA + len(str(os.getpid()))
+    if len(target.name.encode()) + extra > name_max:
         raise RecordingError(str(target), f"the name is too long for this file system: at most "
-                             f"{name_max - _TMP_EXTRA} bytes (the write goes through a "
+                             f"{name_max - extra} bytes (the write goes through a "
                              "temporary name beside it)")
     return target
 
@@ -161,14 +163,8 @@ def write_recording(rec: Recording, path: str | Path, *, force: bool = False) ->
     import h5py
 
     target = check_writable(path, force)
-    _remove_stale_temps(target)
-    # The writer's pid is in the name, so a later write can tell a stale temporary (its
-    # process killed mid-write) from one being written now.
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.{os.getpid()}.", suffix=".tmp",
-                                    dir=target.parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
-    try:
+
+    def write(tmp: Path) -> None:
         with h5py.File(tmp, "w") as h5:
             for name in DATASETS:
                 h5.create_dataset(name, data=np.asarray(rec.data[name], dtype=np.float64))
@@ -189,25 +185,13 @@ def write_recording(rec: Recording, path: str | Path, *, force: bool = False) ->
             attrs["status"] = rec.status
             attrs["metrics"] = json.dumps(rec.metrics)
             h5.flush()
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        # mkstemp makes it 0600; a recording gets what any file the user writes gets.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        if force:
-            os.replace(tmp, target)
-        else:
-            os.link(tmp, target)  # fails if the target appeared meanwhile: never overwrite
-            tmp.unlink()
+
+    try:
+        write_new(target, write, force=force)
     except FileExistsError as err:
-        tmp.unlink(missing_ok=True)
         raise RecordingExistsError(str(target)) from err
-    except BaseException as err:
-        tmp.unlink(missing_ok=True)
-        if isinstance(err, OSError):
-            raise RecordingError(str(target), f"write failed: {err}") from err
-        raise
+    except OSError as err:
+        raise RecordingError(str(target), f"write failed: {err}") from err
     rec.path = str(target)
     return target
 
@@ -231,21 +215,6 @@ def write_or_keep(rec: Recording, path: str | Path, *, force: bool = False) -> P
         except RecordingError:
             raise err from None
         raise RecordingError(str(path), f"{err}; the run was kept at {keep}") from err
-
-
-def _remove_stale_temps(target: Path) -> None:
-    """Remove ``.NAME.<pid>.*.tmp`` left beside ``target`` by writers that no longer run."""
-    prefix = f".{target.name}."
-    for tmp in target.parent.glob(f"{glob.escape(prefix)}*.tmp"):
-        pid_text = tmp.name[len(prefix):].split(".", 1)[0]
-        if not pid_text.isdigit():
-            continue
-        try:
-            os.kill(int(pid_text), 0)
-        except ProcessLookupError:
-            tmp.unlink(missing_ok=True)  # its writer is gone: the file is garbage
-        except PermissionError:
-            continue  # another user's live process
 
 
 def _text(value: Any) -> str:

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import ConfigError
+from ..files import write_new
 from ..fuzzy import FuzzySystem, table1_system, table2_system, to_fis, to_json
 
 if TYPE_CHECKING:
@@ -79,34 +78,19 @@ def _write(path: str, data: str | Figure, force: bool = False) -> None:
         if target.suffix.lower().lstrip(".") not in kinds:
             raise ConfigError("--out", path, "a file name ending in one of "
                               + ", ".join("." + k for k in kinds))
-    try:
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix,
-                                        dir=target.parent if str(target.parent) else ".")
-        os.close(fd)
-    except OSError as err:
-        raise ConfigError("--out", path, "a writable file path", detail=str(err)) from err
-    tmp = Path(tmp_name)
-    try:
+
+    def write(tmp: Path) -> None:
         if isinstance(data, str):
             tmp.write_text(data, encoding="utf-8")
         else:
             data.savefig(tmp, dpi=120)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        if force:
-            os.replace(tmp, target)
-        else:
-            os.link(tmp, target)  # fails if it appeared meanwhile: never overwrite
-            tmp.unlink()
+
+    try:
+        write_new(target, write, force=force, suffix=target.suffix)
     except FileExistsError as err:
-        tmp.unlink(missing_ok=True)
         raise ConfigError("--out", path, "a new file, or --force to overwrite it") from err
-    except BaseException as err:
-        tmp.unlink(missing_ok=True)
-        if isinstance(err, OSError):
-            raise ConfigError("--out", path, "a writable file path", detail=str(err)) from err
-        raise
+    except OSError as err:
+        raise ConfigError("--out", path, "a writable file path", detail=str(err)) from err
 
 
 def _export(args: argparse.Namespace) -> int:

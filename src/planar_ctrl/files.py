@@ -1,0 +1,63 @@
+"""Writing a file so that it is never half-written, never silently overwritten.
+
+The content goes to a temporary twin beside the target (named with the writer's
+pid, so that a later write can tell a stale twin, its writer killed, from one
+being written), is flushed to disk, given the permissions any file the user
+writes gets (``0666 & ~umask``; ``mkstemp`` makes 0600), then renamed over the
+target (``force``) or linked to it, which fails if the target exists.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+__all__ = ["remove_stale_twins", "write_new"]
+
+
+def remove_stale_twins(target: Path) -> None:
+    """Remove ``.NAME.<pid>.*`` twins left beside ``target`` by writers that no longer run."""
+    prefix = f".{target.name}."
+    for tmp in target.parent.glob(f"{glob.escape(prefix)}*"):
+        pid_text = tmp.name[len(prefix):].split(".", 1)[0]
+        if not pid_text.isdigit():
+            continue
+        try:
+            os.kill(int(pid_text), 0)
+        except ProcessLookupError:
+            tmp.unlink(missing_ok=True)  # its writer is gone: the file is garbage
+        except PermissionError:
+            continue  # another user's live process
+
+
+def write_new(target: Path, write: Callable[[Path], None], *, force: bool = False,
+              suffix: str = ".tmp") -> None:
+    """Call ``write(tmp)`` on a temporary twin of ``target``, then put it in place.
+
+    Raises:
+        FileExistsError: ``target`` exists (or appeared meanwhile) and ``force`` is off.
+        OSError: The twin could not be made or written; nothing is left behind.
+    """
+    remove_stale_twins(target)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.{os.getpid()}.", suffix=suffix,
+                                    dir=target.parent if str(target.parent) else ".")
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        write(tmp)
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        if force:
+            os.replace(tmp, target)
+        else:
+            os.link(tmp, target)  # fails if the target appeared meanwhile: never overwrite
+            tmp.unlink()
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
