@@ -143,7 +143,9 @@ class Plant(ABC):
     def divergence(self, status: PlantStatus, controller: str) -> DivergenceError:
         """The error for a stopping ``status`` (not ``KERNEL``: the kernel's spec builds it)."""
         code, k = status.code, status.k
-        t = float(self.ref.t[k - 1]) + self.config.dt if code in (3, 4) else float(self.ref.t[k])
+        # A bad state is found after the step: its time is the end of step k - 1.
+        after = code in (StepCode.STATE, StepCode.SPEED)
+        t = float(self.ref.t[k - 1]) + self.config.dt if after else float(self.ref.t[k])
         if code == StepCode.TAU:
             return DivergenceError(t, k, f"controller {controller!r} returned "
                                          f"tau={status.tau.tolist()}")
