@@ -6,7 +6,8 @@ arm moving in the world's x-z plane (the last three under ``tests/data/``).  On
 each arm but the bundled one, the task is placed by the arm's reach
 (:mod:`planar_ctrl.placement`) and the gains are ``gains=auto``
 (:mod:`planar_ctrl.gains`).  Each line: the status, whether contact was reached,
-the peak normal force, the largest force error and the task scale.
+the peak normal force, the largest force error, the force error at the end and the
+task scale.
 
     python sims/your_arms.py [--quick] [--arm NAME ...]
 """
@@ -40,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     duration = 3.0 if args.quick else None
     print(f"{'arm':16s} {'task':6s} {'controller':16s} {'status':10s} {'contact':7s} "
-          f"{'peak f [N]':>10s} {'max|F^d-f| [N]':>14s} {'scale':>6s}")
+          f"{'peak f [N]':>10s} {'max|F^d-f| [N]':>14s} {'end|F^d-f| [N]':>14s} {'scale':>6s}")
     for name, keys in ARMS.items():
         if args.arm and name not in args.arm:
             continue
@@ -52,10 +53,11 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"{name:16s} {scenario:6s} {controller:16s} error: {err}")
                     continue
                 m, f = out.metrics, out.result.f_n
+                f_end = abs(float(out.result.reference.f_n[-1] - f[-1]))
                 status = "completed" if out.completed else f"diverged at {out.error.t:.4g} s"
                 print(f"{name:16s} {scenario:6s} {controller:16s} {status:10s} "
                       f"{'yes' if f.max() > 0 else 'no':7s} {f.max():10.3f} "
-                      f"{m['max_abs_force_error']:14.3g} {m['task_scale']:6.3f}")
+                      f"{m['max_abs_force_error']:14.3g} {f_end:14.3g} {m['task_scale']:6.3f}")
     return 0
 
 

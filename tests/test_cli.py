@@ -31,10 +31,32 @@ def test_run_wall_pd_writes_a_complete_recording(tmp_path: Path) -> None:
     for key in ("status", "steps", "wall_seconds", "max_abs_joint_error", "max_abs_force_error",
                 "recording", "rtf"):
         assert key in summary
-    assert summary["status"] == "completed" and summary["steps"] == 1001
+    assert summary["status"] == "completed"
+    assert summary["steps"] == 1000 and summary["samples"] == 1001
     with h5py.File(out, "r") as h5:
         assert all(name in h5 for name in DATASETS)
         assert h5.attrs["integrator"] == "rk4"
+
+
+@pytest.mark.parametrize("duration,dt,steps", [("0.05", "0.001", 50), ("0.05", "0.0005", 100),
+                                               ("1.5", "0.01", 150)])
+def test_duration_is_what_the_summary_reports(tmp_path: Path, duration: str, dt: str,
+                                              steps: int) -> None:
+    """--duration T --dt h: T/h steps, T/h + 1 samples, T simulated seconds, t[-1] = T."""
+    out = tmp_path / "short.h5"
+    # gains=auto: the paper's gains are stable only near dt = 1 ms
+    res = _cli("run", "free", "--controller", "pd", "--duration", duration, "--dt", dt,
+               "--set", "sim.gains=auto", "--out", str(out), "--json", "--quiet")
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)
+    assert summary["steps"] == steps and summary["samples"] == steps + 1
+    assert summary["simulated_seconds"] == pytest.approx(float(duration), rel=1e-12)
+    with h5py.File(out, "r") as h5:
+        assert h5["t"].shape == (steps + 1,)
+        assert h5["t"][-1] == pytest.approx(float(duration), rel=1e-12)
+    text = _cli("run", "free", "--controller", "pd", "--duration", duration, "--dt", dt,
+                "--set", "sim.gains=auto", "--out", str(tmp_path / "b.h5"), "--quiet")
+    assert f"{float(duration):g} s simulated: {steps} steps, {steps + 1} samples" in text.stdout
 
 
 def test_default_output_never_overwrites(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

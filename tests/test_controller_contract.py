@@ -65,7 +65,7 @@ def test_wrong_torque_is_a_controller_error(arm: ArmModel, backend: str, value: 
                              r"real array of shape \(3,\)") as info:
         simulate(arm, _Returns(value), _task(arm).env, _task(arm).reference,
                  SimConfig(backend=backend))
-    assert info.value.result is not None and info.value.result.steps == 0
+    assert info.value.result is not None and info.value.result.samples == 0
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -87,7 +87,7 @@ def test_exception_in_compute_is_a_controller_failure(arm: ArmModel, backend: st
         simulate(arm, Raises(), _task(arm).env, _task(arm).reference, SimConfig(backend=backend))
     assert isinstance(info.value.__cause__, KeyError)
     assert not isinstance(info.value, DivergenceError)
-    assert info.value.result.steps == 3  # the rows before the failing step are kept
+    assert info.value.result.samples == 3  # the rows before the failing step are kept
 
 
 class _Blows(Controller):
@@ -106,7 +106,7 @@ def test_controller_divergence_stays_a_divergence(arm: ArmModel, backend: str) -
     """A ControllerDivergedError is a DivergenceError of the run, with its partial result."""
     with pytest.raises(DivergenceError, match=r"step 5\): controller 'blows': my observer") as info:
         simulate(arm, _Blows(), _task(arm).env, _task(arm).reference, SimConfig(backend=backend))
-    assert info.value.result.steps == 5
+    assert info.value.result.samples == 5
 
 
 class _Signals(Controller):
@@ -139,7 +139,8 @@ def test_declared_signals_are_recorded(arm: ArmModel) -> None:
     """Signals filled in compute are recorded per step with their shapes."""
     res = simulate(arm, _Signals("none"), _task(arm).env, _task(arm).reference)
     assert list(res.signals) == ["e", "norm"]
-    assert res.signals["e"].shape == (res.steps, 3) and res.signals["norm"].shape == (res.steps,)
+    assert res.signals["e"].shape == (res.samples, 3)
+    assert res.signals["norm"].shape == (res.samples,)
     assert_allclose(res.signals["e"], res.reference.q - res.q, atol=1e-15)
 
 

@@ -184,4 +184,4 @@ def test_nan_into_the_fuzzy_engine_is_a_named_divergence() -> None:
     """NaN reaching the fuzzy engine stops the run naming the controller; rows are kept."""
     outcome = run(RunSpec(controller="tests.test_controllers:NaNForce", duration=0.1))
     assert outcome.error is not None and "fuzzy-nan" in str(outcome.error)
-    assert outcome.result.steps == 3
+    assert outcome.result.samples == 3

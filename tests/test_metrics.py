@@ -72,8 +72,9 @@ def test_constant_errors_give_known_summary(arm: ArmModel) -> None:
     assert_allclose(m["max_tip_error"], 5e-3, rtol=1e-12)
     assert_allclose(m["peak_abs_tau"], np.abs(TAU), rtol=1e-12)
     assert_allclose(m["tau_energy"], float(TAU @ TAU) * N * DT, rtol=1e-12)
-    assert_allclose(m["rtf"], N * DT / 2.0, rtol=1e-12)
-    assert m["steps"] == N
+    assert_allclose(m["rtf"], (N - 1) * DT / 2.0, rtol=1e-12)  # N samples span N - 1 steps
+    assert m["steps"] == N - 1 and m["samples"] == N
+    assert_allclose(m["simulated_seconds"], (N - 1) * DT, rtol=1e-12)
     assert m["status"] == "completed"
 
 
@@ -120,7 +121,7 @@ def test_incomplete_run_has_no_table(arm: ArmModel) -> None:
     data = {k: v[:1500] for k, v in synthetic(arm).items()}
     m = run_metrics(data, arm, "wall", EVENTS, wall_seconds=1.0, status="diverged")
     assert "table3" not in m
-    assert m["steps"] == 1500
+    assert m["steps"] == 1499 and m["samples"] == 1500
 
 
 @pytest.mark.parametrize(("signals", "expected"), [

@@ -55,7 +55,7 @@ def _runs(spec: RunSpec, *variants: dict[str, Any]) -> list[SimResult]:
 def assert_same_run(a: SimResult, b: SimResult, atol_q: float = 1e-9,
                     atol_tau: float = 1e-5) -> None:
     """Every logged array and signal of two runs agree (same rows, same names)."""
-    assert a.steps == b.steps and a.status == b.status
+    assert a.samples == b.samples and a.status == b.status
     assert_array_equal(a.t, b.t)
     assert_allclose(a.q, b.q, rtol=0, atol=atol_q)
     assert_allclose(a.x, b.x, rtol=0, atol=atol_q)
@@ -199,7 +199,7 @@ def _same_divergence(base: RunSpec) -> DivergenceError:
     e_py, e_nat = errors
     assert (e_nat.step, e_nat.t, type(e_nat.__cause__)) == (e_py.step, e_py.t, type(e_py.__cause__))
     assert str(e_nat).split(":")[0] == str(e_py).split(":")[0]
-    assert e_nat.result.steps == e_py.result.steps
+    assert e_nat.result.samples == e_py.result.samples
     assert_allclose(e_nat.result.q, e_py.result.q, rtol=0, atol=1e-6)
     return e_py
 
@@ -240,7 +240,7 @@ def test_non_finite_force_reference_names_the_fuzzy_controller(arm: ArmModel) ->
                      SimConfig(backend=backend))
         errors.append(info.value)
     assert str(errors[1]) == str(errors[0])
-    assert errors[1].result.steps == errors[0].result.steps == 300
+    assert errors[1].result.samples == errors[0].result.samples == 300
 
 
 @needs_native

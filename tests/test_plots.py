@@ -46,7 +46,7 @@ def test_report_writes_every_figure(recordings: dict[str, Path], controller: str
         assert png.is_file()
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert all("Fig. " in f["title"] for f in out["figures"])
-    assert out["metrics"]["steps"] == 2001
+    assert out["metrics"]["steps"] == 2000 and out["metrics"]["samples"] == 2001
     notes = {f["key"]: f["note"] for f in out["figures"]}
     if controller == "pd":  # no force part: the tau_f figures say so
         assert all("tau_f" in notes[f"tau_f_joint{j}"] for j in (1, 2, 3))

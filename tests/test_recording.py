@@ -144,4 +144,4 @@ def test_diverged_run_is_still_recorded(tmp_path: Path) -> None:
     assert outcome.error is not None
     rec = read_recording(out)
     assert rec.status.startswith("diverged at t=")
-    assert 0 < rec.steps < 1001
+    assert 0 < rec.samples < 1001

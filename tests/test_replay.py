@@ -77,7 +77,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 def _synthetic(rec: Recording, duration: float, dt: float) -> Recording:
     """``rec``'s rows repeated over ``duration`` with a slow joint motion (no simulation)."""
     t = np.arange(round(duration / dt) + 1) * dt
-    idx = np.arange(len(t)) % rec.steps
+    idx = np.arange(len(t)) % rec.samples
     data = {k: (t if k == "t" else v[idx]) for k, v in rec.data.items()}
     data["q"] = np.column_stack([0.3 * np.sin(t / 7), -0.8 + 0.2 * np.sin(t / 5), np.cos(t / 3)])
     return dataclasses.replace(rec, data=data, path=None)

@@ -72,7 +72,7 @@ def test_nan_torque_names_the_controller_and_keeps_rows(arm: ArmModel) -> None:
     with pytest.raises(DivergenceError, match="controller 'constant'") as info:
         simulate(arm, Constant(np.zeros(3), nan_from=40), FreeSpace(), ref)
     assert info.value.step == 40
-    assert info.value.result.steps == 40
+    assert info.value.result.samples == 40
     assert info.value.result.status.startswith("diverged at t=0.04")
 
 

@@ -81,7 +81,7 @@ def test_a_write_that_fails_after_the_run_keeps_the_result(tmp_path: Path,
         run_mod.run(run_mod.RunSpec("free", "pd", duration=0.1), out=target)
     kept = Path(str(info.value).rsplit("kept at ", 1)[1])
     try:
-        assert read_recording(kept).steps == 101
+        assert read_recording(kept).samples == 101
     finally:
         kept.unlink()
 

@@ -160,10 +160,31 @@ def test_divergence_at_the_stability_bound_names_its_cause() -> None:
     assert out.error is not None
     assert "likely cause: the sampled loop's stability bound" in str(out.error)
     assert "lower nn-pid.kd or nn-pid.o_max (or sim.dt), or set sim.gains=auto" in str(out.error)
-    assert out.error.result is not None and out.error.result.steps == out.result.steps
+    assert out.error.result is not None and out.error.result.samples == out.result.samples
 
 
 def test_no_hint_when_the_bound_is_not_the_cause() -> None:
     """A divergence from an absurd max_speed is not blamed on the damping."""
     out = run(RunSpec("wall", "pd", duration=1.0, max_speed=1e-6))
     assert out.error is not None and "likely cause" not in str(out.error)
+
+
+@pytest.mark.parametrize("gravity,completes", [("true", True), ("false", False)])
+def test_fuzzy_pid_alone_holds_the_4r_arm_only_with_gravity(gravity: str,
+                                                            completes: bool) -> None:
+    """fuzzy-pid alone completes the 4R wall with G(q) (auto's choice) and flails without."""
+    out = run(RunSpec("wall", "fuzzy-pid", overrides={"fuzzy-pid.gravity": gravity},
+                      **ARMS["4R"]))
+    assert out.completed is completes, out.error
+    if completes:
+        f_d = float(out.result.reference.f_n.max())
+        assert float(out.result.f_n.max()) > 0.5 * f_d
+        assert_allclose(out.result.f_n[-1], out.result.reference.f_n[-1], rtol=0.1)
+
+
+def test_auto_gains_give_fuzzy_pid_alone_gravity_not_proposed() -> None:
+    """gains=auto turns fuzzy-pid's gravity on alone; inside proposed the PID holds the arm."""
+    alone = run(RunSpec("wall", "fuzzy-pid", duration=0.01, **ARMS["4R"]))
+    both = run(RunSpec("wall", "proposed", duration=0.01, **ARMS["4R"]))
+    assert alone.recording.scenario["controller_config"]["gravity"] is True
+    assert "fuzzy.gravity" not in both.recording.scenario["gains"]["auto"]

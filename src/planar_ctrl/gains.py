@@ -17,7 +17,10 @@ controller:
   ``o_min = 0.5``, ``o_max = 2``, inside that margin.  The fuzzy PID's joint
   gain is the paper's mean (33.3 N m) times the task scale of
   :mod:`planar_ctrl.placement` on every joint (its force command scales with the
-  desired force).
+  desired force).  ``fuzzy-pid`` alone also gets ``gravity=true``: it has no
+  position loop, and without G(q) the arm falls and flails (force errors of
+  21-204 N on the five arms of ``sims/your_arms.py``; on its 4R arm past the
+  200 rad/s speed bound).
 * task space (``impedance``, ``hybrid``): the same rule on the operational-space
   inertia ``Λ = (J M⁻¹ Jᵀ)⁻¹`` along the path, row by row (x, y, phi); the
   hybrid force loop's damping is critical on the surface spring,
@@ -94,8 +97,8 @@ def auto_gains(name: str, arm: ArmModel, q_path: np.ndarray, dt: float, *, k_e: 
         return {"kp": pid["kp"], "kd": pid["kd"]}
     if name == "nn-pid":
         return pid
-    if name == "fuzzy-pid":
-        return fuzzy
+    if name == "fuzzy-pid":  # alone, nothing else holds the arm against gravity
+        return {**fuzzy, "gravity": True}
     if name == "proposed":
         return {**{f"pid.{k}": v for k, v in pid.items()},
                 **{f"fuzzy.{k}": v for k, v in fuzzy.items()}}

@@ -89,10 +89,13 @@ def run_metrics(data: Mapping[str, np.ndarray], arm: ArmModel, scenario: str,
     ferr = data["f_n_ref"] - data["f_n"]  # (N,)
     contact = (data["f_n"] > 0) | (data["f_n_ref"] > 0)
     tau = data["tau"]
-    sim_seconds = n * dt
+    # n samples t = 0, dt, ..., (n - 1) dt span n - 1 steps: a 0.05 s run at 1 ms is
+    # 50 steps and 51 samples, and simulated 0.05 s.
+    sim_seconds = float(t[-1] - t[0]) if n > 1 else 0.0
     out: dict[str, Any] = {
         "status": status,
-        "steps": int(n),
+        "steps": max(int(n) - 1, 0),
+        "samples": int(n),
         "simulated_seconds": sim_seconds,
         "wall_seconds": wall_seconds,
         "rtf": sim_seconds / wall_seconds if wall_seconds > 0 else None,

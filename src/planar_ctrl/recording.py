@@ -97,9 +97,14 @@ class Recording:
         raise AttributeError(name)
 
     @property
-    def steps(self) -> int:
-        """Number of rows."""
+    def samples(self) -> int:
+        """Number of logged rows (t = 0, dt, ..., both ends included)."""
         return int(self.data["t"].shape[0])
+
+    @property
+    def steps(self) -> int:
+        """Number of steps the rows span, ``samples - 1``."""
+        return max(self.samples - 1, 0)
 
     @classmethod
     def from_result(cls, result: SimResult, *, force_ref: np.ndarray,

@@ -306,7 +306,7 @@ def run(
         if hint is not None:  # the same error, told why
             error = DivergenceError(err.t, err.step, f"{err.what}; {hint}")
             error.result, error.__cause__ = result, err.__cause__
-    n = result.steps
+    n = result.samples
     ref = task.reference
     force_ref = -ref.f_n[:n, None] * np.array(
         [task.env.normal(float(p[0]), float(p[1])) for p in ref.x[:n]]).reshape(n, 2)

@@ -115,9 +115,11 @@ def _fmt(values: list[float]) -> str:
 def _print_summary(scenario: str, controller: str, m: dict) -> None:
     rtf = m.get("rtf")
     print(f"{scenario} with {controller}: {m['status']}")
-    print(f"  steps {m['steps']}, wall {m['wall_seconds']:.3f} s, real-time factor "
-          f"{rtf:.1f} ({m.get('backend', 'python')} plant, {m.get('controller_path', 'python')} "
-          "controller)" if rtf else f"  steps {m['steps']}")
+    span = (f"  {m['simulated_seconds']:.6g} s simulated: {m['steps']} steps, "
+            f"{m['samples']} samples (both ends)")
+    print(f"{span}, wall {m['wall_seconds']:.3f} s, real-time factor {rtf:.1f} "
+          f"({m.get('backend', 'python')} plant, {m.get('controller_path', 'python')} controller)"
+          if rtf else span)
     scale = m.get("task_scale", 1.0)
     placed = f", task scaled by {scale:.3g} to the arm's reach" if scale != 1.0 else ""
     print(f"  payload {m.get('payload', 0.0):g} kg at the tip, gains {m.get('gains', 'paper')}"

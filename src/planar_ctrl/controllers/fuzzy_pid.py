@@ -12,6 +12,9 @@ available):
   -- g as the gain-updating factor of self-tuning fuzzy PI/PD controllers.
 
 The command acts along the contact normal: ``tau_f = Gain J_xy^T n U``.
+Used alone, the controller has no position loop; ``gravity=True`` adds Pinocchio's
+G(q) so that the arm does not fall while the force loop brings the tip to the
+surface (not in the paper, where the PID of ``nn-pid`` holds the arm).
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from ..errors import ConfigError, NonFiniteForceError
 from ..fuzzy import table1_system, table2_system
@@ -53,6 +57,9 @@ class FuzzyPIDConfig:
         integral_limit: Clamp of the integral state [s].
         feedforward: Add J^T n F^d (desired force feed-forward) [not in the paper].
         rate_filter: Time constant of a first-order filter on de_f/dt [s] (0: none).
+        gravity: Add the gravity torque G(q) [N m] to the command, for the controller
+            used alone [not in the paper].  ``gains=auto`` turns it on for
+            ``fuzzy-pid`` alone; inside ``proposed`` the PID holds the arm.
     """
 
     gain: tuple[float, ...] = (45.0, 35.0, 20.0)
@@ -66,6 +73,7 @@ class FuzzyPIDConfig:
     integral_limit: float = 10.0
     feedforward: bool = False
     rate_filter: float = 0.0
+    gravity: bool = False
 
     def __post_init__(self) -> None:
         check_gains("gain", self.gain)
@@ -140,6 +148,10 @@ class FuzzyPID(Controller):
         tau = self._gain * jn * U
         if c.feedforward:
             tau = tau + jn * inp.f_n_ref
+        out = tau
+        if c.gravity:
+            assert self.arm is not None  # set by reset(); not user input
+            out = tau + pin.computeGeneralizedGravity(self.arm.model, self.arm.data, inp.q)
         sig = self.signals
         sig["e_f"] = ef
         sig["de_f"] = self._rate
@@ -148,8 +160,8 @@ class FuzzyPID(Controller):
         sig["int_e_f"] = self._int_ef  # plain integral of the force error [N s]
         sig["e_f_int"] = self._integral  # the controller's integral state
         sig["U"] = U
-        sig["tau_f"] = tau
-        return tau
+        sig["tau_f"] = tau  # the force part, without G(q)
+        return out
 
     def _non_finite(self, f_n_ref: float, f_n: float) -> NonFiniteForceError:
         return NonFiniteForceError(f"{self.name}: force error e_f={f_n_ref - f_n!r} "
@@ -167,6 +179,7 @@ class FuzzyPID(Controller):
             "alpha": c.alpha, "beta": c.beta, "g_min": c.g_min,
             "integral_limit": c.integral_limit, "rate_filter": c.rate_filter,
             "pid_type": c.structure == "pid-type", "feedforward": c.feedforward,
+            "gravity": c.gravity,
             "dt": self.dt, "table1": t1, "table2": t2,
         }
         scalars = tuple(KernelSignal(k) for k in ("e_f", "de_f", "u_F", "gain", "int_e_f",

@@ -271,7 +271,7 @@ def render_figures(rec: Recording, out_dir: str | Path,
     Raises:
         RecordingError: The recording has no rows, or a file cannot be written.
     """
-    if rec.steps == 0:
+    if rec.samples == 0:
         raise RecordingError(str(rec.path), "has no rows to plot")
     out = Path(out_dir)
     try:

@@ -145,7 +145,7 @@ def _mesh(geometry: mg.Geometry, material: mg.Material, path: Path) -> SetObject
 
 def _check(rec: Recording, arm: ArmModel) -> None:
     q, x = rec.data["q"], rec.data["x"]
-    if rec.steps < 1:
+    if rec.samples < 1:
         raise ReplayError(f"{rec.path or 'recording'}: has no steps to replay")
     if q.ndim != 2 or q.shape[1] != arm.nq:
         raise ReplayError(f"{rec.path or 'recording'}: q has shape {q.shape}, its URDF has "

@@ -67,14 +67,21 @@ class SimResult:
     controller_path: str = "python"
 
     @property
-    def steps(self) -> int:
-        """Number of rows."""
+    def samples(self) -> int:
+        """Number of logged rows: t = 0, dt, ..., both ends included."""
         return int(self.t.shape[0])
 
     @property
+    def steps(self) -> int:
+        """Number of steps the rows span, ``samples - 1`` (a run of T [s] at dt has
+        T / dt steps and T / dt + 1 samples)."""
+        return max(self.samples - 1, 0)
+
+    @property
     def rtf(self) -> float:
-        """Real-time factor: simulated seconds per wall-clock second of the loop."""
-        sim = self.steps * (float(self.t[1] - self.t[0]) if self.steps > 1 else 0.0)
+        """Real-time factor: simulated seconds (``steps * dt``) per wall-clock second of
+        the loop."""
+        sim = float(self.t[-1] - self.t[0]) if self.samples > 1 else 0.0
         return sim / self.wall_seconds if self.wall_seconds > 0 else float("inf")
 
 

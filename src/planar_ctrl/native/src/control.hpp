@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -130,7 +131,11 @@ struct FuzzyPIDSpec {
 
 class FuzzyPID : public Kernel {
  public:
-  explicit FuzzyPID(const FuzzyPIDSpec& s) : s_(s) { tau_ = Eigen::VectorXd::Zero(s.gain.size()); }
+  // gravity: add G(q) to the command (the controller used alone); nullptr: the force part only.
+  FuzzyPID(const FuzzyPIDSpec& s, const Dynamics* gravity) : s_(s) {
+    tau_ = Eigen::VectorXd::Zero(s.gain.size());
+    if (gravity) dyn_ = std::make_unique<Dynamics>(*gravity);
+  }
 
   // tau_f for this step; false (code 1, nothing computed) on a non-finite force error.
   bool compute(const Obs& o, Eigen::VectorXd& tau, Failure& fail) override {
@@ -172,7 +177,11 @@ class FuzzyPID : public Kernel {
       tau_[j] = s_.gain[j] * jn * U;
       if (s_.feedforward) tau_[j] = tau_[j] + jn * f_n_ref;
     }
-    tau = tau_;
+    if (dyn_) {
+      tau = tau_ + dyn_->gravity(o.q);
+    } else {
+      tau = tau_;
+    }
     return true;
   }
 
@@ -198,6 +207,7 @@ class FuzzyPID : public Kernel {
  private:
   FuzzyPIDSpec s_;
   Eigen::VectorXd tau_;
+  std::unique_ptr<Dynamics> dyn_;
   double prev_ = 0.0;
   bool first_ = true;
 };

@@ -127,7 +127,7 @@ std::unique_ptr<pn::Kernel> nnpid(const py::dict& d, int nv) {
   return std::make_unique<pn::NNPID>(s);
 }
 
-std::unique_ptr<pn::Kernel> fuzzypid(const py::dict& d) {
+std::unique_ptr<pn::Kernel> fuzzypid(const py::dict& d, const pn::Dynamics& dyn) {
   pn::FuzzyPIDSpec s;
   s.gain = vec(d, "gain");
   s.k_err = num(d, "k_err"), s.k_derr = num(d, "k_derr"), s.lim = num(d, "lim");
@@ -137,7 +137,7 @@ std::unique_ptr<pn::Kernel> fuzzypid(const py::dict& d) {
   s.pid_type = flag(d, "pid_type"), s.feedforward = flag(d, "feedforward");
   s.table1 = tables(d["table1"].cast<py::dict>());
   s.table2 = tables(d["table2"].cast<py::dict>());
-  return std::make_unique<pn::FuzzyPID>(s);
+  return std::make_unique<pn::FuzzyPID>(s, flag(d, "gravity") ? &dyn : nullptr);
 }
 
 void check_nv(const Eigen::VectorXd& v, int nv, const std::string& what) {
@@ -175,7 +175,7 @@ std::unique_ptr<pn::Kernel> build(const py::handle& spec, const pn::Dynamics& dy
   } else if (kind == "nn-pid") {
     k = nnpid(p, nv);
   } else if (kind == "fuzzy-pid") {
-    auto f = fuzzypid(p);
+    auto f = fuzzypid(p, dyn);
     k = std::move(f);
   } else {
     throw std::invalid_argument("native kernel: unknown kind '" + kind + "'");
