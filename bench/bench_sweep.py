@@ -88,8 +88,8 @@ def points(n: int, duration: float) -> list[RunPoint]:
     k_e = tuple(float(v) for v in np.geomspace(100.0, 10_000.0, a))
     payload = tuple(round(float(v), 6) for v in np.linspace(0.1, 1.0, n // a))
     space = ParameterSpace("wall", ("pd",), (GridAxis("env.k_e", k_e),
-                                            GridAxis("payload", payload),
-                                            GridAxis("duration", (duration,))))
+                                            GridAxis("sim.payload", payload),
+                                            GridAxis("sim.duration", (duration,))))
     return space.points()
 
 

@@ -40,16 +40,16 @@ FALLBACK_METRIC = "max_abs_force_error"
 
 
 #: The paper's values: the other factor is held at these in each panel.
-NOMINAL = {"env.k_e": 1000.0, "payload": 0.1}
+NOMINAL = {"env.k_e": 1000.0, "sim.payload": 0.1}
 
 
 def grid(quick: bool) -> dict[str, list[float]]:
     """The swept values (and, for --quick, the compressed task); both hold the nominals."""
     if quick:
-        return {"env.k_e": [100.0, 1000.0, 10000.0], "payload": [0.0, 0.1, 1.0],
+        return {"env.k_e": [100.0, 1000.0, 10000.0], "sim.payload": [0.0, 0.1, 1.0],
                 "scenario.t_approach": [1.0], "scenario.t_wall": [1.0]}
     return {"env.k_e": [float(v) for v in np.geomspace(100.0, 10000.0, 7)],
-            "payload": [0.0, 0.1, 0.25, 0.5, 0.75, 1.0]}
+            "sim.payload": [0.0, 0.1, 0.25, 0.5, 0.75, 1.0]}
 
 
 def available(names: Sequence[str]) -> list[str]:
@@ -82,10 +82,10 @@ def plot(df: pd.DataFrame, metric: str, path: Path, title: str) -> Path:
     fig = Figure(figsize=(10.0, 4.2), layout="constrained")
     FigureCanvasAgg(fig)
     left, right = fig.subplots(1, 2)
-    _panel(left, df, "env.k_e", "payload", metric)
-    _panel(right, df, "payload", "env.k_e", metric)
+    _panel(left, df, "env.k_e", "sim.payload", metric)
+    _panel(right, df, "sim.payload", "env.k_e", metric)
     left.set_xscale("log")
-    left.set_xlabel(f"wall stiffness k_e [N/m] (payload {NOMINAL['payload']:g} kg)")
+    left.set_xlabel(f"wall stiffness k_e [N/m] (payload {NOMINAL['sim.payload']:g} kg)")
     right.set_xlabel(f"payload [kg] (k_e {NOMINAL['env.k_e']:g} N/m)")
     for ax in (left, right):
         ax.set_ylabel(f"{metric} [N]")
