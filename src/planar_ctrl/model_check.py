@@ -77,10 +77,16 @@ def build_checked(text: str, source: str, robot: Any) -> pin.Model:
         got = model.inertias[i]
         for field, a, b in (("mass", got.mass, expected.mass), ("centre of mass", got.lever,
                              expected.lever), ("inertia", got.inertia, expected.inertia)):
-            if not (np.all(np.isfinite(b)) and np.allclose(a, b, rtol=_TOL, atol=_TOL)):
+            if not np.all(np.isfinite(b)):  # finite inputs whose products overflow
+                raise URDFError(source, f"its <inertial> numbers are too large: the {field} "
+                                f"about the joint is not finite (mass {expected.mass:g} kg, "
+                                f"centre of mass {expected.lever.tolist()} m){said}",
+                                element=joint.child)
+            if not np.allclose(a, b, rtol=_TOL, atol=_TOL):
                 raise URDFError(source, f"Pinocchio's {field} {np.round(a, 9).tolist()} is not "
                                 f"the URDF's {np.round(b, 9).tolist()}{said}",
                                 element=joint.child)
+    _compare_frame_names(source, model, robot, said)
     if chatter:  # everything matched, yet the parser complained: say so rather than hide it
         raise URDFError(source, f"Pinocchio's URDF parser reported a problem{said}")
     return model
@@ -144,6 +150,20 @@ def _compare_axis_and_limits(source: str, name: str, model: pin.Model, i: int, j
     if not np.allclose(got_lim, (limit.lower, limit.upper), rtol=_TOL, atol=_TOL):
         raise URDFError(source, f"Pinocchio's limits {got_lim} are not the URDF's "
                         f"{(limit.lower, limit.upper)}{said}", element=name)
+
+
+def _compare_frame_names(source: str, model: pin.Model, robot: Any, said: str) -> None:
+    """Every URDF link is a Pinocchio body frame and every joint a joint frame, by name
+    (a tip frame is looked up by these names)."""
+    kinds = {pin.FrameType.BODY: "link", pin.FrameType.JOINT: "joint",
+             pin.FrameType.FIXED_JOINT: "joint"}
+    frames = {(kinds[f.type], f.name) for f in model.frames if f.type in kinds}
+    wanted = [("link", link.name) for link in robot.links]
+    wanted += [("joint", j.name) for j in robot.joints]
+    for kind, name in wanted:
+        if (kind, name) not in frames:
+            raise URDFError(source, f"Pinocchio has no frame for the URDF's {kind}{said}",
+                            element=name)
 
 
 def _compare(source: str, name: str, field: str, got: pin.SE3, expected: pin.SE3,

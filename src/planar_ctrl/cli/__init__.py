@@ -13,11 +13,20 @@ import sys
 import traceback
 import warnings
 from collections.abc import Sequence
-from typing import TextIO
+from typing import NoReturn, TextIO
 
 from ..errors import ControllerFailedError, PlanarCtrlError
 
 __all__ = ["build_parser", "main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on one line (the usage block is what ``--help`` is for)."""
+
+    def error(self, message: str) -> NoReturn:
+        line = " ".join(message.split())
+        self.exit(2, f"{self.prog}: error: {line} (see {self.prog} --help)\n")
+
 
 _COMMANDS = ("run", "kin", "fuzzy", "report", "reproduce", "replay", "sweep")
 
@@ -26,7 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The full argument parser (every sub-command registered)."""
     from .. import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="planar-ctrl",
         description="Model-based control of planar arms on Pinocchio: run the paper's "
         "tasks, check its equations, replay and sweep.",
@@ -52,13 +61,37 @@ def _one_line_warning(message: Warning | str, category: type[Warning], filename:
     print(f"planar-ctrl: warning: {' '.join(str(message).split())}", file=file or sys.stderr)
 
 
+class _FloatingPointWarnings:
+    """Holds numpy's RuntimeWarnings (overflow, invalid value, ...) until the command ends:
+    on a handled error they are the error's symptoms and are dropped; otherwise each is
+    shown once, on one line.  Every other warning is shown at once."""
+
+    def __init__(self) -> None:
+        self.held: dict[str, None] = {}
+
+    def show(self, message: Warning | str, category: type[Warning], filename: str,
+             lineno: int, file: TextIO | None = None, line: str | None = None) -> None:
+        if issubclass(category, RuntimeWarning):
+            self.held[" ".join(str(message).split())] = None
+        else:
+            _one_line_warning(message, category, filename, lineno, file, line)
+
+    def flush(self) -> None:
+        for text in self.held:
+            print(f"planar-ctrl: warning: {text}", file=sys.stderr)
+        self.held.clear()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code."""
-    warnings.showwarning = _one_line_warning  # the CLI's warnings are one line each
+    held = _FloatingPointWarnings()
+    warnings.showwarning = held.show  # the CLI's warnings are one line each
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args))
+        code = int(args.func(args))
+        held.flush()
+        return code
     except PlanarCtrlError as err:
         line = " ".join(str(err).split())  # one line, whatever the message held
         if isinstance(err, ControllerFailedError) and not args.debug:

@@ -109,7 +109,11 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _fmt(values: list[float]) -> str:
-    return "[" + ", ".join(f"{v:+.4g}" for v in values) + "]"
+    return "[" + ", ".join(f"{v:+.4g}" for v in values) + "]" if values else "none (no sample)"
+
+
+def _num(value: float | None) -> str:
+    return "none (no sample)" if value is None else f"{value:.4g}"
 
 
 def _print_summary(scenario: str, controller: str, m: dict) -> None:
@@ -125,8 +129,8 @@ def _print_summary(scenario: str, controller: str, m: dict) -> None:
     print(f"  payload {m.get('payload', 0.0):g} kg at the tip, gains {m.get('gains', 'paper')}"
           f"{placed}")
     print(f"  max |joint error| [rad]   {_fmt(m['max_abs_joint_error'])}")
-    print(f"  max tip error [m]         {m['max_tip_error']:.4g}")
-    print(f"  max |force error| [N]     {m['max_abs_force_error']:.4g}")
+    print(f"  max tip error [m]         {_num(m['max_tip_error'])}")
+    print(f"  max |force error| [N]     {_num(m['max_abs_force_error'])}")
     print(f"  peak |tau| [N m]          {_fmt(m['peak_abs_tau'])}")
     if "table3" in m:
         t3 = m["table3"]

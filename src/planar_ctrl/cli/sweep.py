@@ -15,7 +15,7 @@ from ..scenarios import SCENARIOS
 from ..sweep.api import prepare
 from ..sweep.axes import parse_grid, parse_random
 from ..sweep.engine import ClusterConfig, execute
-from ..sweep.grid import ParameterSpace
+from ..sweep.grid import MAX_RUNS, ParameterSpace
 from ..sweep.report import report
 from ._common import nonneg_int, positive_int
 
@@ -41,6 +41,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--random", action="append", default=[], metavar="KEY=LO:HI[:log]",
                    help="draw KEY uniformly (log-uniformly) in [LO, HI] (repeatable)")
     p.add_argument("--samples", type=positive_int, help="random draws (with --random)")
+    p.add_argument("--max-runs", type=nonneg_int, default=MAX_RUNS, metavar="N",
+                   help=f"refuse a sweep of more runs than this before any work (default "
+                   f"{MAX_RUNS}; 0 for no limit)")
     p.add_argument("--seed", type=nonneg_int, default=0,
                    help="seed of the random draws, >= 0 (default 0)")
     p.add_argument("--out", required=True, help="results table: .parquet, .pq or .csv")
@@ -101,7 +104,7 @@ def _sweep(args: argparse.Namespace) -> int:
     space = ParameterSpace(
         args.scenario, (args.controller,), tuple(parse_grid(g) for g in args.grid),
         tuple(parse_random(r) for r in args.random), samples=args.samples, seed=args.seed,
-        urdf=urdf, tip_frame=tip)
+        urdf=urdf, tip_frame=tip, max_runs=args.max_runs or None)
     cluster = ClusterConfig(args.workers, args.scheduler, args.retries)
     points, table, runs_dir = prepare(space, out=args.out, resume=args.resume,
                                       force=args.force, save_runs=args.save_runs)

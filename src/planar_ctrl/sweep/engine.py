@@ -117,6 +117,8 @@ def open_client(cfg: ClusterConfig, n_runs: int) -> Iterator[Any]:
     import dask
     from distributed import Client, LocalCluster
 
+    from . import quiet
+
     if cfg.scheduler is not None:
         try:
             client = Client(cfg.scheduler, timeout=cfg.connect_timeout)
@@ -146,6 +148,8 @@ def open_client(cfg: ClusterConfig, n_runs: int) -> Iterator[Any]:
     try:
         client = Client(cluster)
         try:
+            quiet.install()  # threads of the scheduler's process log on the same loggers
+            client.register_plugin(quiet.QuietShutdownPlugin())
             yield client
         finally:
             client.close()

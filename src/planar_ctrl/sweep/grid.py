@@ -28,7 +28,7 @@ from ..keys import Key
 from ..run import SIM_KEYS, RunSpec, key_table_of, valid_keys
 from .axes import GridAxis, RandomAxis, to_text
 
-__all__ = ["ParameterSpace", "RunPoint", "resolved_values"]
+__all__ = ["MAX_RUNS", "ParameterSpace", "RunPoint", "resolved_values"]
 
 
 def resolved_values(spec: RunSpec) -> dict[str, Any]:
@@ -97,6 +97,11 @@ def _urdf_digest(urdf: str | None) -> str | None:
         raise ConfigError("urdf", urdf, "a readable URDF file", detail=str(err)) from err
 
 
+#: Largest sweep run without asking (``max_runs``): about an hour of full wall runs
+#: on two cores.
+MAX_RUNS = 10_000
+
+
 @dataclass(frozen=True)
 class ParameterSpace:
     """Controllers x random samples x grid, for one scenario.
@@ -113,6 +118,7 @@ class ParameterSpace:
     seed: int = 0
     urdf: str | None = None
     tip_frame: str = "tip"
+    max_runs: int | None = MAX_RUNS
 
     def __post_init__(self) -> None:
         if not self.controllers or len(set(self.controllers)) != len(self.controllers):
@@ -128,6 +134,17 @@ class ParameterSpace:
             raise SweepError("random axes need samples >= 1 (--samples N)")
         if not self.random and self.samples is not None:
             raise SweepError("samples needs at least one random axis (--random KEY=LO:HI)")
+        if self.max_runs is not None and self.size > self.max_runs:
+            raise SweepError(f"this sweep is {self.size:,} runs, more than max_runs="
+                             f"{self.max_runs:,} (at a few runs per second per core, hours or "
+                             "more): shrink the grid or the samples, or raise the limit "
+                             "(--max-runs N; 0 for none)")
+
+    @property
+    def size(self) -> int:
+        """Number of runs before duplicates are merged: controllers x samples x grid."""
+        return (len(self.controllers) * (self.samples or 1)
+                * math.prod(len(a.values) for a in self.grid))
 
     @property
     def keys(self) -> list[str]:

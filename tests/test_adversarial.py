@@ -1,0 +1,134 @@
+"""Hostile input at the command line: exit 2, one line on stderr, no traceback, nothing left."""
+
+from __future__ import annotations
+
+import logging
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from planar_ctrl.errors import SweepError, URDFError
+from planar_ctrl.model import bundled_urdf_path
+from planar_ctrl.model_check import _compare_frame_names
+from planar_ctrl.sweep.axes import GridAxis
+from planar_ctrl.sweep.grid import ParameterSpace
+from planar_ctrl.sweep.quiet import NOISE, install
+
+GOOD = bundled_urdf_path().read_text()
+
+
+def _cli(cwd: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "planar_ctrl", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=300)
+
+
+def _one_line_refusal(res: subprocess.CompletedProcess[str], code: int = 2) -> str:
+    assert res.returncode == code, (res.returncode, res.stderr)
+    assert "Traceback" not in res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    return lines[0]
+
+
+@pytest.mark.parametrize("args,message", [
+    (["run", "wall", "--dt", "nan"], r"^planar-ctrl run: error: argument --dt: .*finite"),
+    (["run", "wall", "--payload", "-1"], r"^planar-ctrl run: error: argument --payload"),
+    (["run", "wall", "--bogus"], r"unrecognized arguments: --bogus \(see planar-ctrl --help\)"),
+    (["ik", "1", "0.5", "nan"], r"^planar-ctrl ik: error: argument PHI"),
+    (["fuzzy", "surface", "--out", "x.png"], r"required: --table"),
+    (["sweep", "wall"], r"required: --out"),
+    (["replay"], r"^planar-ctrl replay: error:"),
+])
+def test_usage_errors_are_one_line_without_the_usage_block(tmp_path: Path, args: list[str],
+                                                           message: str) -> None:
+    """argparse's refusals are one line naming the option, and point to --help."""
+    line = _one_line_refusal(_cli(tmp_path, *args))
+    assert re.search(message, line), line
+    assert "usage:" not in line and line.endswith("--help)")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_floating_point_warnings_do_not_reach_a_handled_error(tmp_path: Path) -> None:
+    """numpy's overflow warning on an absurd target stays off the terminal: one error line."""
+    line = _one_line_refusal(_cli(tmp_path, "ik", "1e308", "0", "0"))
+    assert "unreachable" in line and "overflow" not in line
+
+
+@pytest.mark.parametrize("edit,message", [
+    (lambda s: s.replace('xyz="1 0 0"', 'xyz="1e308 0 0"', 1),
+     r"\[link1\]: its <inertial> numbers are too large: the inertia about the joint is not "
+     r"finite"),
+    (lambda s: s.replace('axis xyz="0 0 1"', 'axis xyz="0 0 0"', 1),
+     r"\[joint1\]: axis \[0.0, 0.0, 0.0\] is not a direction"),
+    (lambda s: re.sub(r'mass value="[^"]+"', 'mass value="-1"', s, count=1),
+     r"\[link1\]: mass -1.0 must be > 0"),
+])
+def test_absurd_urdf_numbers_are_refused_naming_the_element(tmp_path: Path, edit: object,
+                                                            message: str) -> None:
+    """Overflowing inertials, zero axes and negative masses: one line naming the element."""
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(edit(GOOD))  # type: ignore[operator]
+    line = _one_line_refusal(_cli(tmp_path, "run", "free", "--urdf", str(urdf),
+                                  "--duration", "0.01", "--out", "r.h5"))
+    assert re.search(message, line), line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.urdf"]
+
+
+def test_a_run_that_diverges_at_its_first_step_prints_a_summary(tmp_path: Path) -> None:
+    """A 1e300 kg link diverges at step 0: exit 1, a summary with no samples, no traceback."""
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(re.sub(r'mass value="[^"]+"', 'mass value="1e300"', GOOD, count=1))
+    res = _cli(tmp_path, "run", "free", "--urdf", str(urdf), "--duration", "0.01",
+               "--out", "r.h5")
+    line = _one_line_refusal(res, code=1)
+    assert "diverged at t=0 s (step 0)" in line
+    assert "max tip error [m]         none (no sample)" in res.stdout
+
+
+def test_a_huge_sweep_is_refused_before_any_work(tmp_path: Path) -> None:
+    """4 million runs without --max-runs: refused in one line naming the count and the flag."""
+    values = ",".join(str(1000 + i) for i in range(2000))
+    line = _one_line_refusal(_cli(tmp_path, "sweep", "wall", "--grid", f"env.k_e={values}",
+                                  "--grid", f"sim.dt={values}", "--out", "s.parquet"))
+    assert "4,000,000 runs, more than max_runs=10,000" in line and "--max-runs" in line
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("limit,runs,ok", [(10, 12, False), (12, 12, True), (None, 12, True)])
+def test_max_runs_bounds_the_space(limit: int | None, runs: int, ok: bool) -> None:
+    """ParameterSpace counts controllers x grid before building a point, against max_runs."""
+    axes = (GridAxis("env.k_e", tuple(float(v) for v in range(runs // 2))),
+            GridAxis("sim.payload", (0.1, 0.2)))
+    if ok:
+        assert ParameterSpace("wall", ("pd",), axes, max_runs=limit).size == runs
+    else:
+        with pytest.raises(SweepError, match=f"{runs} runs, more than max_runs={limit}"):
+            ParameterSpace("wall", ("pd",), axes, max_runs=limit)
+
+
+def test_the_shutdown_heartbeat_error_is_dropped_and_others_kept(
+        caplog: pytest.LogCaptureFixture) -> None:
+    """The worker's "scheduler went first" record is filtered; any other error still shows."""
+    install()
+    log = logging.getLogger("distributed.worker")
+    with caplog.at_level(logging.ERROR, logger="distributed.worker"):
+        log.error("%s.", NOISE[0])
+        log.error("a real failure")
+    assert [r.getMessage() for r in caplog.records] == ["a real failure"]
+
+
+def test_a_frame_pinocchio_lacks_is_refused_naming_it() -> None:
+    """The cross-check wants a Pinocchio frame for every URDF link and joint, by name."""
+    import pinocchio as pin
+    import yourdfpy
+
+    robot = yourdfpy.URDF.load(str(bundled_urdf_path()), load_meshes=False,
+                               build_scene_graph=False).robot
+    model = pin.buildModelFromUrdf(str(bundled_urdf_path()))
+    _compare_frame_names("arm.urdf", model, robot, "")  # the real pair agrees
+    model.frames[model.getFrameId("tip")].name = "renamed"
+    with pytest.raises(URDFError, match=r"\[tip\]: Pinocchio has no frame for the URDF's link"):
+        _compare_frame_names("arm.urdf", model, robot, "")
