@@ -185,7 +185,8 @@ def check_run_size(n: int, nv: int, duration: float, dt: float) -> None:
         raise ConfigError("sim.duration", duration,
                           f"a run that fits in memory: sim.duration={duration:g} s at "
                           f"sim.dt={dt:g} s is {n - 1:.3g} steps, about {need / 2**30:.3g} "
-                          f"GiB; the limit is {limit / 2**30:.3g} GiB (half of this machine's memory)")
+                          f"GiB; the limit is {limit / 2**30:.3g} GiB (half of this machine's "
+                          "memory)")
 
 
 def build_task(
