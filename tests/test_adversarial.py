@@ -132,3 +132,48 @@ def test_a_frame_pinocchio_lacks_is_refused_naming_it() -> None:
     model.frames[model.getFrameId("tip")].name = "renamed"
     with pytest.raises(URDFError, match=r"\[tip\]: Pinocchio has no frame for the URDF's link"):
         _compare_frame_names("arm.urdf", model, robot, "")
+
+
+def _pseudo_folder() -> Path:
+    """A folder no one may create files in, root included (a pseudo file system)."""
+    folder = Path("/proc")
+    try:
+        (folder / "planar-ctrl-probe").open("w").close()
+    except OSError:
+        return folder
+    pytest.skip("/proc takes files here: no read-only folder to test with")
+
+
+@pytest.mark.parametrize("command", [
+    ["run", "free", "--controller", "pd", "--duration", "0.01", "--out", "{d}/r.h5"],
+    ["sweep", "free", "--grid", "sim.duration=0.01,0.02", "--out", "{d}/s.csv"],
+    ["sweep", "free", "--grid", "sim.duration=0.01,0.02", "--out", "s.csv", "--save-runs", "{d}"],
+    ["fuzzy", "export", "--table", "1", "--out", "{d}/t1.csv"],
+])
+def test_an_unwritable_folder_is_refused_before_any_work(tmp_path: Path,
+                                                         command: list[str]) -> None:
+    """Every writer probes its folder first: one line, exit 2, nothing run or written."""
+    folder = _pseudo_folder()
+    res = _cli(tmp_path, *(a.format(d=folder) for a in command))
+    line = _one_line_refusal(res)
+    assert "not writable" in line and str(folder) in line, line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_table_write_that_fails_keeps_the_rows(tmp_path: Path) -> None:
+    """When the results table cannot be replaced, its rows go to the temp folder, named."""
+    from planar_ctrl.sweep.table import ResultsTable, read_results
+
+    out = tmp_path / "r.csv"
+    table = ResultsTable(out, flush_seconds=0.0)
+    table.add({"run_id": "a" * 16, "status": "completed", "x": 1.0})
+    out.unlink()
+    out.mkdir()  # os.replace onto a folder fails
+    with pytest.raises(SweepError, match=r"cannot write results: .*the 2 rows so far are kept "
+                                         r"in (\S+)$") as info:
+        table.add({"run_id": "b" * 16, "status": "completed", "x": 2.0})
+    kept = Path(str(info.value).rsplit(" ", 1)[1])
+    try:
+        assert sorted(read_results(kept)["run_id"]) == ["a" * 16, "b" * 16]
+    finally:
+        kept.unlink()

@@ -96,7 +96,7 @@ def test_runs_that_cannot_fit_are_refused_before_any_work() -> None:
     with pytest.raises(ConfigError, match=r"sim.dt=100.0.*gives 1 sample"):
         run(RunSpec("wall", "pd", dt=100.0))
     with pytest.raises(ConfigError, match=r"sim.duration=1e\+08 s at sim.dt=0.001 s is "
-                                          r"100000000000 steps.*half of this machine's memory"):
+                                          r"1e\+11 steps.*half of this machine's memory"):
         run(RunSpec("wall", "pd", duration=1e8))
 
 

@@ -15,7 +15,27 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["remove_stale_twins", "write_new"]
+__all__ = ["folder_refusal", "remove_stale_twins", "write_new"]
+
+
+def folder_refusal(folder: Path) -> str | None:
+    """Why no file can be created in ``folder``, or ``None`` if one can.
+
+    Creates and removes a probe file: permission bits do not tell (root writes
+    anywhere the bits say no; a read-only or pseudo file system refuses root too).
+    """
+    if not folder.is_dir():
+        return f"{folder} is not a folder" if folder.exists() else f"{folder} does not exist"
+    probe = folder / f".planar-ctrl-probe.{os.getpid()}"
+    try:
+        fd = os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600)
+    except FileExistsError:
+        return None  # a probe of ours from a killed process: the folder takes files
+    except OSError as err:
+        return f"folder {folder} is not writable ({err.strerror})"
+    os.close(fd)
+    probe.unlink(missing_ok=True)
+    return None
 
 
 def remove_stale_twins(target: Path) -> None:

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from .errors import RecordingError, RecordingExistsError, RecordingNotFoundError
-from .files import write_new
+from .files import folder_refusal, write_new
 from .simulator import SimResult
 
 __all__ = [
@@ -144,8 +144,9 @@ def check_writable(path: str | Path, force: bool = False) -> Path:
     folder = target.parent
     if not folder.exists():
         raise RecordingError(str(target), f"folder {folder} does not exist")
-    if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
-        raise RecordingError(str(target), f"folder {folder} is not writable")
+    refusal = folder_refusal(folder)
+    if refusal is not None:
+        raise RecordingError(str(target), refusal)
     try:
         name_max = os.pathconf(folder, "PC_NAME_MAX")
     except (OSError, ValueError):

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import ConfigError
-from ..files import write_new
+from ..files import folder_refusal, write_new
 from ..fuzzy import FuzzySystem, table1_system, table2_system, to_fis, to_json
 
 if TYPE_CHECKING:
@@ -73,6 +73,9 @@ def _write(path: str, data: str | Figure, force: bool = False) -> None:
     target = Path(path)
     if target.exists() and not force:
         raise ConfigError("--out", path, "a new file, or --force to overwrite it")
+    refusal = folder_refusal(target.parent)
+    if refusal is not None:
+        raise ConfigError("--out", path, "a file in a writable folder", detail=refusal)
     if not isinstance(data, str):
         kinds = sorted(data.canvas.get_supported_filetypes())
         if target.suffix.lower().lstrip(".") not in kinds:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -11,6 +10,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import SweepError
+from ..files import folder_refusal
 from ..run import DEFAULT_CONTROLLER
 from .axes import GridAxis, RandomAxis, parse_random, split_values
 from .engine import ClusterConfig, RowCallback, execute
@@ -70,8 +70,9 @@ def prepare(space: ParameterSpace, *, out: str | Path | None = None, resume: boo
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise SweepError(f"cannot create the recordings folder {folder}: {err}") from err
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise SweepError(f"the recordings folder {folder} is not writable")
+    refusal = folder_refusal(folder)
+    if refusal is not None:
+        raise SweepError(f"the recordings folder: {refusal}")
     if not (resume or force):  # a recording already there is a run of an earlier sweep
         taken = sorted(p.run_id for p in points if (folder / f"{p.run_id}.h5").exists())
         if taken:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import tempfile
 import threading
 import time
 from collections.abc import Iterable, Mapping
@@ -24,6 +25,7 @@ from typing import Any
 import pandas as pd
 
 from ..errors import SweepError
+from ..files import folder_refusal
 
 __all__ = ["FINAL_STATUSES", "FORMATS", "ResultsTable", "read_results"]
 
@@ -106,8 +108,9 @@ class ResultsTable:
         elif not self.path.parent.exists():
             raise SweepError(f"{self.path}: directory {self.path.parent} does not exist")
         folder = self.path.parent
-        if not os.access(folder, os.W_OK | os.X_OK):  # before the first point runs
-            raise SweepError(f"{self.path}: directory {folder} is not writable")
+        refusal = folder_refusal(folder)  # before the first point runs
+        if refusal is not None:
+            raise SweepError(f"{self.path}: {refusal}")
 
     def __len__(self) -> int:
         return len(self._rows)
@@ -167,5 +170,22 @@ class ResultsTable:
                 os.replace(tmp, self.path)
             except Exception as err:  # OSError, or pyarrow's conversion errors
                 tmp.unlink(missing_ok=True)
-                raise SweepError(f"{self.path}: cannot write results: {err}") from err
+                kept = self._keep(df)
+                raise SweepError(f"{self.path}: cannot write results: {err}; "
+                                 + (f"the {len(df)} rows so far are kept in {kept}" if kept
+                                    else "no copy could be kept either")) from err
             self._pending = 0
+
+    def _keep(self, df: pd.DataFrame) -> Path | None:
+        """The rows in the temporary folder, where a failed write leaves them; or None."""
+        assert self.path is not None  # only called by flush() with a path
+        keep = Path(tempfile.gettempdir()) / f"planar-ctrl-{os.getpid()}-{self.path.name[-80:]}"
+        try:
+            if self._fmt == "csv":
+                df.to_csv(keep, index=False)
+            else:
+                df.to_parquet(keep, index=False, engine="pyarrow")
+        except Exception:  # the disk is full, or the rows do not convert: nothing to keep
+            keep.unlink(missing_ok=True)
+            return None
+        return keep
