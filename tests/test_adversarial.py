@@ -177,3 +177,18 @@ def test_a_table_write_that_fails_keeps_the_rows(tmp_path: Path) -> None:
         assert sorted(read_results(kept)["run_id"]) == ["a" * 16, "b" * 16]
     finally:
         kept.unlink()
+
+
+def test_figures_to_an_unwritable_folder_fail_in_one_line(tmp_path: Path) -> None:
+    """report and sweep-report: one line naming the figure, exit 2, no traceback."""
+    folder = _pseudo_folder()
+    rec, table = tmp_path / "r.h5", tmp_path / "s.csv"
+    assert _cli(tmp_path, "run", "free", "--controller", "pd", "--duration", "0.05",
+                "--out", str(rec), "--quiet").returncode == 0
+    assert _cli(tmp_path, "sweep", "free", "--controller", "pd", "--grid",
+                "sim.duration=0.02,0.03", "--out", str(table), "--workers", "1",
+                "--quiet").returncode == 0
+    for args in (["report", str(rec), "--figures", str(folder)],
+                 ["sweep-report", str(table), "--figures", str(folder)]):
+        line = _one_line_refusal(_cli(tmp_path, *args))
+        assert re.search(r"/proc/\S+\.png: cannot write (the )?figure", line), line

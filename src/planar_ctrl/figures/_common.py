@@ -12,6 +12,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..errors import RecordingError
+from ..files import write_new
 
 __all__ = ["ACTUAL", "DESIRED", "DPI", "ERROR", "find_signal", "mark_events", "save_figure",
            "thin"]
@@ -31,10 +32,12 @@ def find_signal(signals: Mapping[str, np.ndarray], name: str) -> str | None:
 
 
 def save_figure(fig: Figure, path: Path) -> Path:
-    """Render ``fig`` on the Agg canvas to ``path`` (PNG)."""
+    """Render ``fig`` on the Agg canvas to ``path`` (PNG), atomically: a figure is
+    regenerated over its previous version, never left half-written."""
     FigureCanvasAgg(fig)
     try:
-        fig.savefig(path, dpi=DPI)
+        write_new(path, lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"), force=True,
+                  suffix=".png")
     except OSError as err:
         raise RecordingError(str(path), f"cannot write figure: {err}") from err
     return path

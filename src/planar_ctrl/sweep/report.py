@@ -19,6 +19,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..errors import SweepError
+from ..files import write_new
 from .table import read_results
 
 __all__ = [
@@ -128,8 +129,12 @@ def plot_metric(df: pd.DataFrame, x: str, y: str, hue: str | None, path: Path) -
     ax.set_title(f"{y} vs {x} ({', '.join(sorted(map(str, df['scenario'].unique())))})")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_new(path, lambda tmp: fig.savefig(tmp, dpi=120, format="png"), force=True,
+                  suffix=".png")
+    except OSError as err:
+        raise SweepError(f"{path}: cannot write the figure: {err}") from err
     return path
 
 
