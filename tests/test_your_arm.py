@@ -119,7 +119,8 @@ def test_auto_gains_give_every_joint_key_nv_values(four_r: ArmModel) -> None:
     q = np.zeros((3, 4))
     for name in ("pd", "nn-pid", "proposed", "fuzzy-pid", "computed-torque"):
         for key, value in auto_gains(name, four_r, q, 1e-3).items():
-            assert len(value) in (1, 4), (name, key)
+            if not isinstance(value, bool):  # fuzzy-pid's gravity switch is not per joint
+                assert len(value) in (1, 4), (name, key)
 
 
 def test_numeric_ik_meets_forward_kinematics(four_r: ArmModel) -> None:
