@@ -192,3 +192,12 @@ def test_figures_to_an_unwritable_folder_fail_in_one_line(tmp_path: Path) -> Non
                  ["sweep-report", str(table), "--figures", str(folder)]):
         line = _one_line_refusal(_cli(tmp_path, *args))
         assert re.search(r"/proc/\S+\.png: cannot write (the )?figure", line), line
+
+
+@pytest.mark.parametrize("args", [["--dt", "100"], ["--duration", "1e8"],
+                                  ["--urdf", "/dev/zero"]])
+def test_a_refused_run_with_the_default_name_leaves_no_folder(tmp_path: Path,
+                                                              args: list[str]) -> None:
+    """The default name is reserved under runs/; a refused run takes both away again."""
+    _one_line_refusal(_cli(tmp_path, "run", "wall", *args))
+    assert list(tmp_path.iterdir()) == []

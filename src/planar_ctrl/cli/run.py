@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import re
 import sys
@@ -87,6 +88,7 @@ def _run(args: argparse.Namespace) -> int:
                    overrides=parse_assignments(args.set))
     spec.resolved()  # reject bad keys before touching the file system
     reserved = not args.out  # a default name is ours: reserved empty, replaced by the run
+    made_folder = reserved and not Path("runs").exists()
     out = Path(args.out) if args.out else default_output(args.scenario, args.controller)
     progress = Progress(f"{args.scenario}/{args.controller}", quiet=args.quiet)
     try:
@@ -94,6 +96,9 @@ def _run(args: argparse.Namespace) -> int:
     except BaseException:
         if reserved and out.is_file() and out.stat().st_size == 0:
             out.unlink()  # the reservation of a run that wrote nothing
+            if made_folder:
+                with contextlib.suppress(OSError):  # not empty: another run's file is there
+                    out.parent.rmdir()
         raise
     finally:
         progress.close()
