@@ -22,6 +22,7 @@ __all__ = [
     "NativeUnavailableError",
     "NonFiniteForceError",
     "PlanarCtrlError",
+    "PlaneMismatchError",
     "PlanarCtrlWarning",
     "RecordingError",
     "RecordingExistsError",
@@ -239,6 +240,20 @@ class NativeUnavailableError(PlanarCtrlError, ImportError):
 
 class ReplayError(PlanarCtrlError, RuntimeError):
     """The Meshcat replay could not be served or exported."""
+
+
+class PlaneMismatchError(ReplayError, ValueError):
+    """Recordings compared in one scene move in different planes of the world.
+
+    Attributes:
+        paths: The first recording and the one that disagrees.
+        planes: Their planes, each described in one line.
+    """
+
+    def __init__(self, paths: tuple[str, str], planes: tuple[str, str]) -> None:
+        self.paths, self.planes = paths, planes
+        super().__init__(f"cannot compare {paths[1]} with {paths[0]}: their arms move in "
+                         f"different planes ({paths[0]}: {planes[0]}; {paths[1]}: {planes[1]})")
 
 
 class SweepError(PlanarCtrlError, ValueError):

@@ -1,8 +1,8 @@
-"""A recording as a list of Meshcat commands: the arm, its environment, paths, force, animation.
+"""Recordings as a list of Meshcat commands: arms, environment, paths, forces, animation.
 
 Scene layout under ``root`` (default ``/meshcat/planar_ctrl``), which is
 shifted by ``-center`` so the task sits at Meshcat's orbit centre (the
-viewer's orbit controls always aim at the world origin):
+viewer's orbit controls always aim at the world origin).  One recording:
 
 * ``arm/<body>``: one node per Pinocchio joint, named after the joint's child
   link (``base_link``, ``link1`` ...), animated with the joint's world pose;
@@ -10,13 +10,21 @@ viewer's orbit controls always aim at the world origin):
   body, ``tip`` (the tip frame, static in its joint) with ``payload``;
 * ``environment/wall`` or ``environment/bore``;
 * ``paths/desired`` (``x_ref``) and ``paths/actual`` (``x``);
-* ``force`` with ``shaft`` and ``head``: the contact-force arrow.
+* ``force`` with ``shaft`` and ``head``: the contact-force arrow;
+* ``diverged``, only for a run that stopped: a sphere at its last tip position,
+  shown from its last recorded time on.
+
+Several recordings (a comparison): ``environment/<name>`` once per distinct
+environment (``wall``, ``wall_1`` ...), and each run's ``arm``, ``paths``,
+``force`` and ``diverged`` under ``runs/<i>/``, in the run's colour.  All runs
+share one timeline from 0; each arm stops at its own last frame.
 """
 
 from __future__ import annotations
 
+import json
 import math
-import uuid
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path as FsPath
 from typing import Any
@@ -24,30 +32,29 @@ from typing import Any
 import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
-from meshcat.commands import Delete, SetObject, SetProperty, SetTransform
+from meshcat.commands import Delete, SetProperty, SetTransform
 from meshcat.path import Path
 
 from ..errors import ReplayError
 from ..model import ArmModel
 from ..recording import Recording
 from .animation import CompactAnimation, Track, continuous_quaternions
-from .arrow import ArrowGeometry, arrow_scale, arrow_tracks
-from .environment import environment_mesh
+from .arrow import ARROW_COLOR, TINY, ArrowGeometry, arrow_scale, arrow_tracks
+from .environment import EnvironmentMesh, environment_mesh
+from .parts import LINE_Z, MAX_PATH_POINTS, first_keys, line, mesh, name, put, translation
+from .runs import DIMMED, PALETTE, RunLabel, check_count, check_planes, highlight_index, label
 from .timing import ReplayOptions, frame_rows
-from .visuals import parse_urdf
+from .visuals import UrdfTree, parse_urdf
 
 __all__ = ["CAMERA_FOV", "LINE_Z", "MAX_PATH_POINTS", "ROOT", "Scene", "SceneInfo", "build_scene"]
 
 ROOT: tuple[str, ...] = ("meshcat", "planar_ctrl")
-#: Height of the path lines and the force arrow above the plane of motion [m].
-LINE_Z = 0.05
-#: Most points per path line.
-MAX_PATH_POINTS = 4000
 _DESIRED_COLOR, _ACTUAL_COLOR, _PAYLOAD_COLOR = 0xFFD700, 0xFF4FD8, 0x6A3D9A
 _CAMERA = ("Cameras", "default", "rotated", "<object>")
 #: Camera field of view [deg]; narrower than meshcat's 75 so the planar scene looks nearly flat.
 CAMERA_FOV = 30.0
 _ASPECT = 1.4  # assumed window aspect when framing
+_MARKER_RADIUS = 0.03  # of the sphere marking where a stopped run ended [m]
 
 
 @dataclass(frozen=True)
@@ -56,16 +63,19 @@ class SceneInfo:
 
     Attributes:
         root: Meshcat path of the scene root.
-        duration: Playback duration [s] (run duration / speed).
-        run_duration: Recorded duration [s].
-        frames: Keyframes per animated property.
+        duration: Playback duration [s] (longest run duration / speed).
+        run_duration: Longest recorded duration [s].
+        frames: Keyframes per animated property (of the longest run).
         fps: Keyframe rate used (below the requested one only past the frame cap).
         speed: Playback speed.
-        arrow_scale: Force arrow length per newton [m/N] (0: the run has no contact).
+        arrow_scale: Force arrow length per newton [m/N], shared by all runs (0: no contact).
         center: Arm-world point at the orbit centre [m].
-        bodies: Animated arm nodes, base to tip.
-        tip_body: Arm node holding ``tip``.
-        environment: ``"wall"``, ``"bore"`` or ``"none"``.
+        bodies: Animated arm nodes, base to tip (of the first run).
+        tip_body: Arm node holding ``tip`` (of the first run).
+        environment: ``"wall"``, ``"bore"`` or ``"none"`` (of the first run).
+        runs: The legend: one label per run.
+        durations: Recorded duration of each run [s].
+        prefixes: Scene path of each run's nodes, relative to ``root`` ("" for one run).
     """
 
     root: str
@@ -79,10 +89,15 @@ class SceneInfo:
     bodies: tuple[str, ...]
     tip_body: str
     environment: str
+    runs: tuple[RunLabel, ...] = ()
+    durations: tuple[float, ...] = ()
+    prefixes: tuple[str, ...] = ("",)
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready dict."""
-        return asdict(self)
+        out = asdict(self)
+        out["runs"] = [run.to_json() for run in self.runs]
+        return out
 
 
 @dataclass
@@ -93,54 +108,18 @@ class Scene:
     info: SceneInfo
 
 
-def _name(text: str) -> str:
-    return text.replace("/", "_") or "_"
+@dataclass
+class _Run:
+    """One recording made ready to draw."""
 
-
-def _translation(x: float, y: float, z: float = 0.0) -> np.ndarray:
-    out = np.eye(4)
-    out[:3, 3] = (x, y, z)
-    return out
-
-
-def _pose(position: np.ndarray, quat: np.ndarray | None = None,
-          scale: np.ndarray | None = None) -> np.ndarray:
-    out = np.eye(4)
-    if quat is not None:
-        x, y, z, w = quat
-        out[:3, :3] = pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
-    if scale is not None:
-        out[:3, :3] = out[:3, :3] @ np.diag(scale)
-    out[:3, 3] = position
-    return out
-
-
-def _decimate(points: np.ndarray, limit: int = MAX_PATH_POINTS) -> np.ndarray:
-    points = points[np.all(np.isfinite(points), axis=1)]
-    if len(points) <= limit:
-        return points
-    return points[np.unique(np.linspace(0, len(points) - 1, limit).round().astype(int))]
-
-
-def _line(points_xy: np.ndarray, color: int) -> mg.Line:
-    pts = _decimate(points_xy)
-    pos = np.column_stack([pts, np.full(len(pts), LINE_Z)]).T.astype(np.float32)
-    return mg.Line(mg.PointsGeometry(pos), mg.LineBasicMaterial(color=color))
-
-
-def _put(obj: mg.Object, path: Path) -> SetObject:
-    """``set_object`` with uuids derived from the path.
-
-    meshcat's own uuid1 ids embed the host's MAC address and change on every
-    build; path-derived ones keep exported pages private and reproducible.
-    """
-    for role, item in (("object", obj), ("geometry", obj.geometry), ("material", obj.material)):
-        item.uuid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"planar-ctrl:{path.lower()}:{role}"))
-    return SetObject(obj, path=path)
-
-
-def _mesh(geometry: mg.Geometry, material: mg.Material, path: Path) -> SetObject:
-    return _put(mg.Mesh(geometry, material), path)
+    rec: Recording
+    arm: ArmModel
+    tree: UrdfTree
+    bodies: list[str]
+    rows: np.ndarray
+    fps: float
+    times: np.ndarray  # playback times of the keyframes [s], (K,)
+    poses: np.ndarray  # (K, njoints, 7): x y z qx qy qz qw
 
 
 def _check(rec: Recording, arm: ArmModel) -> None:
@@ -150,30 +129,22 @@ def _check(rec: Recording, arm: ArmModel) -> None:
     if q.ndim != 2 or q.shape[1] != arm.nq:
         raise ReplayError(f"{rec.path or 'recording'}: q has shape {q.shape}, its URDF has "
                           f"nq={arm.nq}")
-    for name, arr in (("t", rec.data["t"]), ("q", q), ("x", x), ("force", rec.data["force"])):
+    for key, arr in (("t", rec.data["t"]), ("q", q), ("x", x), ("force", rec.data["force"])):
         if not np.all(np.isfinite(arr)):
-            raise ReplayError(f"{rec.path or 'recording'}: dataset {name!r} is not finite")
+            raise ReplayError(f"{rec.path or 'recording'}: dataset {key!r} is not finite")
     if np.any(np.diff(rec.data["t"]) <= 0):
         raise ReplayError(f"{rec.path or 'recording'}: dataset 't' is not increasing")
 
 
 def _bodies(arm: ArmModel, child_of_joint: dict[str, str], root_link: str) -> list[str]:
     """Scene node name of every Pinocchio joint (0 = universe -> the URDF root link)."""
-    names = [_name(root_link)]
+    names = [name(root_link)]
     for j in range(1, arm.model.njoints):
-        names.append(_name(child_of_joint.get(arm.model.names[j], arm.model.names[j])))
+        names.append(name(child_of_joint.get(arm.model.names[j], arm.model.names[j])))
     return names
 
 
-def build_scene(rec: Recording, options: ReplayOptions | None = None, *,
-                root: tuple[str, ...] = ROOT) -> Scene:
-    """Meshcat commands drawing and animating ``rec``.
-
-    Raises:
-        URDFError: The recording's URDF cannot be loaded.
-        ReplayError: The datasets do not fit the URDF or are not finite.
-    """
-    options = options or ReplayOptions()
+def _prepare(rec: Recording, options: ReplayOptions) -> _Run:
     arm = ArmModel.from_urdf(urdf_text=rec.urdf, tip_frame=rec.tip_frame,
                              payload=rec.payload_mass, gravity=tuple(rec.gravity))
     _check(rec, arm)
@@ -181,25 +152,70 @@ def build_scene(rec: Recording, options: ReplayOptions | None = None, *,
     tree = parse_urdf(rec.urdf, base_dir=FsPath(urdf_path).parent if urdf_path else None,
                       source=str(urdf_path or "recorded URDF"))
     model, data = arm.model, arm.data
-    bodies = _bodies(arm, tree.child_of_joint, tree.root)
     t, q = rec.data["t"], rec.data["q"]
     rows, fps = frame_rows(t, options)
-    times = (t[rows] - t[0]) / options.speed
-
-    poses = np.zeros((len(rows), model.njoints, 7))  # x y z qx qy qz qw
+    poses = np.zeros((len(rows), model.njoints, 7))
     for k, row in enumerate(rows):
         pin.forwardKinematics(model, data, q[row])
         for j in range(model.njoints):
             placement = data.oMi[j]
             poses[k, j, :3] = placement.translation
             poses[k, j, 3:] = pin.Quaternion(placement.rotation).coeffs()
-    x_act, x_ref = rec.data["x"][:, :2], rec.data["x_ref"][:, :2]
+    return _Run(rec, arm, tree, _bodies(arm, tree.child_of_joint, tree.root), rows, fps,
+                (t[rows] - t[0]) / options.speed, poses)
 
-    env_spec = rec.scenario.get("environment", {"kind": "none"})
-    pts = np.vstack([poses[:, :, :2].reshape(-1, 2), x_act, x_ref[np.isfinite(x_ref).all(1)]])
+
+def _environments(runs: list[_Run], lo: np.ndarray, hi: np.ndarray
+                  ) -> tuple[list[EnvironmentMesh], list[str]]:
+    """One mesh per distinct environment, its scene name, in the order the runs give them."""
+    seen: dict[str, int] = {}
+    meshes: list[EnvironmentMesh] = []
+    for run in runs:
+        spec = run.rec.scenario.get("environment", {"kind": "none"})
+        key = json.dumps(spec, sort_keys=True, default=str)
+        if key in seen:
+            continue
+        seen[key] = len(meshes)
+        env = environment_mesh(spec, (float(lo[1]) - 0.3, float(hi[1]) + 0.3))
+        if env is not None:
+            meshes.append(env)
+    names: list[str] = []
+    for env in meshes:
+        count = sum(1 for n in names if n == env.name or n.startswith(env.name + "_"))
+        names.append(env.name if count == 0 else f"{env.name}_{count}")
+    return meshes, names
+
+
+def build_scene(recordings: Recording | Sequence[Recording], options: ReplayOptions | None = None,
+                *, root: tuple[str, ...] = ROOT, highlight: int | None = None) -> Scene:
+    """Meshcat commands drawing and animating one recording, or several on one timeline.
+
+    Args:
+        recordings: One recording, or up to :data:`~planar_ctrl.replay.runs.MAX_RUNS`.
+        options: Frame rate, speed, frame cap, arrow length.
+        root: Meshcat path of the scene.
+        highlight: The run drawn opaque (from 0; default the first).
+
+    Raises:
+        URDFError: A recording's URDF cannot be loaded.
+        ReplayError: The datasets do not fit the URDF or are not finite.
+        PlaneMismatchError: The recordings move in different planes.
+        ConfigError: No recording, too many, or ``highlight`` out of range.
+    """
+    options = options or ReplayOptions()
+    recs = [recordings] if isinstance(recordings, Recording) else list(recordings)
+    check_count(len(recs))
+    check_planes(recs)
+    hi_index = highlight_index(highlight, len(recs))
+    runs = [_prepare(rec, options) for rec in recs]
+    single = len(runs) == 1
+
+    pts = np.vstack([np.vstack([run.poses[:, :, :2].reshape(-1, 2), run.rec.data["x"][:, :2],
+                                run.rec.data["x_ref"][:, :2]]) for run in runs])
+    pts = pts[np.isfinite(pts).all(1)]
     lo, hi = pts.min(axis=0), pts.max(axis=0)
-    env = environment_mesh(env_spec, (float(lo[1]) - 0.3, float(hi[1]) + 0.3))
-    if env is not None:
+    envs, env_names = _environments(runs, lo, hi)
+    for env in envs:
         lo = np.minimum(lo, env.extent[:2])
         hi = np.maximum(hi, env.extent[2:])
     center = (lo + hi) / 2
@@ -208,70 +224,123 @@ def build_scene(rec: Recording, options: ReplayOptions | None = None, *,
                 / math.tan(math.radians(CAMERA_FOV) / 2) + LINE_Z)
 
     base = Path(root)
-    cmds: list[Any] = [Delete(base), SetTransform(_translation(-center[0], -center[1]), base)]
+    cmds: list[Any] = [Delete(base), SetTransform(translation(-center[0], -center[1]), base)]
     for helper in ("Grid", "Axes"):  # keep meshcat's grid and axes at the arm's origin
-        cmds.append(SetTransform(_translation(-center[0], -center[1]), Path((helper,))))
+        cmds.append(SetTransform(translation(-center[0], -center[1]), Path((helper,))))
     # Straight down from +z (tilted 1e-3 rad, since orbit controls cannot sit on their pole):
     # the plane of motion faces the viewer, x to the right and y up.
     cmds.append(SetProperty("fov", CAMERA_FOV, Path(_CAMERA)))
     cmds.append(SetProperty("position", [0.0, distance, 1e-3 * distance], Path(_CAMERA)))
+    for env, env_name in zip(envs, env_names, strict=True):
+        env_path = base.append("environment").append(env_name)
+        cmds.append(mesh(env.geometry, env.material(), env_path))
+        cmds.append(SetTransform(env.placement, env_path))
 
-    arm_path = base.append("arm")
-    cmds.append(SetTransform(np.eye(4), arm_path.append(bodies[0])))  # joints 1.. are keyed
+    # One scale for every run, so that equal forces are drawn equally long.
+    scale = arrow_scale(np.vstack([run.rec.data["force"] for run in runs]), options.arrow_length)
+    tracks: list[Track] = []
+    prefixes: list[str] = []
+    for i, run in enumerate(runs):
+        prefix = base if single else base.append("runs").append(str(i))
+        prefixes.append("" if single else f"runs/{i}")
+        colour = None if single else PALETTE[i % len(PALETTE)]
+        cmds.extend(_run_commands(run, prefix, colour, 1.0 if i == hi_index else DIMMED,
+                                  scale, tracks))
+    cmds.extend(first_keys(tracks))
+    if any(len(run.rows) > 1 for run in runs):
+        cmds.append(CompactAnimation(tracks))
+    longest = max(runs, key=lambda run: float(run.times[-1]))
+    first = runs[0]
+    info = SceneInfo(
+        root=base.lower(), duration=float(longest.times[-1]),
+        run_duration=float(longest.times[-1] * options.speed), frames=len(longest.rows),
+        fps=min(run.fps for run in runs), speed=float(options.speed), arrow_scale=scale,
+        center=(float(center[0]), float(center[1])), bodies=tuple(first.bodies),
+        tip_body=first.bodies[first.arm.model.frames[first.arm.tip_id].parentJoint],
+        environment=_env_kind(first.rec),
+        runs=tuple(label(run.rec, i, i == hi_index) for i, run in enumerate(runs)),
+        durations=tuple(float(run.rec.data["t"][-1] - run.rec.data["t"][0]) for run in runs),
+        prefixes=tuple(prefixes))
+    return Scene(commands=cmds, info=info)
+
+
+def _env_kind(rec: Recording) -> str:
+    kind = rec.scenario.get("environment", {"kind": "none"}).get("kind", "none")
+    return {"wall": "wall", "bore": "bore"}.get(str(kind), "none")
+
+
+def _material(vis_material: mg.MeshPhongMaterial, colour: int | None,
+              opacity: float) -> mg.MeshPhongMaterial:
+    if colour is None:
+        return vis_material
+    return mg.MeshPhongMaterial(color=colour, opacity=min(opacity, vis_material.opacity))
+
+
+def _run_commands(run: _Run, prefix: Path, colour: int | None, opacity: float, scale: float,
+                  tracks: list[Track]) -> list[Any]:
+    """One run's arm, paths, arrow and stop marker under ``prefix``; its tracks appended."""
+    model, rec = run.arm.model, run.rec
+    cmds: list[Any] = []
+    arm_path = prefix.append("arm")
+    cmds.append(SetTransform(np.eye(4), arm_path.append(run.bodies[0])))  # joints 1.. keyed
     counts: dict[str, int] = {}
-    for vis in tree.visuals:
+    for vis in run.tree.visuals:
         fid = model.getFrameId(vis.link, pin.FrameType.BODY)
         if fid >= len(model.frames):
             continue  # not in Pinocchio's model (e.g. a link outside the kinematic tree)
         frame = model.frames[fid]
-        link_path = arm_path.append(bodies[frame.parentJoint]).append("visuals").append(
-            _name(vis.link))
+        link_path = arm_path.append(run.bodies[frame.parentJoint]).append("visuals").append(
+            name(vis.link))
         k = counts[vis.link] = counts.get(vis.link, -1) + 1
         cmds.append(SetTransform(frame.placement.homogeneous, link_path))
-        cmds.append(_mesh(vis.geometry, vis.material(), link_path.append(str(k))))
+        cmds.append(mesh(vis.geometry, _material(vis.material(), colour, opacity),
+                         link_path.append(str(k))))
         cmds.append(SetTransform(vis.origin, link_path.append(str(k))))
-    tip = model.frames[arm.tip_id]
-    tip_path = arm_path.append(bodies[tip.parentJoint]).append("tip")
+    tip = model.frames[run.arm.tip_id]
+    tip_path = arm_path.append(run.bodies[tip.parentJoint]).append("tip")
     cmds.append(SetTransform(tip.placement.homogeneous, tip_path))
     if rec.payload_mass > 0:
         radius = float(np.clip(0.035 * (rec.payload_mass / 0.1) ** (1 / 3), 0.015, 0.08))
-        cmds.append(_mesh(mg.Sphere(radius), mg.MeshPhongMaterial(color=_PAYLOAD_COLOR),
-                          tip_path.append("payload")))
+        cmds.append(mesh(mg.Sphere(radius),
+                         mg.MeshPhongMaterial(color=colour if colour is not None
+                                              else _PAYLOAD_COLOR, opacity=opacity),
+                         tip_path.append("payload")))
 
-    if env is not None:
-        env_path = base.append("environment").append(env.name)
-        cmds.append(_mesh(env.geometry, env.material(), env_path))
-        cmds.append(SetTransform(env.placement, env_path))
-    cmds.append(_put(_line(x_ref, _DESIRED_COLOR), base.append("paths/desired")))
-    cmds.append(_put(_line(x_act, _ACTUAL_COLOR), base.append("paths/actual")))
+    x_act, x_ref = rec.data["x"][:, :2], rec.data["x_ref"][:, :2]
+    faint = 1.0 if colour is None else 0.35
+    cmds.append(put(line(x_ref, _DESIRED_COLOR if colour is None else colour, faint),
+                    prefix.append("paths/desired")))
+    cmds.append(put(line(x_act, _ACTUAL_COLOR if colour is None else colour,
+                         1.0 if colour is None else max(opacity, 0.7)),
+                    prefix.append("paths/actual")))
 
-    force_path = base.append("force")
+    force_path = prefix.append("force")
     arrow = ArrowGeometry.make()
-    cmds.append(_mesh(arrow.shaft, arrow.material(), force_path.append("shaft")))
-    cmds.append(_mesh(arrow.head, arrow.material(), force_path.append("head")))
-    scale = arrow_scale(rec.data["force"], options.arrow_length)
-    tracks = arrow_tracks(force_path.lower(), times, x_act[rows], rec.data["force"][rows],
-                          scale, LINE_Z)
+    material = (arrow.material() if colour is None
+                else mg.MeshPhongMaterial(color=colour, opacity=max(opacity, 0.7)))
+    cmds.append(mesh(arrow.shaft, material, force_path.append("shaft")))
+    cmds.append(mesh(arrow.head, (arrow.material() if colour is None else
+                                  mg.MeshPhongMaterial(color=colour, opacity=max(opacity, 0.7))),
+                     force_path.append("head")))
+    times, rows = run.times, run.rows
+    tracks.extend(arrow_tracks(force_path.lower(), times, x_act[rows], rec.data["force"][rows],
+                               scale, LINE_Z))
     for j in range(1, model.njoints):
-        node = arm_path.append(bodies[j]).lower()
-        tracks.append(Track(node, "position", times, poses[:, j, :3]))
-        tracks.append(Track(node, "quaternion", times, continuous_quaternions(poses[:, j, 3:])))
-    cmds.extend(_first_keys(tracks))
-    if len(rows) > 1:
-        cmds.append(CompactAnimation(tracks))
-    info = SceneInfo(root=base.lower(), duration=float(times[-1]),
-                     run_duration=float(t[-1] - t[0]), frames=len(rows), fps=fps,
-                     speed=float(options.speed), arrow_scale=scale,
-                     center=(float(center[0]), float(center[1])), bodies=tuple(bodies),
-                     tip_body=bodies[tip.parentJoint], environment=env.name if env else "none")
-    return Scene(commands=cmds, info=info)
-
-
-def _first_keys(tracks: list[Track]) -> list[SetTransform]:
-    """Static transforms of every animated node at t = 0 (what shows before playing)."""
-    by_path: dict[str, dict[str, np.ndarray]] = {}
-    for tr in tracks:
-        by_path.setdefault(tr.path, {})[tr.prop] = np.asarray(tr.values[0])
-    return [SetTransform(_pose(props.get("position", np.zeros(3)), props.get("quaternion"),
-                               props.get("scale")), Path(tuple(p for p in path.split("/") if p)))
-            for path, props in by_path.items()]
+        node = arm_path.append(run.bodies[j]).lower()
+        tracks.append(Track(node, "position", times, run.poses[:, j, :3]))
+        tracks.append(Track(node, "quaternion", times,
+                            continuous_quaternions(run.poses[:, j, 3:])))
+    if rec.status != "completed":
+        marker = prefix.append("diverged")
+        cmds.append(mesh(mg.Sphere(_MARKER_RADIUS),
+                         mg.MeshPhongMaterial(color=colour if colour is not None
+                                              else ARROW_COLOR), marker))
+        cmds.append(SetTransform(translation(*x_act[-1], LINE_Z), marker))
+        end = float(times[-1])
+        if end > 0:  # hidden until the run's last recorded instant
+            key_times = np.array([0.0, max(end - 1e-3, end / 2), end])
+            tracks.append(Track(marker.lower(), "scale", key_times,
+                                np.array([[TINY] * 3, [TINY] * 3, [1.0] * 3])))
+            tracks.append(Track(marker.lower(), "position", key_times,
+                                np.tile([*x_act[-1], LINE_Z], (3, 1))))
+    return cmds
