@@ -408,9 +408,10 @@ def test_server_listens_on_loopback_only(runs: dict[str, Path]) -> None:
     with replay(runs["free"], port=0) as viewer:
         port = viewer.window.server.port
         assert _listening(port) == {"127.0.0.1"}
-        assert viewer.url() == f"http://127.0.0.1:{port}/static/"
+        assert viewer.url() == f"http://127.0.0.1:{port}/planar-ctrl/"
         with urllib.request.urlopen(viewer.url(), timeout=10) as page:
-            assert b"MeshCat" in page.read()
+            body = page.read()
+            assert b"MeshCat" in body and b"planar-ctrl-panel" in body
         request = urllib.request.Request(viewer.url(), headers={"Host": f"evil.example:{port}"})
         with pytest.raises(urllib.error.HTTPError, match="403"):
             urllib.request.urlopen(request, timeout=10)
@@ -531,7 +532,8 @@ def test_cli_serves_until_ctrl_c(runs: dict[str, Path]) -> None:
                 break
         assert url.startswith("http://127.0.0.1:"), proc.stderr.read() if proc.stderr else ""
         with urllib.request.urlopen(url, timeout=10) as page:
-            assert b"MeshCat" in page.read()
+            body = page.read()
+            assert b"MeshCat" in body and b"planar-ctrl-panel" in body
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=20) == 0
     finally:

@@ -222,7 +222,7 @@ def test_offline_page_from_disk_makes_no_request(browser: Any, wall: Recording,
 def test_served_page_shows_the_replay(browser: Any, wall: Recording) -> None:
     """The loopback server's page gets the scene over its websocket; nothing else is fetched."""
     with replay(wall, fps=FPS, port=0) as viewer:
-        origin = viewer.url().split("/static/")[0]
+        origin = viewer.url().split("/planar-ctrl/")[0]
         blocked: list[str] = []
         page = browser.new_page()
 

@@ -1,19 +1,29 @@
-"""``replay`` (serve a recording to a browser) and ``export_html`` (one offline page)."""
+"""``replay`` (serve recordings to a browser) and ``export_html`` (one offline page).
+
+Each takes one recording or several (a comparison on one timeline, see
+:mod:`planar_ctrl.replay.scene`), as :class:`~planar_ctrl.recording.Recording`
+objects or paths.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from ..recording import Recording, read_recording
 from .html import check_target, render_html, write_html
 from .log import SceneLog, pack
+from .runs import check_count, panel_data
 from .scene import ROOT, Scene, build_scene
 from .server import DEFAULT_HOST
 from .timing import ReplayOptions
 from .viewer import ReplayViewer, ServerWindow, can_open_browser
 
-__all__ = ["build_page", "export_html", "load", "replay"]
+__all__ = ["Recordings", "build_page", "export_html", "load", "load_all", "replay", "title"]
+
+#: One recording or path, or several.
+Recordings = Recording | str | Path | Sequence[Recording | str | Path]
 
 
 def load(recording_or_path: Recording | str | Path) -> Recording:
@@ -23,20 +33,43 @@ def load(recording_or_path: Recording | str | Path) -> Recording:
     return read_recording(recording_or_path)
 
 
-def _title(rec: Recording) -> str:
+def load_all(recordings: Recordings) -> list[Recording]:
+    """Every recording of ``recordings`` (one, or a sequence), read in order.
+
+    Raises:
+        ConfigError: None, or more than :data:`~planar_ctrl.replay.runs.MAX_RUNS`
+            (checked before any file is read).
+        RecordingNotFoundError, RecordingError: As :func:`load`, naming the file.
+    """
+    if isinstance(recordings, (Recording, str, Path)):
+        return [load(recordings)]
+    items = list(recordings)
+    check_count(len(items))
+    return [load(item) for item in items]
+
+
+def title(recs: Sequence[Recording]) -> str:
+    """The page title: the run, or how many are compared."""
+    rec = recs[0]
+    if len(recs) > 1:
+        return f"planar-ctrl replay: {len(recs)} runs compared"
     name = rec.scenario.get("name", "run")
     controller = rec.scenario.get("controller", "")
     source = Path(rec.path).name if rec.path else "recording"
     return f"planar-ctrl replay: {name} ({controller}) - {source}"
 
 
-def replay(recording_or_path: Recording | str | Path, viewer: Any = None, *, fps: int = 30,
-           speed: float = 1.0, host: str = DEFAULT_HOST, port: int | None = None,
-           open_browser: bool = False) -> Any:
-    """Draw and animate a recording in a Meshcat viewer.
+def _panel(recs: Sequence[Recording], scene: Scene) -> dict[str, Any]:
+    return panel_data(recs, scene.info.runs, scene.info.speed)
+
+
+def replay(recordings: Recordings, viewer: Any = None, *, fps: int = 30, speed: float = 1.0,
+           host: str = DEFAULT_HOST, port: int | None = None, open_browser: bool = False,
+           highlight: int | None = None) -> Any:
+    """Draw and animate one recording, or several on one timeline, in a Meshcat viewer.
 
     Args:
-        recording_or_path: A :class:`~planar_ctrl.recording.Recording` or its file.
+        recordings: A :class:`~planar_ctrl.recording.Recording` or its file, or several.
         viewer: A ``meshcat.Visualizer`` to draw into (its server is the caller's);
             None starts a loopback server owned by the returned viewer.
         fps: Keyframes per second of playback.
@@ -45,6 +78,7 @@ def replay(recording_or_path: Recording | str | Path, viewer: Any = None, *, fps
             but loopback warns.
         port: Its port; None takes the first free one from 7000, 0 any free one.
         open_browser: Open the page in the default browser (skipped without a display).
+        highlight: The run drawn opaque, from 0 (default the first).
 
     Returns:
         The viewer: a :class:`~planar_ctrl.replay.viewer.ReplayViewer` (a
@@ -53,23 +87,21 @@ def replay(recording_or_path: Recording | str | Path, viewer: Any = None, *, fps
         in a notebook.
 
     Raises:
-        RecordingNotFoundError, RecordingError: The file is missing or not a
-            usable recording.
+        RecordingNotFoundError, RecordingError: A file is missing or not a usable recording.
         URDFError: Its URDF cannot be loaded.
-        ConfigError: ``fps`` or ``speed`` is invalid.
+        ConfigError: ``fps``, ``speed``, ``highlight`` or the number of runs is invalid.
+        PlaneMismatchError: The recordings move in different planes.
         ReplayError: The server cannot listen (busy ``port``) or the data do not fit.
     """
     options = ReplayOptions(fps=fps, speed=speed)
-    scene = build_scene(load(recording_or_path), options,
+    recs = load_all(recordings)
+    scene = build_scene(recs, options, highlight=highlight,
                         root=ROOT if viewer is None else (*viewer.path.entries, ROOT[-1]))
     owned = viewer is None
     if owned:
         viewer = ReplayViewer(window=ServerWindow(host, port))
     try:
-        for command in scene.commands:
-            viewer.window.send(command)
-        if isinstance(viewer.window, ServerWindow):
-            viewer.window.info = scene.info
+        show(viewer, recs, scene)
         if open_browser and can_open_browser():
             viewer.open()
     except BaseException:
@@ -79,28 +111,43 @@ def replay(recording_or_path: Recording | str | Path, viewer: Any = None, *, fps
     return viewer
 
 
-def build_page(recording_or_path: Recording | str | Path, *, fps: int = 30,
-               speed: float = 1.0) -> tuple[str, Scene]:
-    """The offline HTML page of a recording and the scene it holds (nothing written)."""
-    rec = load(recording_or_path)
-    scene = build_scene(rec, ReplayOptions(fps=fps, speed=speed))
+def show(viewer: Any, recs: Sequence[Recording], scene: Scene) -> None:
+    """Send ``scene`` (built from ``recs``) to ``viewer``, and its panel to our own server."""
+    for command in scene.commands:
+        viewer.window.send(command)
+    if isinstance(viewer.window, ServerWindow):
+        viewer.window.info = scene.info
+        viewer.window.server.title = title(recs)
+        viewer.window.server.set_panel({"info": scene.info.to_json(),
+                                        "panel": _panel(recs, scene)})
+
+
+def build_page(recordings: Recordings, *, fps: int = 30, speed: float = 1.0,
+               highlight: int | None = None) -> tuple[str, Scene]:
+    """The offline HTML page of one or several recordings and its scene (nothing written)."""
+    recs = load_all(recordings)
+    scene = build_scene(recs, ReplayOptions(fps=fps, speed=speed), highlight=highlight)
     log = SceneLog()
     for command in scene.commands:
         log.apply(*pack(command))
-    return render_html(log.messages(), scene.info.to_json(), _title(rec)), scene
+    return render_html(log.messages(), scene.info.to_json(), title(recs),
+                       _panel(recs, scene)), scene
 
 
-def export_html(recording_or_path: Recording | str | Path, path: str | Path, *, fps: int = 30,
-                speed: float = 1.0) -> Path:
-    """Write one self-contained, offline HTML page replaying a recording.
+def export_html(recordings: Recordings, path: str | Path, *, fps: int = 30, speed: float = 1.0,
+                highlight: int | None = None, force: bool = False) -> Path:
+    """Write one self-contained, offline HTML page replaying one or several recordings.
 
-    The page inlines meshcat's viewer and the animated scene; opened from
-    disk it makes no network request.  An existing ``path`` is never replaced.
+    The page inlines meshcat's viewer, the animated scene and the panel (legend,
+    scrub bar, plots); opened from disk it makes no network request.  An
+    existing ``path`` is never replaced without ``force``.
 
     Raises:
-        ReplayError: ``path`` exists or cannot be written.
-        RecordingNotFoundError, RecordingError, URDFError, ConfigError: As :func:`replay`.
+        ReplayError: ``path`` exists (without ``force``), its folder is missing or not
+            writable (checked before the page is built), or the write fails.
+        RecordingNotFoundError, RecordingError, URDFError, ConfigError,
+            PlaneMismatchError: As :func:`replay`.
     """
-    target = check_target(path)  # fail before the build; write_html re-checks atomically
-    text, _ = build_page(recording_or_path, fps=fps, speed=speed)
-    return write_html(text, target)
+    target = check_target(path, force)  # fail before the build; the write re-checks
+    text, _ = build_page(recordings, fps=fps, speed=speed, highlight=highlight)
+    return write_html(text, target, force=force)

@@ -4,8 +4,10 @@ The page inlines meshcat's viewer bundle (``viewer/dist/main.min.js`` of the
 installed meshcat package) and the scene as base64 msgpack commands decoded
 in the page itself (meshcat's own static export fetches ``data:`` URLs; this
 one makes no request at all).  It is written to a temporary file next to the
-target and hard-linked into place, so an existing file is never replaced and
-an interrupted export leaves nothing under the target name.
+target and linked into place (:func:`planar_ctrl.files.write_new`), so an
+existing file is never replaced without ``force`` and an interrupted export
+leaves nothing under the target name.  Under the scene, a panel
+(``panel.js``) shows the legend, a scrub bar and the plots.
 """
 
 from __future__ import annotations
@@ -13,16 +15,17 @@ from __future__ import annotations
 import base64
 import json
 import os
-import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from functools import cache
 from html import escape
 from pathlib import Path
 from typing import Any
 
 from ..errors import ReplayError
+from ..files import write_new
 
-__all__ = ["CSP", "check_target", "render_html", "viewer_js", "write_html"]
+__all__ = ["CSP", "PANEL_PX", "check_target", "panel_js", "render_html", "served_csp", "viewer_js",
+           "write_file", "write_html"]
 
 _TEMPLATE = """<!DOCTYPE html>
 <html lang="en">
@@ -32,33 +35,85 @@ _TEMPLATE = """<!DOCTYPE html>
 <meta http-equiv="Content-Security-Policy" content="{csp}">
 <title>{title}</title>
 <style>
-body {{ margin: 0; }}
-#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+body {{ margin: 0; font: 13px system-ui, sans-serif; }}
+#meshcat-pane {{ width: 100vw; height: calc(100vh - {panel_px}px); overflow: hidden; }}
+#planar-ctrl-panel {{ height: {panel_px}px; box-sizing: border-box; padding: 4px 8px;
+  overflow: auto; border-top: 1px solid #ccc; background: #fafafa; }}
+.pc-legend {{ margin: 0; padding: 0; list-style: none; display: flex; flex-wrap: wrap;
+  gap: 2px 16px; }}
+.pc-run {{ opacity: 0.75; }} .pc-highlight {{ opacity: 1; font-weight: 600; }}
+.pc-swatch {{ display: inline-block; width: 12px; height: 12px; margin-right: 4px;
+  vertical-align: middle; border-radius: 2px; }}
+.pc-bar {{ display: flex; align-items: center; gap: 8px; margin: 3px 0; }}
+.pc-scrub {{ flex: 1; }} .pc-clock {{ min-width: 7em; font-variant-numeric: tabular-nums; }}
+.pc-plots {{ display: flex; gap: 8px; }} .pc-plot {{ flex: 1; height: 150px; min-width: 0; }}
+.pc-frame {{ fill: #fff; stroke: #bbb; }} .pc-title, .pc-tick {{ font-size: 11px; fill: #333; }}
+.pc-cursor {{ stroke: #d00; stroke-width: 1.5; }}
 </style>
 </head>
 <body>
 <div id="meshcat-pane"></div>
+<div id="planar-ctrl-panel"></div>
 <script>
 {viewer_js}
 </script>
+<script>
+{panel_js}
+</script>
 <script id="planar-ctrl-info" type="application/json">{info}</script>
 <script id="planar-ctrl-scene" type="application/json">{commands}</script>
+<script id="planar-ctrl-panel-data" type="application/json">{panel}</script>
 <script>
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+(function (pane) {{
+  // meshcat sizes its canvas to the window's height; the panel takes part of it.
+  var resize = viewer.set_3d_pane_size.bind(viewer);
+  viewer.set_3d_pane_size = function (w, h) {{
+    resize(w === undefined ? pane.offsetWidth : w, h === undefined ? pane.offsetHeight : h);
+  }};
+  viewer.set_3d_pane_size();
+}})(document.getElementById("meshcat-pane"));
+window.planarCtrlPanel = new PlanarCtrlPanel(document.getElementById("planar-ctrl-panel"));
+planarCtrlPanel.start();
 (function () {{
+  var decode = function (text) {{
+    var raw = atob(text);
+    var bytes = new Uint8Array(raw.length);
+    for (var k = 0; k < raw.length; k++) {{ bytes[k] = raw.charCodeAt(k); }}
+    return bytes;
+  }};
   var commands = JSON.parse(document.getElementById("planar-ctrl-scene").textContent);
   for (var i = 0; i < commands.length; i++) {{
-    var text = atob(commands[i]);
-    var bytes = new Uint8Array(text.length);
-    for (var k = 0; k < text.length; k++) {{ bytes[k] = text.charCodeAt(k); }}
-    viewer.handle_command_bytearray(bytes);
+    viewer.handle_command_bytearray(decode(commands[i]));
   }}
   window.planarCtrlReplay = JSON.parse(document.getElementById("planar-ctrl-info").textContent);
+  var panel = JSON.parse(document.getElementById("planar-ctrl-panel-data").textContent);
+  if (panel) {{ planarCtrlPanel.load(panel); }}
+  {connect}
 }})();
 </script>
 </body>
 </html>
 """
+
+#: Height of the legend, scrub bar and plots under the scene [CSS px].
+PANEL_PX = 240
+
+# The served page: scene and panel come over the websocket (text frames: panel JSON).
+_CONNECT = """var ws = new WebSocket("ws://" + location.host + "/");
+  ws.binaryType = "arraybuffer";
+  viewer.connection = ws;
+  window.planarCtrlMessages = 0;
+  ws.onmessage = function (msg) {
+    window.planarCtrlMessages++;
+    if (typeof msg.data === "string") {
+      var data = JSON.parse(msg.data);
+      if (data.info) { window.planarCtrlReplay = data.info; }
+      planarCtrlPanel.load(data.panel);
+    } else {
+      viewer.handle_command_bytearray(new Uint8Array(msg.data));
+    }
+  };"""
 
 #: The page may run its own inline code and nothing from anywhere else: no fetch, no socket.
 CSP = ("default-src 'none'; script-src 'unsafe-inline' 'unsafe-eval'; "
@@ -87,53 +142,83 @@ def _json_in_script(obj: Any) -> str:
     return json.dumps(obj, separators=(",", ":")).replace("<", "\\u003c")
 
 
-def render_html(messages: Sequence[bytes], info: Mapping[str, Any], title: str) -> str:
-    """The page: viewer, scene commands and ``info`` (exposed as ``window.planarCtrlReplay``)."""
+@cache
+def panel_js() -> str:
+    """The panel's script (``panel.js``, shipped with the package)."""
+    text = (Path(__file__).parent / "panel.js").read_text(encoding="utf-8")
+    if "</script" in text.lower():
+        raise ReplayError("panel.js cannot be inlined safely")  # a packaging mistake
+    return text
+
+
+def served_csp(host: str) -> str:
+    """The served page's policy: :data:`CSP` plus its own websocket, and nothing else."""
+    return f"{CSP}; connect-src ws://{host}"
+
+
+def render_html(messages: Sequence[bytes], info: Mapping[str, Any], title: str,
+                panel: Mapping[str, Any] | None = None, *, served_host: str | None = None
+                ) -> str:
+    """The page: viewer, scene commands, ``info`` (``window.planarCtrlReplay``) and the panel.
+
+    With ``served_host`` (``host:port``) the page connects to that server's websocket for
+    the scene and the panel instead of carrying them.
+    """
     commands = [base64.b64encode(m).decode("ascii") for m in messages]
-    return _TEMPLATE.format(title=escape(title), csp=CSP, viewer_js=viewer_js(),
-                            info=_json_in_script(dict(info)), commands=_json_in_script(commands))
+    csp = CSP if served_host is None else served_csp(served_host)
+    return _TEMPLATE.format(title=escape(title), csp=csp, viewer_js=viewer_js(),
+                            panel_js=panel_js(), info=_json_in_script(dict(info)),
+                            commands=_json_in_script(commands),
+                            panel=_json_in_script(dict(panel) if panel is not None else None),
+                            panel_px=PANEL_PX,
+                            connect="" if served_host is None else _CONNECT)
 
 
-def check_target(path: str | Path) -> Path:
-    """``path`` if a new page may be written there.
+def check_target(path: str | Path, force: bool = False) -> Path:
+    """``path`` if a new file may be written there (before any work is done).
 
     Raises:
-        ReplayError: It exists (pages are never overwritten) or its folder does not.
+        ReplayError: It exists and ``force`` is off, it is a folder, or its folder is
+            missing or not writable.
     """
     target = Path(path)
-    if target.exists() or target.is_symlink():
-        raise ReplayError(f"{target}: exists; refusing to overwrite it (choose another path)")
-    if not target.parent.is_dir():
-        raise ReplayError(f"{target}: folder {target.parent} does not exist")
+    if target.is_dir():
+        raise ReplayError(f"{target}: is a folder; give a file name")
+    if (target.exists() or target.is_symlink()) and not force:
+        raise ReplayError(f"{target}: exists; refusing to overwrite it (choose another path, "
+                          "or --force)")
+    folder = target.parent
+    if not folder.is_dir():
+        raise ReplayError(f"{target}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ReplayError(f"{target}: folder {folder} is not writable")
     return target
 
 
-def write_html(text: str, path: str | Path) -> Path:
-    """Write ``text`` to a new file ``path`` atomically.
+def write_file(path: str | Path, write: Callable[[Path], None], *, force: bool = False,
+               suffix: str = ".tmp") -> Path:
+    """``write(tmp)`` then ``tmp`` put in place atomically (:func:`planar_ctrl.files.write_new`).
 
     Raises:
-        ReplayError: ``path`` exists (it is never overwritten), its folder does
-            not exist, or the write fails.
+        ReplayError: ``path`` exists (without ``force``), or the folder or the write fails;
+            nothing is left under ``path`` then.
     """
-    target = check_target(path)
+    target = check_target(path, force)
     try:
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
-                                        dir=target.parent)
-    except OSError as err:
-        raise ReplayError(f"{target}: cannot write in {target.parent}: {err}") from err
-    tmp = Path(tmp_name)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a page is meant to be shared
-        os.link(tmp, target)  # fails if the target appeared meanwhile: never overwrite
+        write_new(target, write, force=force, suffix=suffix)
     except FileExistsError as err:
-        raise ReplayError(f"{target}: exists; refusing to overwrite it (choose another path)"
-                          ) from err
+        raise ReplayError(f"{target}: exists; refusing to overwrite it (choose another path, "
+                          "or --force)") from err
     except OSError as err:
-        raise ReplayError(f"{target}: write failed: {err}") from err
-    finally:
-        tmp.unlink(missing_ok=True)
+        raise ReplayError(f"{target}: write failed: {err.strerror or err}") from err
     return target
+
+
+def write_html(text: str, path: str | Path, *, force: bool = False) -> Path:
+    """Write ``text`` to ``path`` atomically; never over an existing file without ``force``.
+
+    Raises:
+        ReplayError: See :func:`write_file`.
+    """
+    return write_file(path, lambda tmp: tmp.write_text(text, encoding="utf-8"), force=force,
+                      suffix=".html")

@@ -20,7 +20,7 @@ from ..errors import ConfigError, PlaneMismatchError
 from ..recording import Recording
 
 __all__ = ["DIMMED", "MAX_RUNS", "PALETTE", "SERIES_POINTS", "RunLabel", "check_count",
-           "check_planes", "highlight_index", "label", "plane_of", "series"]
+           "check_planes", "highlight_index", "label", "panel_data", "plane_of", "series"]
 
 #: Most recordings one scene compares (the frame rate is measured up to this, bench/).
 MAX_RUNS = 8
@@ -153,3 +153,10 @@ def series(rec: Recording, limit: int = SERIES_POINTS) -> dict[str, list[float]]
     clean = np.where(np.isfinite(err), err, 0.0)
     return {"t": np.round(t[rows] - t[0], 6).tolist(), "force": np.round(force, 6).tolist(),
             "tip_error": np.round(clean, 8).tolist()}
+
+
+def panel_data(recs: Sequence[Recording], labels: Sequence[RunLabel], speed: float
+               ) -> dict[str, Any]:
+    """What the page's panel draws: the legend and each run's plotted series."""
+    return {"speed": float(speed), "runs": [lab.to_json() for lab in labels],
+            "series": [series(rec) for rec in recs]}

@@ -17,6 +17,7 @@ import asyncio
 import atexit
 import errno
 import ipaddress
+import json
 import os
 import socket
 import threading
@@ -111,6 +112,8 @@ class _SocketHandler(_HostCheck, tornado.websocket.WebSocketHandler):
         self.server._clients.add(self)
         for message in self.server._log.messages():
             self.write_message(message, binary=True)
+        if self.server._panel is not None:
+            self.write_message(self.server._panel)
         self.server._connected.set()
 
     def on_message(self, message: str | bytes) -> None:
@@ -118,6 +121,20 @@ class _SocketHandler(_HostCheck, tornado.websocket.WebSocketHandler):
 
     def on_close(self) -> None:
         self.server._clients.discard(self)
+
+
+class _PageHandler(_HostCheck, tornado.web.RequestHandler):
+    """The planar-ctrl page: meshcat's viewer and the panel, fed over the websocket."""
+
+    def initialize(self, server: ReplayServer) -> None:
+        self.server = server
+
+    def get(self) -> None:
+        from .html import render_html
+
+        self.set_header("Cache-Control", "no-store")
+        self.set_header("Content-Type", "text/html; charset=utf-8")
+        self.write(render_html([], {}, self.server.title, None, served_host=self.request.host))
 
 
 def _viewer_root() -> str:
@@ -143,8 +160,10 @@ class ReplayServer:
         url_host = "127.0.0.1" if host in ("0.0.0.0", "") else "[::1]" if host == "::" else host
         if ":" in url_host and not url_host.startswith("["):
             url_host = f"[{url_host}]"
-        self.url = f"http://{url_host}:{self.port}/static/"
+        self.url = f"http://{url_host}:{self.port}/planar-ctrl/"
+        self.title = "planar-ctrl replay"
         self._log = SceneLog()
+        self._panel: str | None = None
         self._clients: set[_SocketHandler] = set()
         self._connected = threading.Event()
         self._started = threading.Event()
@@ -185,6 +204,7 @@ class ReplayServer:
         app = tornado.web.Application(
             [(r"/static/(.*)", _StaticHandler, {"path": _viewer_root(),
                                                  "default_filename": "index.html"}),
+             (r"/planar-ctrl/", _PageHandler, {"server": self}),
              (r"/", _SocketHandler, {"server": self})],
             allowed_hosts=hosts, websocket_ping_interval=20)
         http = tornado.httpserver.HTTPServer(app)
@@ -218,6 +238,14 @@ class ReplayServer:
             except tornado.websocket.WebSocketClosedError:
                 self._clients.discard(client)
 
+    async def _set_panel(self, text: str) -> None:
+        self._panel = text
+        for client in list(self._clients):
+            try:
+                client.write_message(text)
+            except tornado.websocket.WebSocketClosedError:
+                self._clients.discard(client)
+
     async def _messages(self) -> list[bytes]:
         return self._log.messages()
 
@@ -225,6 +253,30 @@ class ReplayServer:
     def send(self, kind: str, path: str, data: bytes) -> None:
         """Apply one packed command to the scene and forward it to every open viewer."""
         self._call(self._apply(kind, path, data))
+
+    def post(self, kind: str, path: str, data: bytes) -> None:
+        """:meth:`send` without waiting for the server's thread (for a running simulation).
+
+        Commands posted from one thread arrive in order; a closed server drops them.
+        """
+        loop = self._loop
+        if loop is None or self._closed or loop.is_closed():
+            return
+        try:
+            asyncio.run_coroutine_threadsafe(self._apply(kind, path, data), loop)
+        except RuntimeError:
+            pass  # the loop ended meanwhile
+
+    def set_panel(self, panel: dict[str, Any], wait: bool = True) -> None:
+        """Show ``panel`` (``{"info": ..., "panel": ...}``) under the scene of every viewer."""
+        text = json.dumps(panel, separators=(",", ":"))
+        if wait:
+            self._call(self._set_panel(text))
+        elif self._loop is not None and not self._closed:
+            try:
+                asyncio.run_coroutine_threadsafe(self._set_panel(text), self._loop)
+            except RuntimeError:
+                pass
 
     def messages(self) -> list[bytes]:
         """The commands rebuilding the current scene."""

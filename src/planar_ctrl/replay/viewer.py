@@ -72,8 +72,11 @@ class ServerWindow:
 
     def get_scene(self) -> str:
         """The current scene as one offline HTML page (meshcat's ``static_html``)."""
+        import json
+
         info = self.info.to_json() if self.info is not None else {}
-        return render_html(self.server.messages(), info, "planar-ctrl replay")
+        shown = json.loads(self.server._panel) if self.server._panel else {}
+        return render_html(self.server.messages(), info, self.server.title, shown.get("panel"))
 
     def get_image(self) -> Any:
         """Not supported (meshcat's image capture needs its ZeroMQ round trip)."""
