@@ -1,4 +1,4 @@
-"""``planar-ctrl replay``: a recording in Meshcat, served on loopback or exported as one page."""
+"""``planar-ctrl replay``: recordings in Meshcat (served or one offline page), or a clip."""
 
 from __future__ import annotations
 
@@ -15,24 +15,38 @@ __all__ = ["add_parser"]
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``replay``."""
+    from ..replay.runs import MAX_RUNS
+
     p = sub.add_parser(
-        "replay", help="replay a recording in Meshcat (browser) or export it as HTML",
-        description="Draw a recorded run in Meshcat: the arm (from the recording's own URDF), "
+        "replay", help="replay recordings in Meshcat (browser), export them as HTML, or a clip",
+        description="Draw recorded runs in Meshcat: the arm (from the recording's own URDF), "
         "its environment, the desired and actual tip paths and the contact-force arrow, "
-        "animated at the recorded timing. Serves it on 127.0.0.1 until Ctrl-C, or with "
-        "--html writes one offline HTML page and exits.")
-    p.add_argument("recording", help="HDF5 recording (planar-ctrl run --out)")
+        "animated at the recorded timing, with the force and tip error plotted under the "
+        f"scene. Several recordings (up to {MAX_RUNS}) are compared on one timeline, one "
+        "colour each. Serves on 127.0.0.1 until Ctrl-C; --html writes one offline page; "
+        "--gif/--mp4 write a 2-D clip.")
+    p.add_argument("recordings", nargs="+", metavar="RECORDING",
+                   help="HDF5 recording(s) (planar-ctrl run --out)")
     p.add_argument("--port", type=port_number, default=None,
                    help="port to serve on (default: first free from 7000; 0: any free port)")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to bind (default 127.0.0.1; anything else is reachable from "
                    "the network and warns)")
-    p.add_argument("--html", metavar="OUT.html",
-                   help="write one self-contained offline page instead of serving "
-                   "(never overwrites)")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--html", metavar="OUT.html",
+                     help="write one self-contained offline page instead of serving")
+    out.add_argument("--gif", metavar="OUT.gif", help="write a 2-D GIF clip instead of serving")
+    out.add_argument("--mp4", metavar="OUT.mp4",
+                     help="write a 2-D MP4 clip instead of serving (needs ffmpeg)")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing --html/--gif/--mp4 file")
+    p.add_argument("--highlight", type=positive_int, metavar="N",
+                   help="draw run N (from 1, in the order given) opaque, the others "
+                   "translucent (default 1)")
     p.add_argument("--no-open", action="store_true", help="do not open a browser tab")
-    p.add_argument("--fps", type=positive_int, default=30,
-                   help="animation keyframes per second (default 30)")
+    p.add_argument("--fps", type=positive_int, default=None,
+                   help="animation keyframes (or clip frames) per second (default 30; 15 for "
+                   "a clip)")
     p.add_argument("--speed", type=positive_float, default=1.0,
                    help="playback speed, 2 = twice as fast (default 1)")
     p.set_defaults(func=_replay)
@@ -44,23 +58,56 @@ def _size(n: int) -> str:
 
 def _replay(args: argparse.Namespace) -> int:
     from ..errors import PlanarCtrlWarning
-    from ..replay import export_html, load, replay
+    from ..replay import export_html, load_all, replay
+    from ..replay.clip import DEFAULT_CLIP_FPS, check_clip_target, write_clip
+    from ..replay.html import check_target
+    from ..replay.runs import check_count
     from ..replay.viewer import can_open_browser
 
     # Our own warnings (non-loopback host, undrawable geometry) must reach the user every time.
     warnings.simplefilter("always", PlanarCtrlWarning)
-    rec = load(args.recording)
+    check_count(len(args.recordings))  # before any file is read
+    n = len(args.recordings)
+    if args.highlight is not None and args.highlight > n:
+        from ..errors import ConfigError
+
+        raise ConfigError("--highlight", args.highlight, f"a run number in 1..{n}")
+    highlight = None if args.highlight is None else args.highlight - 1
+    clip = args.gif or args.mp4
+    if clip:  # every check that needs no recording comes first
+        if args.gif and Path(args.gif).suffix.lower() != ".gif":
+            from ..errors import ConfigError
+
+            raise ConfigError("--gif", args.gif, "a file ending in .gif (or --mp4 OUT.mp4)")
+        if args.mp4 and Path(args.mp4).suffix.lower() != ".mp4":
+            from ..errors import ConfigError
+
+            raise ConfigError("--mp4", args.mp4, "a file ending in .mp4 (or --gif OUT.gif)")
+        check_clip_target(clip, args.force)
+    elif args.html:
+        check_target(args.html, args.force)
+    recs = load_all(args.recordings)
+    if clip:
+        info = write_clip(recs, clip, fps=args.fps or DEFAULT_CLIP_FPS, speed=args.speed,
+                          highlight=highlight, force=args.force)
+        print(f"wrote {info.path}: {info.frames} frames at {info.fps} fps, "
+              f"{info.size[0]}x{info.size[1]} px, {_size(info.path.stat().st_size)}")
+        return 0
+    fps = args.fps or 30
     if args.html:
-        out = export_html(rec, args.html, fps=args.fps, speed=args.speed)
+        out = export_html(recs, args.html, fps=fps, speed=args.speed, highlight=highlight,
+                          force=args.force)
         print(f"wrote {out}: {_size(out.stat().st_size)}")
         return 0
-    viewer = replay(rec, fps=args.fps, speed=args.speed, host=args.host, port=args.port,
-                    open_browser=not args.no_open)
+    viewer = replay(recs, fps=fps, speed=args.speed, host=args.host, port=args.port,
+                    open_browser=not args.no_open, highlight=highlight)
     try:
         info = viewer.info
-        name = rec.scenario.get("name", "run")
-        print(f"replaying {Path(args.recording).name} ({name}, {info.run_duration:.3g} s): "
-              f"{info.frames} frames at {info.fps:.3g} fps, speed {info.speed:g}")
+        what = (f"{Path(args.recordings[0]).name} ({recs[0].scenario.get('name', 'run')}, "
+                f"{info.run_duration:.3g} s)" if len(recs) == 1
+                else f"{len(recs)} runs ({info.run_duration:.3g} s at most)")
+        print(f"replaying {what}: {info.frames} frames at {info.fps:.3g} fps, "
+              f"speed {info.speed:g}")
         print(f"Meshcat viewer: {viewer.url()}", flush=True)
         if not args.no_open and not can_open_browser():
             print("no display here: open that URL in a browser (ssh -L forwards it)",

@@ -4,6 +4,7 @@
 >>> viewer = replay("runs/wall-pd.h5")          # doctest: +SKIP
 >>> print(viewer.url()); viewer.close()         # doctest: +SKIP
 >>> export_html("runs/wall-pd.h5", "wall.html")  # doctest: +SKIP
+>>> export_html(["a.h5", "b.h5"], "ab.html")     # doctest: +SKIP  (compared)
 
 The server listens on 127.0.0.1 only unless told otherwise; see
 :mod:`planar_ctrl.replay.server`.  The scene layout is described in
@@ -13,7 +14,8 @@ The server listens on 127.0.0.1 only unless told otherwise; see
 from __future__ import annotations
 
 from . import _meshcat  # noqa: F401  (first: silences meshcat's import-time warning)
-from .api import build_page, export_html, load, replay
+from .api import build_page, export_html, load, load_all, replay
+from .clip import ClipInfo, write_clip
 from .scene import ROOT, Scene, SceneInfo, build_scene
 from .server import DEFAULT_HOST, DEFAULT_PORT, ReplayServer
 from .timing import MAX_FPS, MAX_FRAMES, ReplayOptions, frame_rows
@@ -25,6 +27,7 @@ __all__ = [
     "MAX_FPS",
     "MAX_FRAMES",
     "ROOT",
+    "ClipInfo",
     "ReplayOptions",
     "ReplayServer",
     "ReplayViewer",
@@ -36,5 +39,7 @@ __all__ = [
     "export_html",
     "frame_rows",
     "load",
+    "load_all",
     "replay",
+    "write_clip",
 ]

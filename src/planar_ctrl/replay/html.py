@@ -220,5 +220,7 @@ def write_html(text: str, path: str | Path, *, force: bool = False) -> Path:
     Raises:
         ReplayError: See :func:`write_file`.
     """
-    return write_file(path, lambda tmp: tmp.write_text(text, encoding="utf-8"), force=force,
-                      suffix=".html")
+    def write(tmp: Path) -> None:
+        tmp.write_text(text, encoding="utf-8")
+
+    return write_file(path, write, force=force, suffix=".html")

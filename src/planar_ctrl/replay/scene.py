@@ -335,7 +335,8 @@ def _run_commands(run: _Run, prefix: Path, colour: int | None, opacity: float, s
         cmds.append(mesh(mg.Sphere(_MARKER_RADIUS),
                          mg.MeshPhongMaterial(color=colour if colour is not None
                                               else ARROW_COLOR), marker))
-        cmds.append(SetTransform(translation(*x_act[-1], LINE_Z), marker))
+        cmds.append(SetTransform(translation(float(x_act[-1, 0]), float(x_act[-1, 1]), LINE_Z),
+                                 marker))
         end = float(times[-1])
         if end > 0:  # hidden until the run's last recorded instant
             key_times = np.array([0.0, max(end - 1e-3, end / 2), end])
