@@ -34,6 +34,7 @@ from .placement import PLACEMENT_KEYS, fit_to_arm
 from .recording import Recording, check_writable, write_or_keep
 from .robots import robot_urdf
 from .scenarios import SCENARIOS, Task, build_task
+from .sim.loop import ChunkHook
 from .simulator import SimConfig, SimResult, simulate
 from .urdf_file import is_bundled
 
@@ -248,6 +249,7 @@ def run(
     progress: Callable[[int, int], None] | None = None,
     controller: Controller | None = None,
     q0: np.ndarray | None = None,
+    watch: Callable[[ArmModel, Task], ChunkHook] | None = None,
 ) -> RunOutcome:
     """Run ``spec``; write its recording to ``out`` if given (atomically).
 
@@ -257,6 +259,10 @@ def run(
     A divergence does not raise: the outcome carries it, and the recording up
     to that point is still written.
 
+    ``watch(arm, task)``, called once the arm and task are built, returns a hook that
+    :func:`~planar_ctrl.sim.drive` calls every 1000 steps with the rows done so far
+    (``run --live`` streams the arm with it).
+
     Raises:
         ConfigError, URDFError, UnreachableError: Bad input, before anything runs.
         RecordingExistsError: ``out`` exists and ``force`` is off (checked first).
@@ -264,6 +270,7 @@ def run(
     if out is not None:
         check_writable(out, force)
     _, task_keys, env_keys, ctrl_keys = spec.split()
+    given = dict(spec.overrides)  # resolved() empties them; the recording names them
     spec, task_cfg, env_cfg, ctrl_cfg = spec.resolved()
     arm = load_arm(spec.urdf, spec.tip_frame, spec.payload, spec.robot)
     sim_cfg = spec.sim_config()
@@ -297,7 +304,8 @@ def run(
     error: DivergenceError | None = None
     try:
         result = simulate(arm, controller, task.env, task.reference, sim_cfg, q0=q0,
-                          progress=progress)
+                          progress=progress,
+                          on_chunk=watch(arm, task) if watch is not None else None)
     except DivergenceError as err:
         error, result = err, err.result
         hint = stability_hint(spec.controller_name, controller.config, arm,
@@ -329,7 +337,7 @@ def run(
         "plane": {"axes": list(arm.plane.axis_names()), "describe": arm.plane.describe(),
                   **{k: v for k, v in zip(("x", "y", "normal"), arm.plane.rotation.T.tolist(),
                                           strict=True)}},
-        "overrides": {k: str(v) for k, v in spec.overrides.items()},
+        "overrides": {k: str(v) for k, v in given.items()},
     }
     rec = Recording.from_result(
         result, force_ref=force_ref, scenario=scenario_json, urdf=arm.urdf_text,

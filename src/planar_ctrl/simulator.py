@@ -33,6 +33,7 @@ from .sim import (
     drive,
 )
 from .sim.compiled import unsupported_reason
+from .sim.loop import ChunkHook
 
 __all__ = ["BACKENDS", "INTEGRATORS", "Reference", "SimConfig", "SimResult", "build_result",
            "make_plant", "simulate"]
@@ -69,6 +70,7 @@ def simulate(
     q0: np.ndarray | None = None,
     v0: np.ndarray | None = None,
     progress: Callable[[int, int], None] | None = None,
+    on_chunk: ChunkHook | None = None,
 ) -> SimResult:
     """Run ``controller`` on ``arm`` against ``env`` along ``ref``.
 
@@ -79,6 +81,8 @@ def simulate(
         q0: Initial joint positions [rad], (nq,); default ``ref.q[0]``.
         v0: Initial joint velocities [rad/s], (nv,); default zero (at rest).
         progress: Called as ``progress(k, N)`` every 1000 steps.
+        on_chunk: Called as ``on_chunk(done, logs)`` every 1000 steps (see
+            :func:`planar_ctrl.sim.drive`): rows ``[0, done)`` of the plant's logs are final.
 
     Raises:
         DivergenceError: Non-finite torque or state, a joint speed above
@@ -96,4 +100,4 @@ def simulate(
         raise
     except Exception as err:  # a bug in a user's reset: the controller's, in one line
         raise ControllerFailedError(controller.name, 0.0, 0, err) from err
-    return drive(plant, controller, use_kernel=cfg.kernels, progress=progress)
+    return drive(plant, controller, use_kernel=cfg.kernels, progress=progress, on_chunk=on_chunk)

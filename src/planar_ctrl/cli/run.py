@@ -7,12 +7,20 @@ import os
 import re
 import sys
 from pathlib import Path
+from typing import Any
 
 from ..config import parse_assignments
 from ..run import DEFAULT_CONTROLLER, RunSpec, run
 from ..scenarios import SCENARIOS
 from ..simulator import BACKENDS, INTEGRATORS
-from ._common import Progress, nonneg_float, positive_float, print_json
+from ._common import (
+    Progress,
+    nonneg_float,
+    port_number,
+    positive_float,
+    positive_int,
+    print_json,
+)
 
 __all__ = ["add_parser", "default_output"]
 
@@ -54,6 +62,23 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--force", action="store_true", help="overwrite an existing --out")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    live = p.add_argument_group("live view (--live)")
+    live.add_argument("--live", action="store_true",
+                      help="serve the Meshcat viewer while the run goes (the arm's pose "
+                      "streamed), then its replay in the same tab until Ctrl-C")
+    live.add_argument("--live-host", default="127.0.0.1", metavar="H",
+                      help="address the live viewer binds (default 127.0.0.1; anything else "
+                      "warns)")
+    live.add_argument("--live-port", type=port_number, default=None, metavar="P",
+                      help="its port (default: first free from 7000; 0: any free port)")
+    live.add_argument("--live-fps", type=positive_int, default=30, metavar="N",
+                      help="most pose updates per second (default 30)")
+    live.add_argument("--live-wait", type=nonneg_float, default=None, metavar="S",
+                      help="seconds to wait for a browser before the run starts (default 10 "
+                      "when a tab is opened, else 0)")
+    live.add_argument("--live-exit", action="store_true",
+                      help="exit when the run ends instead of serving its replay")
+    live.add_argument("--no-open", action="store_true", help="do not open a browser tab")
     p.set_defaults(func=_run)
 
 
@@ -89,9 +114,15 @@ def _run(args: argparse.Namespace) -> int:
     reserved = not args.out  # a default name is ours: reserved empty, replaced by the run
     out = Path(args.out) if args.out else default_output(args.scenario, args.controller)
     progress = Progress(f"{args.scenario}/{args.controller}", quiet=args.quiet)
+    viewer, live = None, None
     try:
-        outcome = run(spec, out=out, force=args.force or reserved, progress=progress)
+        if args.live:
+            viewer, live = _start_live(args)
+        outcome = run(spec, out=out, force=args.force or reserved, progress=progress,
+                      watch=live.watch if live is not None else None)
     except BaseException:
+        if viewer is not None:
+            viewer.close()
         if reserved and out.is_file() and out.stat().st_size == 0:
             out.unlink()  # the reservation of a run that wrote nothing
         raise
@@ -104,8 +135,53 @@ def _run(args: argparse.Namespace) -> int:
         _print_summary(args.scenario, args.controller, summary)
     if outcome.error is not None:
         print(f"planar-ctrl: run stopped: {outcome.error}", file=sys.stderr)
-        return 1
-    return 0
+    if viewer is not None and live is not None:
+        _serve_replay(args, viewer, live, outcome.recording)
+    return 1 if outcome.error is not None else 0
+
+
+def _start_live(args: argparse.Namespace) -> tuple[Any, Any]:
+    """The live viewer's server (and tab), waited on as ``--live-wait`` says."""
+    import warnings
+
+    from ..errors import PlanarCtrlWarning
+    from ..replay.live import LiveView
+    from ..replay.viewer import ReplayViewer, ServerWindow, can_open_browser
+
+    warnings.simplefilter("always", PlanarCtrlWarning)
+    viewer = ReplayViewer(window=ServerWindow(args.live_host, args.live_port))
+    try:
+        live = LiveView(viewer, fps=args.live_fps, label=f"{args.controller} on {args.scenario}")
+        print(f"Meshcat viewer (live): {viewer.url()}", flush=True)
+        opened = not args.no_open and can_open_browser()
+        if opened:
+            viewer.open()
+        wait = args.live_wait if args.live_wait is not None else (10.0 if opened else 0.0)
+        if wait > 0 and not viewer.window.server.wait_for_viewer(wait):
+            print(f"no browser connected within {wait:g} s: running anyway", file=sys.stderr)
+    except BaseException:
+        viewer.close()
+        raise
+    return viewer, live
+
+
+def _serve_replay(args: argparse.Namespace, viewer: Any, live: Any, rec: Any) -> None:
+    """Swap the live scene for the replay and serve it until Ctrl-C (or not, --live-exit)."""
+    import threading
+
+    try:
+        stats = live.stats
+        info = live.finish(rec)
+        print(f"live: {stats.poses} poses streamed; replay of {info.run_duration:.3g} s ready "
+              f"at {viewer.url()}", flush=True)
+        if args.live_exit:
+            return
+        print("press Ctrl-C to stop", file=sys.stderr, flush=True)
+        threading.Event().wait()
+    except KeyboardInterrupt:
+        print("stopped", file=sys.stderr)
+    finally:
+        viewer.close()
 
 
 def _fmt(values: list[float]) -> str:

@@ -3,7 +3,14 @@
 With a kernel (the controller's compiled twin, on the compiled plant) the
 plant runs chunks of :data:`CHUNK` steps in C++ without the GIL; progress and
 Ctrl-C are handled between chunks.  Otherwise the controller's ``compute`` is
-called from Python once per step on the plant's read-only observation.  The
+called from Python once per step on the plant's read-only observation.
+
+``on_chunk(done, logs)`` (optional) is called on the calling thread every
+:data:`CHUNK` steps on either path, between chunks on the compiled one (so the
+chunking is kept): ``done`` rows of ``logs`` (the plant's own arrays, keyed as
+:data:`~planar_ctrl.sim.plant.LOG_KEYS`, each with one row per step of the run)
+are final.  It must only read them; ``run --live`` streams the arm's pose this
+way.  Whatever it raises stops the run (as Ctrl-C does).  The
 plant's stopping status becomes a :class:`~planar_ctrl.errors.DivergenceError`
 carrying the partial result; an exception inside ``compute`` becomes a
 :class:`~planar_ctrl.errors.ControllerFailedError` (a controller's own
@@ -13,7 +20,7 @@ carrying the partial result; an exception inside ``compute`` becomes a
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -30,16 +37,22 @@ from .plant import Plant, StepCode
 from .result import SimResult
 from .signals import SignalLog
 
-__all__ = ["CHUNK", "drive"]
+__all__ = ["CHUNK", "ChunkHook", "drive"]
 
 #: Steps per call into the compiled plant with a kernel (and the progress cadence).
 CHUNK = 1000
+#: ``on_chunk(done, logs)``: rows ``[0, done)`` of ``logs`` are final.
+ChunkHook = Callable[[int, Mapping[str, np.ndarray]], None]
 _Stop = (DivergenceError, ControllerFailedError, ControllerOutputError)
 
 
 def drive(plant: Plant, controller: Controller, *, use_kernel: bool = True,
-          progress: Callable[[int, int], None] | None = None) -> SimResult:
+          progress: Callable[[int, int], None] | None = None,
+          on_chunk: ChunkHook | None = None) -> SimResult:
     """Run ``controller`` (already ``reset``) on ``plant`` to the end of its reference.
+
+    ``progress(k, N)`` and ``on_chunk(done, logs)`` (see the module) are called every
+    :data:`CHUNK` steps.
 
     Raises:
         DivergenceError: The state, the torque or the controller diverged.
@@ -54,9 +67,9 @@ def drive(plant: Plant, controller: Controller, *, use_kernel: bool = True,
     start = time.perf_counter()
     try:
         if spec is None:
-            _python_steps(plant, controller, signals, progress)
+            _python_steps(plant, controller, signals, progress, on_chunk)
         else:
-            _kernel_steps(plant, controller, spec, signals, progress)
+            _kernel_steps(plant, controller, spec, signals, progress, on_chunk)
     except _Stop as err:
         err.result = plant.result(signals.arrays, str(err), time.perf_counter() - start, path)
         raise
@@ -64,12 +77,14 @@ def drive(plant: Plant, controller: Controller, *, use_kernel: bool = True,
 
 
 def _python_steps(plant: Plant, controller: Controller, signals: SignalLog,
-                  progress: Callable[[int, int], None] | None) -> None:
+                  progress: Callable[[int, int], None] | None,
+                  on_chunk: ChunkHook | None = None) -> None:
     name, n, nv = controller.name, plant.n, plant.nv
     inp, scalars, compute, step = plant.inp, plant.scalars, controller.compute, plant.stepper()
     record = signals.record
     bad, recording = int(StepCode.BAD_TAU), False  # locals: this loop is the hot path
-    every = CHUNK if progress is not None else 0
+    every = CHUNK if progress is not None or on_chunk is not None else 0
+    logs = plant.logs
     for k in range(n):
         t, inp.f_n, inp.f_n_ref, _ = scalars.tolist()
         inp.k, inp.t = k, t
@@ -92,11 +107,15 @@ def _python_steps(plant: Plant, controller: Controller, signals: SignalLog,
             if code:
                 raise plant.divergence(plant.status(), name)
         if every and k % every == 0:
-            progress(k, n)  # type: ignore[misc]
+            if progress is not None:
+                progress(k, n)
+            if on_chunk is not None:
+                on_chunk(k + 1, logs)
 
 
 def _kernel_steps(plant: Plant, controller: Controller, spec: KernelSpec, signals: SignalLog,
-                  progress: Callable[[int, int], None] | None) -> None:
+                  progress: Callable[[int, int], None] | None,
+                  on_chunk: ChunkHook | None = None) -> None:
     n = plant.n
     flat = spec.flat()
     logs = signals.allocate(spec.all_signals())
@@ -115,6 +134,8 @@ def _kernel_steps(plant: Plant, controller: Controller, spec: KernelSpec, signal
                 break
             if progress is not None and (end - 1) % CHUNK == 0:
                 progress(end - 1, n)
+            if on_chunk is not None:
+                on_chunk(end, plant.logs)
             end = min(n, end + CHUNK)
     finally:  # the learned state, as the Python path leaves it, even on Ctrl-C
         for part, state in zip(flat, kernel.states(), strict=True):
