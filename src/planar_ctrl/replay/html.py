@@ -73,6 +73,10 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
   }};
   viewer.set_3d_pane_size();
 }})(document.getElementById("meshcat-pane"));
+if (window.planarCtrlOnCommand) {{  // a test's (or a notebook's) spy on every command
+  var handle = viewer.handle_command.bind(viewer);
+  viewer.handle_command = function (cmd) {{ window.planarCtrlOnCommand(cmd); handle(cmd); }};
+}}
 window.planarCtrlPanel = new PlanarCtrlPanel(document.getElementById("planar-ctrl-panel"));
 planarCtrlPanel.start();
 (function () {{
