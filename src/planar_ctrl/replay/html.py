@@ -112,6 +112,12 @@ _CONNECT = """var ws = new WebSocket("ws://" + location.host + "/");
     window.planarCtrlMessages++;
     if (typeof msg.data === "string") {
       var data = JSON.parse(msg.data);
+      if (data.frame) {  // a live frame is complete: say so once it has been drawn
+        requestAnimationFrame(function () {
+          requestAnimationFrame(function () { ws.send("planar-ctrl:frame-shown"); });
+        });
+        return;
+      }
       if (data.info) { window.planarCtrlReplay = data.info; }
       planarCtrlPanel.load(data.panel);
     } else {

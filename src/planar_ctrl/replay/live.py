@@ -4,9 +4,10 @@ Before the run, the scene is drawn from the task (the arm at its first
 reference pose, the environment, the desired path).  During the run the
 driver's ``on_chunk`` hook (every 1000 steps, between the compiled plant's
 chunks) hands over the rows done so far; at most ``fps`` times a second of
-wall-clock time the arm's joint poses, the force arrow and the clock are
-posted to the server's thread without waiting for it, and at most twice a
-second the actual path so far and the panel's plots.  A run faster than that
+wall-clock time, and only when the page has drawn the previous frame (so the
+stream follows the browser's frame rate), the arm's joint poses and the force
+arrow are posted to the server's thread without waiting for it; at most twice
+a second the actual path so far and the panel's plots too.  A run faster than that
 (a compiled kernel does the 20 s wall task in about 0.1 s) shows a handful of
 poses, then its replay.  When the run ends :meth:`LiveView.finish` replaces
 the live scene by the recording's full replay in the same tab.
@@ -81,11 +82,8 @@ class LiveView:
         self._arm: ArmModel | None = None
         self._task: Task | None = None
         self._last = -np.inf
-        self._last_path = -np.inf
+        self._last_path = time.perf_counter()  # the first path update after 1 / PATH_HZ
         self._scale = 0.0
-
-    def _post(self, command: Any) -> None:
-        self.server.post(*pack(command))
 
     # ------------------------------------------------------------ before the run
     def watch(self, arm: ArmModel, task: Task) -> ChunkHook:
@@ -105,9 +103,14 @@ class LiveView:
 
     # ------------------------------------------------------------ during the run
     def chunk(self, done: int, logs: Mapping[str, np.ndarray]) -> None:
-        """The ``on_chunk`` hook: post the latest pose, throttled to ``fps``."""
+        """The ``on_chunk`` hook: post the latest pose when the page is ready for one.
+
+        At most ``fps`` frames a second, and only once a viewer has drawn the previous
+        frame (:meth:`~planar_ctrl.replay.server.ReplayServer.post_frame`): a slow page
+        or none costs the simulation one clock read and one flag test per chunk.
+        """
         now = time.perf_counter()
-        if now - self._last < self.period or done < 1:
+        if now - self._last < self.period or done < 1 or not self.server.frame_shown.is_set():
             return
         self._last = now
         assert self._arm is not None and self._info is not None and self._task is not None
@@ -115,20 +118,20 @@ class LiveView:
         model, data = self._arm.model, self._arm.data
         pin.forwardKinematics(model, data, logs["q"][k])
         root = Path(tuple(p for p in self._info.root.split("/") if p))
-        for j in range(1, model.njoints):
-            self._post(SetTransform(data.oMi[j].homogeneous,
-                                    root.append("arm").append(self._info.bodies[j])))
+        frame = [pack(SetTransform(data.oMi[j].homogeneous,
+                                   root.append("arm").append(self._info.bodies[j])))
+                 for j in range(1, model.njoints)]
         tip, force = logs["x"][k:k + 1, :2], logs["f"][k:k + 1]
-        for command in first_keys(arrow_tracks(root.append("force").lower(), np.zeros(1), tip,
-                                               force, self._scale, LINE_Z)):
-            self._post(command)
-        self.stats.poses += 1
-        self.stats.times.append(float(self._task.reference.t[k]))
-        if now - self._last_path >= 1.0 / PATH_HZ:
+        frame.extend(pack(c) for c in first_keys(arrow_tracks(
+            root.append("force").lower(), np.zeros(1), tip, force, self._scale, LINE_Z)))
+        if now - self._last_path >= 1.0 / PATH_HZ and done > 1:
             self._last_path = now
-            self._post(_actual_path(root, logs["x"][:done, :2]))
+            frame.append(pack(_actual_path(root, logs["x"][:done, :2])))
             self._panel(done, logs)
             self.stats.paths += 1
+        if self.server.post_frame(frame):
+            self.stats.poses += 1
+            self.stats.times.append(float(self._task.reference.t[k]))
         self.stats.seconds += time.perf_counter() - now
 
     def _panel(self, done: int, logs: Mapping[str, np.ndarray]) -> None:

@@ -36,7 +36,8 @@ import tornado.websocket
 from ..errors import PlanarCtrlWarning, ReplayError
 from .log import SceneLog
 
-__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "PORT_ATTEMPTS", "ReplayServer", "bind", "is_loopback"]
+__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "FRAME_SHOWN", "PORT_ATTEMPTS", "ReplayServer", "bind",
+           "is_loopback"]
 
 DEFAULT_HOST = "127.0.0.1"
 #: First port tried when none is given (meshcat's own default).
@@ -44,6 +45,9 @@ DEFAULT_PORT = 7000
 #: Ports tried from DEFAULT_PORT upwards before giving up.
 PORT_ATTEMPTS = 100
 _T = TypeVar("_T")
+#: What a page sends back once it has drawn a live frame (:meth:`ReplayServer.post_frame`).
+FRAME_SHOWN = "planar-ctrl:frame-shown"
+_FRAME_END = '{"frame":true}'  # text message closing a live frame
 
 
 def is_loopback(host: str) -> bool:
@@ -115,9 +119,13 @@ class _SocketHandler(_HostCheck, tornado.websocket.WebSocketHandler):
         if self.server._panel is not None:
             self.write_message(self.server._panel)
         self.server._connected.set()
+        self.server.frame_shown.set()  # a new viewer is ready for the next live frame
 
     def on_message(self, message: str | bytes) -> None:
-        pass  # image captures are not supported
+        # The page's answer to a live frame, once it has drawn it (image captures are
+        # not supported).
+        if message == FRAME_SHOWN:
+            self.server.frame_shown.set()
 
     def on_close(self) -> None:
         self.server._clients.discard(self)
@@ -166,6 +174,8 @@ class ReplayServer:
         self._panel: str | None = None
         self._clients: set[_SocketHandler] = set()
         self._connected = threading.Event()
+        #: Set when a viewer is ready for a live frame: none in flight, or one just drawn.
+        self.frame_shown = threading.Event()
         self._started = threading.Event()
         self._closed = False
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -266,6 +276,32 @@ class ReplayServer:
             asyncio.run_coroutine_threadsafe(self._apply(kind, path, data), loop)
         except RuntimeError:
             pass  # the loop ended meanwhile
+
+    async def _apply_frame(self, frame: list[tuple[str, str, bytes]]) -> None:
+        for kind, path, data in frame:
+            await self._apply(kind, path, data)
+        for client in list(self._clients):
+            try:
+                client.write_message(_FRAME_END)
+            except tornado.websocket.WebSocketClosedError:
+                self._clients.discard(client)
+
+    def post_frame(self, frame: list[tuple[str, str, bytes]]) -> bool:
+        """Post one live frame (packed commands) if a viewer is ready for it; never waits.
+
+        A frame goes out only when a viewer has drawn the previous one (or just
+        connected), so the stream follows the browser's own frame rate and nothing
+        queues up behind a slow page.  Returns whether the frame was posted.
+        """
+        loop = self._loop
+        if loop is None or self._closed or not self.frame_shown.is_set():
+            return False
+        self.frame_shown.clear()
+        try:
+            asyncio.run_coroutine_threadsafe(self._apply_frame(frame), loop)
+        except RuntimeError:
+            return False
+        return True
 
     def set_panel(self, panel: dict[str, Any], wait: bool = True) -> None:
         """Show ``panel`` (``{"info": ..., "panel": ...}``) under the scene of every viewer."""
