@@ -54,7 +54,7 @@ _INSPECT = """
   const cursor = [];
   for (const t of seekTimes) {
     planarCtrlPanel.seek(t);
-    cursor.push({x: parseFloat(document.querySelector(".pc-cursor").getAttribute("x1")),
+    cursor.push({x: parseFloat(document.querySelector(".pc-cursor").dataset.x),
                  time: planarCtrlPanel.playbackTime(),
                  scrub: parseFloat(planarCtrlPanel.scrub.value)});
   }

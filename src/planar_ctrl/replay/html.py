@@ -46,9 +46,12 @@ body {{ margin: 0; font: 13px system-ui, sans-serif; }}
   vertical-align: middle; border-radius: 2px; }}
 .pc-bar {{ display: flex; align-items: center; gap: 8px; margin: 3px 0; }}
 .pc-scrub {{ flex: 1; }} .pc-clock {{ min-width: 7em; font-variant-numeric: tabular-nums; }}
-.pc-plots {{ display: flex; gap: 8px; }} .pc-plot {{ flex: 1; height: 150px; min-width: 0; }}
+.pc-plots {{ display: flex; gap: 8px; }}
+.pc-holder {{ flex: 1; position: relative; min-width: 0; }}
+.pc-plot {{ display: block; width: 100%; height: 150px; }}
 .pc-frame {{ fill: #fff; stroke: #bbb; }} .pc-title, .pc-tick {{ font-size: 11px; fill: #333; }}
-.pc-cursor {{ stroke: #d00; stroke-width: 1.5; }}
+.pc-cursor {{ position: absolute; left: 0; top: 0; width: 1.5px; background: #d00;
+  will-change: transform; pointer-events: none; }}
 </style>
 </head>
 <body>

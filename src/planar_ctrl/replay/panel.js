@@ -108,6 +108,7 @@
     this.scrub.max = String(this.tEnd || 1);
     for (var p = 0; p < PLOTS.length; p++) { this.plot(PLOTS[p][0], PLOTS[p][1]); }
     this.cursorTime = -1;
+    this.measure();
     this.update(true);
   };
 
@@ -121,8 +122,9 @@
     var tmax = this.tEnd || 1;
     var sx = function (t) { return L + (W - L - R) * t / tmax; };
     var sy = function (v) { return H - B - (H - T - B) * v / ymax; };
+    var holder = html("div", {"class": "pc-holder"}, this.plots);
     var box = svg("svg", {"viewBox": "0 0 " + W + " " + H, "class": "pc-plot",
-                          "data-key": key, "preserveAspectRatio": "xMidYMid meet"}, this.plots);
+                          "data-key": key, "preserveAspectRatio": "xMidYMid meet"}, holder);
     svg("rect", {"x": L, "y": T, "width": W - L - R, "height": H - T - B,
                  "class": "pc-frame"}, box);
     svg("text", {"x": L, "y": T - 5, "class": "pc-title"}, box).textContent = title;
@@ -149,8 +151,11 @@
                      "data-run": String(i)}, box);
       }
     }
-    var cursor = svg("line", {"x1": L, "x2": L, "y1": T, "y2": H - B, "class": "pc-cursor"}, box);
+    // The cursor is a separate element moved by a CSS transform, so that the plot's
+    // (static) SVG is not repainted on every animation frame.
+    var cursor = html("div", {"class": "pc-cursor"}, holder);
     cursor.sx = sx;
+    cursor.box = box;
     this.cursors.push(cursor);
     var self = this;
     box.addEventListener("click", function (ev) {
@@ -161,6 +166,19 @@
     });
   };
 
+  /* Where the plot boxes are on screen (read once per load and resize, not per frame). */
+  Panel.prototype.measure = function () {
+    for (var i = 0; i < this.cursors.length; i++) {
+      var c = this.cursors[i], r = c.box.getBoundingClientRect();
+      var holder = c.parentNode.getBoundingClientRect();
+      var scale = Math.min(r.width / W, r.height / H);
+      c.origin = r.left - holder.left + (r.width - W * scale) / 2;
+      c.scale = scale;
+      c.style.top = (r.top - holder.top + (r.height - H * scale) / 2 + T * scale) + "px";
+      c.style.height = ((H - T - B) * scale) + "px";
+    }
+  };
+
   /* Move the cursors, the scrub bar and the clock to the animation's time. */
   Panel.prototype.update = function (force) {
     if (!this.data) { return; }
@@ -168,9 +186,9 @@
     if (!force && Math.abs(t - this.cursorTime) < 1e-9) { return; }
     this.cursorTime = t;
     for (var i = 0; i < this.cursors.length; i++) {
-      var x = this.cursors[i].sx(t).toFixed(2);
-      this.cursors[i].setAttribute("x1", x);
-      this.cursors[i].setAttribute("x2", x);
+      var c = this.cursors[i], x = c.sx(t);
+      c.dataset.x = x.toFixed(2);  // in the plot's viewBox units
+      c.style.transform = "translateX(" + (c.origin + x * c.scale).toFixed(1) + "px)";
     }
     if (!this.dragging) { this.scrub.value = String(t); }
     this.clock.textContent = "t = " + t.toFixed(2) + " s";
@@ -178,6 +196,7 @@
 
   Panel.prototype.start = function () {
     var self = this;
+    window.addEventListener("resize", function () { self.measure(); self.update(true); });
     var tick = function () { self.update(false); requestAnimationFrame(tick); };
     requestAnimationFrame(tick);
   };
