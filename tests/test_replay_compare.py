@@ -244,3 +244,29 @@ def test_on_chunk_sees_final_rows(kernels: bool) -> None:
     for done, q in seen:
         np.testing.assert_array_equal(q, out.result.q[:done])
 
+
+
+def test_live_ctrl_c_during_the_run_stops_everything(tmp_path: Path) -> None:
+    """SIGINT while a --live run goes: exit 130 in one line, no recording, the port free."""
+    import signal
+    import socket
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "live.h5"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "planar_ctrl", "run", "wall", "--controller", "proposed",
+         "--backend", "python", "--no-kernels", "--out", str(out), "--live", "--live-port", "0",
+         "--no-open", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
+    line = proc.stdout.readline()
+    match = re.search(r"127\.0\.0\.1:(\d+)/planar-ctrl/", line)
+    assert match, line
+    time.sleep(1.0)  # the Python plant needs several seconds for the 20 s task
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130 and err.strip().splitlines()[-1] == "planar-ctrl: interrupted"
+    assert "Traceback" not in err and not out.exists()
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", int(match.group(1))))  # the server is gone
