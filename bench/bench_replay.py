@@ -14,21 +14,26 @@ for ``--window`` seconds the page counts ``requestAnimationFrame`` callbacks and
 meshcat renders (``viewer.render`` wrapped).  Printed: renders per second, the
 ratio to one run, and the slowest frame interval.
 
-**Live overhead.**  The same run (the wall task) is simulated alternately with
-and without a live view in one process, ``--repeat`` times each: with it, a
-:class:`~planar_ctrl.replay.live.LiveView` on a loopback server with a
-connected headless chromium page receiving the stream (the browser competes for
-the same cores, as it would on a laptop).  Compared: the stepping loop's wall
-time (``SimResult.wall_seconds``), median of the repeats, for the compiled kernel
-path and the per-step Python path (``kernels=False``).
+**Live overhead.**  The same run (the wall task, ``proposed``) is simulated
+alternately with and without a live view in one process, ``--repeat`` times
+each: with it, a :class:`~planar_ctrl.replay.live.LiveView` on a loopback
+server streaming to (a) a headless chromium page, which draws every frame with
+software WebGL on the same cores, or (b) a websocket client that acknowledges
+each frame at once (a browser that draws in no time: the stream's own cost at
+the full 30 frames a second).  Compared: the stepping loop's wall time
+(``SimResult.wall_seconds``), median of the repeats, for the compiled kernel
+path and the per-step Python path (``kernels=False``), and the time spent in
+the live hook itself.
 """
 
 from __future__ import annotations
 
 import argparse
+import asyncio
 import statistics
 import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +44,7 @@ except ImportError:
 
 from planar_ctrl.replay import export_html
 from planar_ctrl.replay.live import LiveView
+from planar_ctrl.replay.server import FRAME_SHOWN
 from planar_ctrl.replay.viewer import ReplayViewer, ServerWindow
 from planar_ctrl.run import RunSpec, run
 
@@ -117,46 +123,97 @@ def bench_fps(window: float) -> None:
         context.close()
 
 
+class _InstantClient:
+    """A websocket client that answers every live frame at once: a browser drawing in no time.
+
+    It shows the stream's own cost at the full ``fps`` (no page shares the cores).
+    """
+
+    def __init__(self, url: str) -> None:
+        import threading
+
+        self.url = url.replace("http://", "ws://").split("/planar-ctrl/")[0] + "/"
+        self.frames = 0
+        self._stop = threading.Event()
+        self._ready = threading.Event()
+        self._thread = threading.Thread(target=lambda: asyncio.run(self._run()), daemon=True)
+        self._thread.start()
+        self._ready.wait(10)
+
+    async def _run(self) -> None:
+        import tornado.websocket
+
+        conn = await tornado.websocket.websocket_connect(self.url)
+        self._ready.set()
+        while not self._stop.is_set():
+            try:
+                msg = await asyncio.wait_for(conn.read_message(), 0.2)
+            except TimeoutError:
+                continue
+            if msg is None:
+                break
+            if msg == '{"frame":true}':
+                self.frames += 1
+                await conn.write_message(FRAME_SHOWN)
+        conn.close()
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(5)
+
+
 def bench_live(repeat: int, duration: float, settle: float) -> None:
     """Print the stepping loop's time with and without a live view, side by side."""
     from playwright.sync_api import sync_playwright
 
-    print(f"\nrun --live overhead: wall task, {duration:g} s simulated, median of {repeat} "
-          "alternating runs each; a headless chromium page receives the stream")
-    print(f"(the page given {settle:g} s to settle after loading; 'in hook': the time the "
-          "stream's own code took, the rest is the browser sharing the cores)")
-    print(f"{'path':>8} {'without [s]':>12} {'with [s]':>10} {'overhead':>9} {'in hook':>8} "
-          f"{'poses':>6}")
+    print(f"\nrun --live overhead: wall task (proposed), {duration:g} s simulated, median of "
+          f"{repeat} alternating runs each")
+    print("  page: a headless chromium page draws the stream (software WebGL, on the same "
+          f"cores; given {settle:g} s to settle first)")
+    print("  instant: a websocket client that acknowledges every frame at once (the stream's "
+          "own cost at the full 30 frames/s)")
+    print("  in hook: time in the live hook itself, over the plain run's time")
+    print(f"{'path':>7} {'client':>8} {'without [s]':>12} {'with [s]':>9} {'overhead':>9} "
+          f"{'in hook':>8} {'frames':>7}")
     with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
         context = _browser(pw, profile)
         for kernels in (True, False):
-            plain: list[float] = []
-            live: list[float] = []
-            poses: list[int] = []
-            hook: list[float] = []
             spec = RunSpec(scenario="wall", controller="proposed", duration=duration,
                            kernels=kernels)
             run(spec)  # warm-up: imports, caches
-            for _ in range(repeat):
-                plain.append(run(spec).result.wall_seconds)
-                viewer = ReplayViewer(window=ServerWindow("127.0.0.1", 0))
-                try:
-                    view = LiveView(viewer, fps=30)
-                    page = context.new_page()
-                    page.goto(viewer.url())
-                    viewer.window.server.wait_for_viewer(30)
-                    page.wait_for_timeout(settle * 1000)  # past the page's start-up work
-                    live.append(run(spec, watch=view.watch).result.wall_seconds)
-                    poses.append(view.stats.poses)
-                    hook.append(view.stats.seconds)
-                    page.close()
-                finally:
-                    viewer.close()
-            a, b = statistics.median(plain), statistics.median(live)
-            h = statistics.median(hook)
-            print(f"{'kernel' if kernels else 'python':>8} {a:>12.4f} {b:>10.4f} "
-                  f"{(b / a - 1) * 100:>8.1f}% {h / a * 100:>7.2f}% "
-                  f"{statistics.median(poses):>6.0f}")
+            for client in ("page", "instant"):
+                plain: list[float] = []
+                live: list[float] = []
+                poses: list[int] = []
+                hook: list[float] = []
+                for _ in range(repeat):
+                    plain.append(run(spec).result.wall_seconds)
+                    viewer = ReplayViewer(window=ServerWindow("127.0.0.1", 0))
+                    page: Any = None
+                    instant: _InstantClient | None = None
+                    try:
+                        view = LiveView(viewer, fps=30)
+                        if client == "page":
+                            page = context.new_page()
+                            page.goto(viewer.url())
+                        else:
+                            instant = _InstantClient(viewer.url())
+                        viewer.window.server.wait_for_viewer(30)
+                        time.sleep(settle if client == "page" else 0.2)
+                        live.append(run(spec, watch=view.watch).result.wall_seconds)
+                        poses.append(view.stats.poses)
+                        hook.append(view.stats.seconds)
+                    finally:
+                        if page is not None:
+                            page.close()
+                        if instant is not None:
+                            instant.close()
+                        viewer.close()
+                a, b = statistics.median(plain), statistics.median(live)
+                print(f"{'kernel' if kernels else 'python':>7} {client:>8} {a:>12.4f} "
+                      f"{b:>9.4f} {(b / a - 1) * 100:>8.1f}% "
+                      f"{statistics.median(hook) / a * 100:>7.2f}% "
+                      f"{statistics.median(poses):>7.0f}")
         context.close()
 
 

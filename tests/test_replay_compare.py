@@ -270,3 +270,20 @@ def test_live_ctrl_c_during_the_run_stops_everything(tmp_path: Path) -> None:
     assert "Traceback" not in err and not out.exists()
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", int(match.group(1))))  # the server is gone
+
+
+@pytest.mark.parametrize("force", [[0.0, 0.0], [-12.0, 0.5], [3.0, -40.0], [1e-4, 0.0]])
+def test_live_arrow_matches_the_replays(force: list[float]) -> None:
+    """The live stream's arrow transforms equal the replay's first keys for the same state."""
+    from meshcat.commands import SetTransform
+
+    from planar_ctrl.replay.arrow import arrow_tracks
+    from planar_ctrl.replay.live import _arrow
+    from planar_ctrl.replay.parts import LINE_Z, first_keys
+
+    tip, f, scale = np.array([1.9, 0.3]), np.array(force), 0.3 / 20.0
+    want = [c.lower()["matrix"] for c in first_keys(arrow_tracks(
+        "/a/force", np.zeros(1), tip[None], f[None], scale, LINE_Z))
+        if isinstance(c, SetTransform)]
+    got = [list(m.T.reshape(-1)) for m in _arrow(tip, f, scale)]
+    np.testing.assert_allclose(got, want, atol=1e-9)

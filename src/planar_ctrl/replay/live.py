@@ -1,7 +1,9 @@
 """``run --live``: stream a running simulation's arm to the viewer, then leave its replay there.
 
 Before the run, the scene is drawn from the task (the arm at its first
-reference pose, the environment, the desired path).  During the run the
+reference pose, the environment, the desired path); a connected page is given
+up to :data:`PREVIEW_WAIT` seconds to draw it, so that it does not build the
+scene while the simulation runs.  During the run the
 driver's ``on_chunk`` hook (every 1000 steps, between the compiled plant's
 chunks) hands over the rows done so far; at most ``fps`` times a second of
 wall-clock time, and only when the page has drawn the previous frame (so the
@@ -15,6 +17,7 @@ the live scene by the recording's full replay in the same tab.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -22,7 +25,8 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from meshcat.commands import SetObject, SetTransform
+import umsgpack
+from meshcat.commands import SetObject
 from meshcat.path import Path
 
 from ..model import ArmModel
@@ -31,18 +35,23 @@ from ..scenarios import Task
 from ..sim.loop import ChunkHook
 from .animation import CompactAnimation
 from .api import show
-from .arrow import arrow_scale, arrow_tracks
+from .arrow import FORCE_EPS, HEAD_LENGTH, TINY, arrow_scale
 from .log import pack
-from .parts import LINE_Z, first_keys, line, put
-from .runs import SERIES_POINTS, RunLabel
+from .parts import LINE_Z, line, put
+from .runs import RunLabel
 from .scene import SceneInfo, build_scene
 from .timing import ReplayOptions
 
-__all__ = ["PATH_HZ", "LiveStats", "LiveView"]
+__all__ = ["PATH_HZ", "PREVIEW_WAIT", "LiveStats", "LiveView"]
 
 #: Most updates of the traced path and the plots per second of wall-clock time.
 PATH_HZ = 2.0
+#: Points per plotted line while live (the replay's panel has more).
+LIVE_POINTS = 300
+#: Longest wait [s] for a connected page to draw the task's scene before the run starts.
+PREVIEW_WAIT = 5.0
 _ACTUAL_COLOR = 0xFF4FD8
+_FLOAT32_EXT = 0x17  # msgpack-lite's Float32Array extension, as meshcat's geometry uses
 
 
 @dataclass
@@ -84,6 +93,8 @@ class LiveView:
         self._last = -np.inf
         self._last_path = time.perf_counter()  # the first path update after 1 / PATH_HZ
         self._scale = 0.0
+        self._body_paths: list[str] = []
+        self._arrow_paths: list[str] = []
 
     # ------------------------------------------------------------ before the run
     def watch(self, arm: ArmModel, task: Task) -> ChunkHook:
@@ -95,10 +106,17 @@ class LiveView:
             if not isinstance(command, CompactAnimation):  # the stream moves the arm, not a clip
                 self.viewer.window.send(command)
         self._info = scene.info
+        root = scene.info.root
+        self._body_paths = [f"{root}/arm/{body}" for body in scene.info.bodies[1:]]
+        self._arrow_paths = [f"{root}/force", f"{root}/force/shaft", f"{root}/force/head"]
         ref = task.reference
         self._scale = arrow_scale(np.array([[float(np.max(ref.f_n, initial=0.0)) * 1.5, 0.0]]),
                                   ReplayOptions().arrow_length)
         self._panel(0, {})
+        if self.server.viewers:  # the page builds the scene before the run, not during it
+            self.server.frame_shown.set()
+            if self.server.post_frame([]):
+                self.server.frame_shown.wait(PREVIEW_WAIT)
         return self.chunk
 
     # ------------------------------------------------------------ during the run
@@ -117,15 +135,14 @@ class LiveView:
         k = done - 1
         model, data = self._arm.model, self._arm.data
         pin.forwardKinematics(model, data, logs["q"][k])
-        root = Path(tuple(p for p in self._info.root.split("/") if p))
-        frame = [pack(SetTransform(data.oMi[j].homogeneous,
-                                   root.append("arm").append(self._info.bodies[j])))
-                 for j in range(1, model.njoints)]
-        tip, force = logs["x"][k:k + 1, :2], logs["f"][k:k + 1]
-        frame.extend(pack(c) for c in first_keys(arrow_tracks(
-            root.append("force").lower(), np.zeros(1), tip, force, self._scale, LINE_Z)))
+        frame = [_transform(path, data.oMi[j].homogeneous)
+                 for j, path in enumerate(self._body_paths, start=1)]
+        frame.extend(_transform(path, matrix) for path, matrix in zip(
+            self._arrow_paths, _arrow(logs["x"][k, :2], logs["f"][k], self._scale),
+            strict=True))
         if now - self._last_path >= 1.0 / PATH_HZ and done > 1:
             self._last_path = now
+            root = Path(tuple(p for p in self._info.root.split("/") if p))
             frame.append(pack(_actual_path(root, logs["x"][:done, :2])))
             self._panel(done, logs)
             self.stats.paths += 1
@@ -137,7 +154,7 @@ class LiveView:
     def _panel(self, done: int, logs: Mapping[str, np.ndarray]) -> None:
         assert self._task is not None
         ref = self._task.reference
-        rows = np.unique(np.linspace(0, max(done - 1, 0), min(SERIES_POINTS, max(done, 1)))
+        rows = np.unique(np.linspace(0, max(done - 1, 0), min(LIVE_POINTS, max(done, 1)))
                          .round().astype(int)) if done else np.zeros(0, dtype=int)
         if done:
             t = ref.t[rows] - ref.t[0]
@@ -161,6 +178,36 @@ class LiveView:
         scene = build_scene(rec, options)
         show(self.viewer, [rec], scene)
         return scene.info
+
+
+def _transform(path: str, matrix: np.ndarray) -> tuple[str, str, bytes]:
+    """A packed ``set_transform`` with the matrix as one float32 array (column-major).
+
+    meshcat's own command packs 16 floats one by one; this costs one small map.
+    """
+    data = umsgpack.packb({"type": "set_transform", "path": path,
+                           "matrix": umsgpack.Ext(_FLOAT32_EXT, np.asarray(
+                               matrix, dtype="<f4").T.tobytes())})
+    return "set_transform", path, data
+
+
+def _arrow(tip: np.ndarray, force: np.ndarray, scale: float) -> list[np.ndarray]:
+    """Transforms of the arrow group, its shaft and its head (as :func:`arrow_tracks`)."""
+    exerted = -np.asarray(force, dtype=float)
+    magnitude = float(np.hypot(*exerted))
+    length = magnitude * scale if magnitude > FORCE_EPS else 0.0
+    angle = math.atan2(-exerted[0], exerted[1]) if magnitude > FORCE_EPS else 0.0
+    head = min(max(length / HEAD_LENGTH, TINY), 1.0)
+    shaft = max(length - head * HEAD_LENGTH, TINY)
+    group = np.eye(4)
+    c, s = math.cos(angle), math.sin(angle)
+    group[:2, :2] = [[c, -s], [s, c]]
+    group[:3, 3] = (tip[0], tip[1], LINE_Z)
+    shaft_m = np.diag([1.0, shaft, 1.0, 1.0])
+    shaft_m[1, 3] = shaft / 2
+    head_m = np.diag([head, head, head, 1.0])
+    head_m[1, 3] = shaft + head * HEAD_LENGTH / 2
+    return [group, shaft_m, head_m]
 
 
 def _actual_path(root: Path, xy: np.ndarray) -> SetObject:

@@ -93,6 +93,17 @@ def bind(host: str, port: int | None) -> tuple[list[socket.socket], int]:
     raise ReplayError(f"no free port on {host} in {DEFAULT_PORT}..{last}")
 
 
+def _write(client: tornado.websocket.WebSocketHandler, message: str | bytes,
+           binary: bool = False) -> bool:
+    """Send to one client; False if it is gone (a page closed meanwhile is not an error)."""
+    try:
+        future = client.write_message(message, binary=binary)
+    except tornado.websocket.WebSocketClosedError:
+        return False
+    future.add_done_callback(lambda f: f.exception())  # consumed: no "never retrieved"
+    return True
+
+
 class _HostCheck:
     """Mixin: 403 for a ``Host`` header not in the allowed set (None: any)."""
 
@@ -115,9 +126,9 @@ class _SocketHandler(_HostCheck, tornado.websocket.WebSocketHandler):
     def open(self, *args: str, **kwargs: str) -> None:
         self.server._clients.add(self)
         for message in self.server._log.messages():
-            self.write_message(message, binary=True)
+            _write(self, message, binary=True)
         if self.server._panel is not None:
-            self.write_message(self.server._panel)
+            _write(self, self.server._panel)
         self.server._connected.set()
         self.server.frame_shown.set()  # a new viewer is ready for the next live frame
 
@@ -243,17 +254,13 @@ class ReplayServer:
     async def _apply(self, kind: str, path: str, data: bytes) -> None:
         self._log.apply(kind, path, data)
         for client in list(self._clients):
-            try:
-                client.write_message(data, binary=True)
-            except tornado.websocket.WebSocketClosedError:
+            if not _write(client, data, binary=True):
                 self._clients.discard(client)
 
     async def _set_panel(self, text: str) -> None:
         self._panel = text
         for client in list(self._clients):
-            try:
-                client.write_message(text)
-            except tornado.websocket.WebSocketClosedError:
+            if not _write(client, text):
                 self._clients.discard(client)
 
     async def _messages(self) -> list[bytes]:
@@ -281,9 +288,7 @@ class ReplayServer:
         for kind, path, data in frame:
             await self._apply(kind, path, data)
         for client in list(self._clients):
-            try:
-                client.write_message(_FRAME_END)
-            except tornado.websocket.WebSocketClosedError:
+            if not _write(client, _FRAME_END):
                 self._clients.discard(client)
 
     def post_frame(self, frame: list[tuple[str, str, bytes]]) -> bool:
@@ -302,6 +307,11 @@ class ReplayServer:
         except RuntimeError:
             return False
         return True
+
+    @property
+    def viewers(self) -> int:
+        """Open viewer connections."""
+        return len(self._clients)
 
     def set_panel(self, panel: dict[str, Any], wait: bool = True) -> None:
         """Show ``panel`` (``{"info": ..., "panel": ...}``) under the scene of every viewer."""
