@@ -115,7 +115,11 @@ _CONNECT = """var ws = new WebSocket("ws://" + location.host + "/");
     window.planarCtrlMessages++;
     if (typeof msg.data === "string") {
       var data = JSON.parse(msg.data);
-      if (data.frame) {  // a live frame is complete: say so once it has been drawn
+      if (data.frame) {  // a live frame: its transforms, then say so once it is drawn
+        for (var f = 0; f < data.frame.length; f++) {
+          viewer.handle_command({type: "set_transform", path: data.frame[f].path,
+                                 matrix: data.frame[f].matrix});
+        }
         requestAnimationFrame(function () {
           requestAnimationFrame(function () { ws.send("planar-ctrl:frame-shown"); });
         });

@@ -8,7 +8,8 @@ driver's ``on_chunk`` hook (every 1000 steps, between the compiled plant's
 chunks) hands over the rows done so far; at most ``fps`` times a second of
 wall-clock time, and only when the page has drawn the previous frame (so the
 stream follows the browser's frame rate), the arm's joint poses and the force
-arrow are posted to the server's thread without waiting for it; at most twice
+arrow are posted to the server's thread without waiting for it, as one JSON text
+message the page applies at once; at most twice
 a second the actual path so far and the panel's plots too.  A run faster than that
 (a compiled kernel does the 20 s wall task in about 0.1 s) shows a handful of
 poses, then its replay.  When the run ends :meth:`LiveView.finish` replaces
@@ -17,6 +18,7 @@ the live scene by the recording's full replay in the same tab.
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections.abc import Mapping
@@ -25,7 +27,6 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-import umsgpack
 from meshcat.commands import SetObject
 from meshcat.path import Path
 
@@ -51,7 +52,6 @@ LIVE_POINTS = 300
 #: Longest wait [s] for a connected page to draw the task's scene before the run starts.
 PREVIEW_WAIT = 5.0
 _ACTUAL_COLOR = 0xFF4FD8
-_FLOAT32_EXT = 0x17  # msgpack-lite's Float32Array extension, as meshcat's geometry uses
 
 
 @dataclass
@@ -91,7 +91,7 @@ class LiveView:
         self._arm: ArmModel | None = None
         self._task: Task | None = None
         self._last = -np.inf
-        self._last_path = time.perf_counter()  # the first path update after 1 / PATH_HZ
+        self._last_path = -np.inf
         self._scale = 0.0
         self._body_paths: list[str] = []
         self._arrow_paths: list[str] = []
@@ -113,6 +113,7 @@ class LiveView:
         self._scale = arrow_scale(np.array([[float(np.max(ref.f_n, initial=0.0)) * 1.5, 0.0]]),
                                   ReplayOptions().arrow_length)
         self._panel(0, {})
+        self._last, self._last_path = -np.inf, time.perf_counter()  # paths from 1 / PATH_HZ on
         if self.server.viewers:  # the page builds the scene before the run, not during it
             self.server.frame_shown.set()
             if self.server.post_frame([]):
@@ -135,18 +136,20 @@ class LiveView:
         k = done - 1
         model, data = self._arm.model, self._arm.data
         pin.forwardKinematics(model, data, logs["q"][k])
-        frame = [_transform(path, data.oMi[j].homogeneous)
-                 for j, path in enumerate(self._body_paths, start=1)]
-        frame.extend(_transform(path, matrix) for path, matrix in zip(
-            self._arrow_paths, _arrow(logs["x"][k, :2], logs["f"][k], self._scale),
-            strict=True))
+        matrices = [data.oMi[j].homogeneous for j in range(1, model.njoints)]
+        matrices.extend(_arrow(logs["x"][k, :2], logs["f"][k], self._scale))
+        text = json.dumps({"frame": [
+            {"path": path, "matrix": np.round(m.T.reshape(-1), 6).tolist()}
+            for path, m in zip(self._body_paths + self._arrow_paths, matrices, strict=True)]},
+            separators=(",", ":"))
+        frame: list[tuple[str, str, bytes]] = []
         if now - self._last_path >= 1.0 / PATH_HZ and done > 1:
             self._last_path = now
             root = Path(tuple(p for p in self._info.root.split("/") if p))
             frame.append(pack(_actual_path(root, logs["x"][:done, :2])))
             self._panel(done, logs)
             self.stats.paths += 1
-        if self.server.post_frame(frame):
+        if self.server.post_frame(frame, text):
             self.stats.poses += 1
             self.stats.times.append(float(self._task.reference.t[k]))
         self.stats.seconds += time.perf_counter() - now
@@ -178,17 +181,6 @@ class LiveView:
         scene = build_scene(rec, options)
         show(self.viewer, [rec], scene)
         return scene.info
-
-
-def _transform(path: str, matrix: np.ndarray) -> tuple[str, str, bytes]:
-    """A packed ``set_transform`` with the matrix as one float32 array (column-major).
-
-    meshcat's own command packs 16 floats one by one; this costs one small map.
-    """
-    data = umsgpack.packb({"type": "set_transform", "path": path,
-                           "matrix": umsgpack.Ext(_FLOAT32_EXT, np.asarray(
-                               matrix, dtype="<f4").T.tobytes())})
-    return "set_transform", path, data
 
 
 def _arrow(tip: np.ndarray, force: np.ndarray, scale: float) -> list[np.ndarray]:

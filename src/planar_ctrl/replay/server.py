@@ -47,7 +47,7 @@ PORT_ATTEMPTS = 100
 _T = TypeVar("_T")
 #: What a page sends back once it has drawn a live frame (:meth:`ReplayServer.post_frame`).
 FRAME_SHOWN = "planar-ctrl:frame-shown"
-_FRAME_END = '{"frame":true}'  # text message closing a live frame
+_FRAME_END = '{"frame":[]}'  # a live frame with no transforms of its own
 
 
 def is_loopback(host: str) -> bool:
@@ -284,15 +284,20 @@ class ReplayServer:
         except RuntimeError:
             pass  # the loop ended meanwhile
 
-    async def _apply_frame(self, frame: list[tuple[str, str, bytes]]) -> None:
+    async def _apply_frame(self, frame: list[tuple[str, str, bytes]], text: str) -> None:
         for kind, path, data in frame:
             await self._apply(kind, path, data)
         for client in list(self._clients):
-            if not _write(client, _FRAME_END):
+            if not _write(client, text):
                 self._clients.discard(client)
 
-    def post_frame(self, frame: list[tuple[str, str, bytes]]) -> bool:
-        """Post one live frame (packed commands) if a viewer is ready for it; never waits.
+    def post_frame(self, frame: list[tuple[str, str, bytes]], text: str = _FRAME_END) -> bool:
+        """Post one live frame if a viewer is ready for it; never waits.
+
+        ``frame``: packed commands (kept in the scene log); ``text``: one JSON text
+        message ``{"frame": [{"path": ..., "matrix": [16 numbers]}, ...]}`` whose
+        transforms the page applies at once (one message for the whole pose, not kept in
+        the log: a page that connects later gets the next frame).
 
         A frame goes out only when a viewer has drawn the previous one (or just
         connected), so the stream follows the browser's own frame rate and nothing
@@ -303,7 +308,7 @@ class ReplayServer:
             return False
         self.frame_shown.clear()
         try:
-            asyncio.run_coroutine_threadsafe(self._apply_frame(frame), loop)
+            asyncio.run_coroutine_threadsafe(self._apply_frame(frame, text), loop)
         except RuntimeError:
             return False
         return True
