@@ -287,3 +287,16 @@ def test_live_arrow_matches_the_replays(force: list[float]) -> None:
         if isinstance(c, SetTransform)]
     got = [list(m.T.reshape(-1)) for m in _arrow(tip, f, scale)]
     np.testing.assert_allclose(got, want, atol=1e-9)
+
+
+def test_clip_refuses_what_the_scene_refuses(recs: dict[str, Path], tmp_path: Path) -> None:
+    """A recording with a non-finite force is refused by the clip as by the scene."""
+    rec = read_recording(recs["hybrid"])
+    force = rec.force.copy()
+    force[5] = np.nan
+    bad = dataclasses.replace(rec, data={**rec.data, "force": force})
+    with pytest.raises(ReplayError, match="'force' is not finite"):
+        build_scene(bad)
+    with pytest.raises(ReplayError, match="'force' is not finite"):
+        write_clip([bad], tmp_path / "c.gif")
+    assert list(tmp_path.iterdir()) == []

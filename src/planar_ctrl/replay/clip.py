@@ -27,6 +27,7 @@ from ..recording import Recording
 from .arrow import ARROW_COLOR, FORCE_EPS, arrow_scale
 from .html import check_target, write_file
 from .runs import DIMMED, PALETTE, check_count, check_planes, highlight_index, label
+from .scene import check_recording
 
 __all__ = ["CLIP_FORMATS", "DEFAULT_CLIP_FPS", "MAX_CLIP_FRAMES", "ClipInfo", "check_clip_target",
            "write_clip"]
@@ -92,9 +93,8 @@ class _Track:
 def _track(rec: Recording, play_times: np.ndarray, speed: float) -> _Track:
     arm = ArmModel.from_urdf(urdf_text=rec.urdf, tip_frame=rec.tip_frame,
                              payload=rec.payload_mass, gravity=tuple(rec.gravity))
+    check_recording(rec, arm)  # the scene's checks: shapes, finite, increasing t
     t, q, x = rec.data["t"], rec.data["q"], rec.data["x"]
-    if q.ndim != 2 or q.shape[1] != arm.nq or not np.all(np.isfinite(q)):
-        raise ReplayError(f"{rec.path or 'recording'}: q does not fit its URDF or is not finite")
     rows = np.clip(np.searchsorted(t - t[0], play_times * speed - 1e-9), 0, len(t) - 1)
     model, data = arm.model, arm.data
     chain = np.zeros((len(rows), model.njoints, 2))

@@ -46,7 +46,8 @@ from .runs import DIMMED, PALETTE, RunLabel, check_count, check_planes, highligh
 from .timing import ReplayOptions, frame_rows
 from .visuals import UrdfTree, parse_urdf
 
-__all__ = ["CAMERA_FOV", "LINE_Z", "MAX_PATH_POINTS", "ROOT", "Scene", "SceneInfo", "build_scene"]
+__all__ = ["CAMERA_FOV", "LINE_Z", "MAX_PATH_POINTS", "ROOT", "Scene", "SceneInfo", "build_scene",
+           "check_recording"]
 
 ROOT: tuple[str, ...] = ("meshcat", "planar_ctrl")
 _DESIRED_COLOR, _ACTUAL_COLOR, _PAYLOAD_COLOR = 0xFFD700, 0xFF4FD8, 0x6A3D9A
@@ -122,7 +123,12 @@ class _Run:
     poses: np.ndarray  # (K, njoints, 7): x y z qx qy qz qw
 
 
-def _check(rec: Recording, arm: ArmModel) -> None:
+def check_recording(rec: Recording, arm: ArmModel) -> None:
+    """Refuse a recording that does not fit its URDF, or with non-finite or unordered rows.
+
+    Raises:
+        ReplayError: Naming the file and the dataset.
+    """
     q, x = rec.data["q"], rec.data["x"]
     if rec.steps < 1:
         raise ReplayError(f"{rec.path or 'recording'}: has no steps to replay")
@@ -147,7 +153,7 @@ def _bodies(arm: ArmModel, child_of_joint: dict[str, str], root_link: str) -> li
 def _prepare(rec: Recording, options: ReplayOptions) -> _Run:
     arm = ArmModel.from_urdf(urdf_text=rec.urdf, tip_frame=rec.tip_frame,
                              payload=rec.payload_mass, gravity=tuple(rec.gravity))
-    _check(rec, arm)
+    check_recording(rec, arm)
     urdf_path = rec.scenario.get("urdf_path")
     tree = parse_urdf(rec.urdf, base_dir=FsPath(urdf_path).parent if urdf_path else None,
                       source=str(urdf_path or "recorded URDF"))
