@@ -18,9 +18,9 @@ ratio to one run, and the slowest frame interval.
 alternately with and without a live view in one process, ``--repeat`` times
 each: with it, a :class:`~planar_ctrl.replay.live.LiveView` on a loopback
 server streaming to (a) a headless chromium page, which draws every frame with
-software WebGL on the same cores, or (b) a websocket client that acknowledges
-each frame at once (a browser that draws in no time: the stream's own cost at
-the full 30 frames a second).  Compared: the stepping loop's wall time
+software WebGL on the same cores, or (b) a websocket client process that
+acknowledges each frame at once (a browser that draws in no time: the stream's
+own cost at the full 30 frames a second).  Compared: the stepping loop's wall time
 (``SimResult.wall_seconds``), median of the repeats, for the compiled kernel
 path and the per-step Python path (``kernels=False``), and the time spent in
 the live hook itself.
@@ -29,8 +29,8 @@ the live hook itself.
 from __future__ import annotations
 
 import argparse
-import asyncio
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -123,43 +123,38 @@ def bench_fps(window: float) -> None:
         context.close()
 
 
-class _InstantClient:
-    """A websocket client that answers every live frame at once: a browser drawing in no time.
+_CLIENT = """
+import asyncio, sys
+import tornado.websocket
 
-    It shows the stream's own cost at the full ``fps`` (no page shares the cores).
-    """
+async def main(url, ack):
+    conn = await tornado.websocket.websocket_connect(url)
+    print("ready", flush=True)
+    while True:
+        msg = await conn.read_message()
+        if msg is None:
+            return
+        if msg == '{"frame":true}':
+            await conn.write_message(ack)
+
+asyncio.run(main(sys.argv[1], sys.argv[2]))
+"""
+
+
+class _InstantClient:
+    """A websocket client process that answers every live frame at once: a browser that
+    draws in no time, so the stream's own cost shows at the full ``fps``."""
 
     def __init__(self, url: str) -> None:
-        import threading
-
-        self.url = url.replace("http://", "ws://").split("/planar-ctrl/")[0] + "/"
-        self.frames = 0
-        self._stop = threading.Event()
-        self._ready = threading.Event()
-        self._thread = threading.Thread(target=lambda: asyncio.run(self._run()), daemon=True)
-        self._thread.start()
-        self._ready.wait(10)
-
-    async def _run(self) -> None:
-        import tornado.websocket
-
-        conn = await tornado.websocket.websocket_connect(self.url)
-        self._ready.set()
-        while not self._stop.is_set():
-            try:
-                msg = await asyncio.wait_for(conn.read_message(), 0.2)
-            except TimeoutError:
-                continue
-            if msg is None:
-                break
-            if msg == '{"frame":true}':
-                self.frames += 1
-                await conn.write_message(FRAME_SHOWN)
-        conn.close()
+        ws = url.replace("http://", "ws://").split("/planar-ctrl/")[0] + "/"
+        self.proc = subprocess.Popen([sys.executable, "-c", _CLIENT, ws, FRAME_SHOWN],
+                                     stdout=subprocess.PIPE, text=True)
+        assert self.proc.stdout is not None
+        self.proc.stdout.readline()  # "ready"
 
     def close(self) -> None:
-        self._stop.set()
-        self._thread.join(5)
+        self.proc.terminate()
+        self.proc.wait(10)
 
 
 def bench_live(repeat: int, duration: float, settle: float) -> None:
