@@ -29,7 +29,6 @@ from dataclasses import asdict, dataclass
 from pathlib import Path as FsPath
 from typing import Any
 
-import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 from meshcat.commands import Delete, SetProperty, SetTransform
@@ -38,13 +37,14 @@ from meshcat.path import Path
 from ..errors import ReplayError
 from ..model import ArmModel
 from ..recording import Recording
-from .animation import CompactAnimation, Track, continuous_quaternions
-from .arrow import ARROW_COLOR, TINY, ArrowGeometry, arrow_scale, arrow_tracks
+from .animation import CompactAnimation, Track
+from .arrow import arrow_scale
 from .environment import EnvironmentMesh, environment_mesh
-from .parts import LINE_Z, MAX_PATH_POINTS, first_keys, line, mesh, name, put, translation
+from .parts import LINE_Z, MAX_PATH_POINTS, first_keys, mesh, name, translation
+from .run_nodes import PreparedRun, run_commands
 from .runs import DIMMED, PALETTE, RunLabel, check_count, check_planes, highlight_index, label
 from .timing import ReplayOptions, frame_rows
-from .visuals import UrdfTree, parse_urdf
+from .visuals import parse_urdf
 
 __all__ = ["CAMERA_FOV", "LINE_Z", "MAX_PATH_POINTS", "ROOT", "Scene", "SceneInfo", "build_scene",
            "check_recording"]
@@ -109,20 +109,6 @@ class Scene:
     info: SceneInfo
 
 
-@dataclass
-class _Run:
-    """One recording made ready to draw."""
-
-    rec: Recording
-    arm: ArmModel
-    tree: UrdfTree
-    bodies: list[str]
-    rows: np.ndarray
-    fps: float
-    times: np.ndarray  # playback times of the keyframes [s], (K,)
-    poses: np.ndarray  # (K, njoints, 7): x y z qx qy qz qw
-
-
 def check_recording(rec: Recording, arm: ArmModel) -> None:
     """Refuse a recording that does not fit its URDF, or with non-finite or unordered rows.
 
@@ -150,7 +136,7 @@ def _bodies(arm: ArmModel, child_of_joint: dict[str, str], root_link: str) -> li
     return names
 
 
-def _prepare(rec: Recording, options: ReplayOptions) -> _Run:
+def _prepare(rec: Recording, options: ReplayOptions) -> PreparedRun:
     arm = ArmModel.from_urdf(urdf_text=rec.urdf, tip_frame=rec.tip_frame,
                              payload=rec.payload_mass, gravity=tuple(rec.gravity))
     check_recording(rec, arm)
@@ -167,11 +153,11 @@ def _prepare(rec: Recording, options: ReplayOptions) -> _Run:
             placement = data.oMi[j]
             poses[k, j, :3] = placement.translation
             poses[k, j, 3:] = pin.Quaternion(placement.rotation).coeffs()
-    return _Run(rec, arm, tree, _bodies(arm, tree.child_of_joint, tree.root), rows, fps,
+    return PreparedRun(rec, arm, tree, _bodies(arm, tree.child_of_joint, tree.root), rows, fps,
                 (t[rows] - t[0]) / options.speed, poses)
 
 
-def _environments(runs: list[_Run], lo: np.ndarray, hi: np.ndarray
+def _environments(runs: list[PreparedRun], lo: np.ndarray, hi: np.ndarray
                   ) -> tuple[list[EnvironmentMesh], list[str]]:
     """One mesh per distinct environment, its scene name, in the order the runs give them."""
     seen: dict[str, int] = {}
@@ -250,7 +236,7 @@ def build_scene(recordings: Recording | Sequence[Recording], options: ReplayOpti
         prefix = base if single else base.append("runs").append(str(i))
         prefixes.append("" if single else f"runs/{i}")
         colour = None if single else PALETTE[i % len(PALETTE)]
-        cmds.extend(_run_commands(run, prefix, colour, 1.0 if i == hi_index else DIMMED,
+        cmds.extend(run_commands(run, prefix, colour, 1.0 if i == hi_index else DIMMED,
                                   scale, tracks))
     cmds.extend(first_keys(tracks))
     if any(len(run.rows) > 1 for run in runs):
@@ -273,81 +259,3 @@ def build_scene(recordings: Recording | Sequence[Recording], options: ReplayOpti
 def _env_kind(rec: Recording) -> str:
     kind = rec.scenario.get("environment", {"kind": "none"}).get("kind", "none")
     return {"wall": "wall", "bore": "bore"}.get(str(kind), "none")
-
-
-def _material(vis_material: mg.MeshPhongMaterial, colour: int | None,
-              opacity: float) -> mg.MeshPhongMaterial:
-    if colour is None:
-        return vis_material
-    return mg.MeshPhongMaterial(color=colour, opacity=min(opacity, vis_material.opacity))
-
-
-def _run_commands(run: _Run, prefix: Path, colour: int | None, opacity: float, scale: float,
-                  tracks: list[Track]) -> list[Any]:
-    """One run's arm, paths, arrow and stop marker under ``prefix``; its tracks appended."""
-    model, rec = run.arm.model, run.rec
-    cmds: list[Any] = []
-    arm_path = prefix.append("arm")
-    cmds.append(SetTransform(np.eye(4), arm_path.append(run.bodies[0])))  # joints 1.. keyed
-    counts: dict[str, int] = {}
-    for vis in run.tree.visuals:
-        fid = model.getFrameId(vis.link, pin.FrameType.BODY)
-        if fid >= len(model.frames):
-            continue  # not in Pinocchio's model (e.g. a link outside the kinematic tree)
-        frame = model.frames[fid]
-        link_path = arm_path.append(run.bodies[frame.parentJoint]).append("visuals").append(
-            name(vis.link))
-        k = counts[vis.link] = counts.get(vis.link, -1) + 1
-        cmds.append(SetTransform(frame.placement.homogeneous, link_path))
-        cmds.append(mesh(vis.geometry, _material(vis.material(), colour, opacity),
-                         link_path.append(str(k))))
-        cmds.append(SetTransform(vis.origin, link_path.append(str(k))))
-    tip = model.frames[run.arm.tip_id]
-    tip_path = arm_path.append(run.bodies[tip.parentJoint]).append("tip")
-    cmds.append(SetTransform(tip.placement.homogeneous, tip_path))
-    if rec.payload_mass > 0:
-        radius = float(np.clip(0.035 * (rec.payload_mass / 0.1) ** (1 / 3), 0.015, 0.08))
-        cmds.append(mesh(mg.Sphere(radius),
-                         mg.MeshPhongMaterial(color=colour if colour is not None
-                                              else _PAYLOAD_COLOR, opacity=opacity),
-                         tip_path.append("payload")))
-
-    x_act, x_ref = rec.data["x"][:, :2], rec.data["x_ref"][:, :2]
-    faint = 1.0 if colour is None else 0.35
-    cmds.append(put(line(x_ref, _DESIRED_COLOR if colour is None else colour, faint),
-                    prefix.append("paths/desired")))
-    cmds.append(put(line(x_act, _ACTUAL_COLOR if colour is None else colour,
-                         1.0 if colour is None else max(opacity, 0.7)),
-                    prefix.append("paths/actual")))
-
-    force_path = prefix.append("force")
-    arrow = ArrowGeometry.make()
-    material = (arrow.material() if colour is None
-                else mg.MeshPhongMaterial(color=colour, opacity=max(opacity, 0.7)))
-    cmds.append(mesh(arrow.shaft, material, force_path.append("shaft")))
-    cmds.append(mesh(arrow.head, (arrow.material() if colour is None else
-                                  mg.MeshPhongMaterial(color=colour, opacity=max(opacity, 0.7))),
-                     force_path.append("head")))
-    times, rows = run.times, run.rows
-    tracks.extend(arrow_tracks(force_path.lower(), times, x_act[rows], rec.data["force"][rows],
-                               scale, LINE_Z))
-    for j in range(1, model.njoints):
-        node = arm_path.append(run.bodies[j]).lower()
-        tracks.append(Track(node, "position", times, run.poses[:, j, :3]))
-        tracks.append(Track(node, "quaternion", times,
-                            continuous_quaternions(run.poses[:, j, 3:])))
-    if rec.status != "completed":
-        marker = prefix.append("diverged")
-        cmds.append(mesh(mg.Sphere(_MARKER_RADIUS),
-                         mg.MeshPhongMaterial(color=colour if colour is not None
-                                              else ARROW_COLOR), marker))
-        cmds.append(SetTransform(translation(float(x_act[-1, 0]), float(x_act[-1, 1]), LINE_Z),
-                                 marker))
-        end = float(times[-1])
-        if end > 0:  # hidden until the run's last recorded instant
-            key_times = np.array([0.0, max(end - 1e-3, end / 2), end])
-            tracks.append(Track(marker.lower(), "scale", key_times,
-                                np.array([[TINY] * 3, [TINY] * 3, [1.0] * 3])))
-            tracks.append(Track(marker.lower(), "position", key_times,
-                                np.tile([*x_act[-1], LINE_Z], (3, 1))))
-    return cmds

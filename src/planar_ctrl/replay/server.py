@@ -25,7 +25,6 @@ import warnings
 import weakref
 from collections.abc import Callable, Coroutine
 from concurrent.futures import TimeoutError as FutureTimeout
-from pathlib import Path
 from typing import Any, TypeVar
 
 import tornado.httpserver
@@ -34,6 +33,7 @@ import tornado.web
 import tornado.websocket
 
 from ..errors import PlanarCtrlWarning, ReplayError
+from .handlers import FRAME_SHOWN, PageHandler, SocketHandler, StaticHandler, viewer_root, write
 from .log import SceneLog
 
 __all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "FRAME_SHOWN", "PORT_ATTEMPTS", "ReplayServer", "bind",
@@ -45,8 +45,6 @@ DEFAULT_PORT = 7000
 #: Ports tried from DEFAULT_PORT upwards before giving up.
 PORT_ATTEMPTS = 100
 _T = TypeVar("_T")
-#: What a page sends back once it has drawn a live frame (:meth:`ReplayServer.post_frame`).
-FRAME_SHOWN = "planar-ctrl:frame-shown"
 _FRAME_END = '{"frame":[]}'  # a live frame with no transforms of its own
 
 
@@ -93,75 +91,6 @@ def bind(host: str, port: int | None) -> tuple[list[socket.socket], int]:
     raise ReplayError(f"no free port on {host} in {DEFAULT_PORT}..{last}")
 
 
-def _write(client: tornado.websocket.WebSocketHandler, message: str | bytes,
-           binary: bool = False) -> bool:
-    """Send to one client; False if it is gone (a page closed meanwhile is not an error)."""
-    try:
-        future = client.write_message(message, binary=binary)
-    except tornado.websocket.WebSocketClosedError:
-        return False
-    future.add_done_callback(lambda f: f.exception())  # consumed: no "never retrieved"
-    return True
-
-
-class _HostCheck:
-    """Mixin: 403 for a ``Host`` header not in the allowed set (None: any)."""
-
-    def prepare(self) -> None:
-        allowed = self.application.settings.get("allowed_hosts")  # type: ignore[attr-defined]
-        host = self.request.host  # type: ignore[attr-defined]
-        if allowed is not None and host not in allowed:
-            raise tornado.web.HTTPError(403, f"host {host!r} not served")
-
-
-class _StaticHandler(_HostCheck, tornado.web.StaticFileHandler):
-    def set_extra_headers(self, path: str) -> None:
-        self.set_header("Cache-Control", "no-store")  # a re-served bundle must not go stale
-
-
-class _SocketHandler(_HostCheck, tornado.websocket.WebSocketHandler):
-    def initialize(self, server: ReplayServer) -> None:
-        self.server = server
-
-    def open(self, *args: str, **kwargs: str) -> None:
-        self.server._clients.add(self)
-        for message in self.server._log.messages():
-            _write(self, message, binary=True)
-        if self.server._panel is not None:
-            _write(self, self.server._panel)
-        self.server._connected.set()
-        self.server.frame_shown.set()  # a new viewer is ready for the next live frame
-
-    def on_message(self, message: str | bytes) -> None:
-        # The page's answer to a live frame, once it has drawn it (image captures are
-        # not supported).
-        if message == FRAME_SHOWN:
-            self.server.frame_shown.set()
-
-    def on_close(self) -> None:
-        self.server._clients.discard(self)
-
-
-class _PageHandler(_HostCheck, tornado.web.RequestHandler):
-    """The planar-ctrl page: meshcat's viewer and the panel, fed over the websocket."""
-
-    def initialize(self, server: ReplayServer) -> None:
-        self.server = server
-
-    def get(self) -> None:
-        from .html import render_html
-
-        self.set_header("Cache-Control", "no-store")
-        self.set_header("Content-Type", "text/html; charset=utf-8")
-        self.write(render_html([], {}, self.server.title, None, served_host=self.request.host))
-
-
-def _viewer_root() -> str:
-    import meshcat
-
-    return str(Path(meshcat.__file__).parent / "viewer" / "dist")
-
-
 class ReplayServer:
     """Serve meshcat's viewer and a scene on ``host``: ``port`` from a daemon thread.
 
@@ -183,7 +112,7 @@ class ReplayServer:
         self.title = "planar-ctrl replay"
         self._log = SceneLog()
         self._panel: str | None = None
-        self._clients: set[_SocketHandler] = set()
+        self._clients: set[SocketHandler] = set()
         self._connected = threading.Event()
         #: Set when a viewer is ready for a live frame: none in flight, or one just drawn.
         self.frame_shown = threading.Event()
@@ -223,10 +152,10 @@ class ReplayServer:
 
     async def _serve(self, sockets: list[socket.socket], hosts: set[str] | None) -> None:
         app = tornado.web.Application(
-            [(r"/static/(.*)", _StaticHandler, {"path": _viewer_root(),
+            [(r"/static/(.*)", StaticHandler, {"path": viewer_root(),
                                                  "default_filename": "index.html"}),
-             (r"/planar-ctrl/", _PageHandler, {"server": self}),
-             (r"/", _SocketHandler, {"server": self})],
+             (r"/planar-ctrl/", PageHandler, {"server": self}),
+             (r"/", SocketHandler, {"server": self})],
             allowed_hosts=hosts, websocket_ping_interval=20)
         http = tornado.httpserver.HTTPServer(app)
         http.add_sockets(sockets)
@@ -254,13 +183,13 @@ class ReplayServer:
     async def _apply(self, kind: str, path: str, data: bytes) -> None:
         self._log.apply(kind, path, data)
         for client in list(self._clients):
-            if not _write(client, data, binary=True):
+            if not write(client, data, binary=True):
                 self._clients.discard(client)
 
     async def _set_panel(self, text: str) -> None:
         self._panel = text
         for client in list(self._clients):
-            if not _write(client, text):
+            if not write(client, text):
                 self._clients.discard(client)
 
     async def _messages(self) -> list[bytes]:
@@ -288,7 +217,7 @@ class ReplayServer:
         for kind, path, data in frame:
             await self._apply(kind, path, data)
         for client in list(self._clients):
-            if not _write(client, text):
+            if not write(client, text):
                 self._clients.discard(client)
 
     def post_frame(self, frame: list[tuple[str, str, bytes]], text: str = _FRAME_END) -> bool:
