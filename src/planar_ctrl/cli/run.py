@@ -144,15 +144,20 @@ def _start_live(args: argparse.Namespace) -> tuple[Any, Any]:
     """The live viewer's server (and tab), waited on as ``--live-wait`` says."""
     import warnings
 
-    from ..errors import PlanarCtrlWarning
+    from ..errors import ConfigError, PlanarCtrlWarning
     from ..replay.live import LiveView
+    from ..replay.timing import MAX_FPS
     from ..replay.viewer import ReplayViewer, ServerWindow, can_open_browser
 
     warnings.simplefilter("always", PlanarCtrlWarning)
+    if not 1 <= args.live_fps <= MAX_FPS:  # before any server starts
+        raise ConfigError("--live-fps", args.live_fps, f"an integer in 1..{MAX_FPS}")
     viewer = ReplayViewer(window=ServerWindow(args.live_host, args.live_port))
     try:
         live = LiveView(viewer, fps=args.live_fps, label=f"{args.controller} on {args.scenario}")
-        print(f"Meshcat viewer (live): {viewer.url()}", flush=True)
+        # With --json, stdout holds the summary alone.
+        print(f"Meshcat viewer (live): {viewer.url()}", flush=True,
+              file=sys.stderr if args.json else sys.stdout)
         opened = not args.no_open and can_open_browser()
         if opened:
             viewer.open()
@@ -173,7 +178,7 @@ def _serve_replay(args: argparse.Namespace, viewer: Any, live: Any, rec: Any) ->
         stats = live.stats
         info = live.finish(rec)
         print(f"live: {stats.poses} poses streamed; replay of {info.run_duration:.3g} s ready "
-              f"at {viewer.url()}", flush=True)
+              f"at {viewer.url()}", flush=True, file=sys.stderr if args.json else sys.stdout)
         if args.live_exit:
             return
         print("press Ctrl-C to stop", file=sys.stderr, flush=True)
