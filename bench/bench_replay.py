@@ -134,7 +134,7 @@ async def main(url, ack):
         msg = await conn.read_message()
         if msg is None:
             return
-        if msg.startswith('{"frame":'):
+        if isinstance(msg, str) and msg.startswith('{"frame":'):
             await conn.write_message(ack)
 
 asyncio.run(main(sys.argv[1], sys.argv[2]))
