@@ -167,16 +167,17 @@ def bench_live(repeat: int, duration: float, settle: float) -> None:
           f"cores; given {settle:g} s to settle first)")
     print("  instant: a websocket client that acknowledges every frame at once (the stream's "
           "own cost at the full 30 frames/s)")
+    print("  fps: --live-fps, the most frames a second")
     print("  in hook: time in the live hook itself, over the plain run's time")
-    print(f"{'path':>7} {'client':>8} {'without [s]':>12} {'with [s]':>9} {'overhead':>9} "
-          f"{'in hook':>8} {'frames':>7}")
+    print(f"{'path':>7} {'client':>8} {'fps':>4} {'without [s]':>12} {'with [s]':>9} "
+          f"{'overhead':>9} {'in hook':>8} {'frames':>7}")
     with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
         context = _browser(pw, profile)
         for kernels in (True, False):
             spec = RunSpec(scenario="wall", controller="proposed", duration=duration,
                            kernels=kernels)
             run(spec)  # warm-up: imports, caches
-            for client in ("page", "instant"):
+            for client, fps in (("page", 30), ("page", 5), ("instant", 30)):
                 plain: list[float] = []
                 live: list[float] = []
                 poses: list[int] = []
@@ -187,7 +188,7 @@ def bench_live(repeat: int, duration: float, settle: float) -> None:
                     page: Any = None
                     instant: _InstantClient | None = None
                     try:
-                        view = LiveView(viewer, fps=30)
+                        view = LiveView(viewer, fps=fps)
                         if client == "page":
                             page = context.new_page()
                             page.goto(viewer.url())
@@ -205,7 +206,7 @@ def bench_live(repeat: int, duration: float, settle: float) -> None:
                             instant.close()
                         viewer.close()
                 a, b = statistics.median(plain), statistics.median(live)
-                print(f"{'kernel' if kernels else 'python':>7} {client:>8} {a:>12.4f} "
+                print(f"{'kernel' if kernels else 'python':>7} {client:>8} {fps:>4} {a:>12.4f} "
                       f"{b:>9.4f} {(b / a - 1) * 100:>8.1f}% "
                       f"{statistics.median(hook) / a * 100:>7.2f}% "
                       f"{statistics.median(poses):>7.0f}")
