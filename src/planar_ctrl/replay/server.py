@@ -17,6 +17,7 @@ import asyncio
 import atexit
 import errno
 import ipaddress
+import json
 import os
 import socket
 import threading
@@ -24,7 +25,6 @@ import warnings
 import weakref
 from collections.abc import Callable, Coroutine
 from concurrent.futures import TimeoutError as FutureTimeout
-from pathlib import Path
 from typing import Any, TypeVar
 
 import tornado.httpserver
@@ -33,9 +33,11 @@ import tornado.web
 import tornado.websocket
 
 from ..errors import PlanarCtrlWarning, ReplayError
+from .handlers import FRAME_SHOWN, PageHandler, SocketHandler, StaticHandler, viewer_root, write
 from .log import SceneLog
 
-__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "PORT_ATTEMPTS", "ReplayServer", "bind", "is_loopback"]
+__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "FRAME_SHOWN", "PORT_ATTEMPTS", "ReplayServer", "bind",
+           "is_loopback"]
 
 DEFAULT_HOST = "127.0.0.1"
 #: First port tried when none is given (meshcat's own default).
@@ -43,6 +45,7 @@ DEFAULT_PORT = 7000
 #: Ports tried from DEFAULT_PORT upwards before giving up.
 PORT_ATTEMPTS = 100
 _T = TypeVar("_T")
+_FRAME_END = '{"frame":[]}'  # a live frame with no transforms of its own
 
 
 def is_loopback(host: str) -> bool:
@@ -88,44 +91,6 @@ def bind(host: str, port: int | None) -> tuple[list[socket.socket], int]:
     raise ReplayError(f"no free port on {host} in {DEFAULT_PORT}..{last}")
 
 
-class _HostCheck:
-    """Mixin: 403 for a ``Host`` header not in the allowed set (None: any)."""
-
-    def prepare(self) -> None:
-        allowed = self.application.settings.get("allowed_hosts")  # type: ignore[attr-defined]
-        host = self.request.host  # type: ignore[attr-defined]
-        if allowed is not None and host not in allowed:
-            raise tornado.web.HTTPError(403, f"host {host!r} not served")
-
-
-class _StaticHandler(_HostCheck, tornado.web.StaticFileHandler):
-    def set_extra_headers(self, path: str) -> None:
-        self.set_header("Cache-Control", "no-store")  # a re-served bundle must not go stale
-
-
-class _SocketHandler(_HostCheck, tornado.websocket.WebSocketHandler):
-    def initialize(self, server: ReplayServer) -> None:
-        self.server = server
-
-    def open(self, *args: str, **kwargs: str) -> None:
-        self.server._clients.add(self)
-        for message in self.server._log.messages():
-            self.write_message(message, binary=True)
-        self.server._connected.set()
-
-    def on_message(self, message: str | bytes) -> None:
-        pass  # image captures are not supported
-
-    def on_close(self) -> None:
-        self.server._clients.discard(self)
-
-
-def _viewer_root() -> str:
-    import meshcat
-
-    return str(Path(meshcat.__file__).parent / "viewer" / "dist")
-
-
 class ReplayServer:
     """Serve meshcat's viewer and a scene on ``host``: ``port`` from a daemon thread.
 
@@ -143,10 +108,14 @@ class ReplayServer:
         url_host = "127.0.0.1" if host in ("0.0.0.0", "") else "[::1]" if host == "::" else host
         if ":" in url_host and not url_host.startswith("["):
             url_host = f"[{url_host}]"
-        self.url = f"http://{url_host}:{self.port}/static/"
+        self.url = f"http://{url_host}:{self.port}/planar-ctrl/"
+        self.title = "planar-ctrl replay"
         self._log = SceneLog()
-        self._clients: set[_SocketHandler] = set()
+        self._panel: str | None = None
+        self._clients: set[SocketHandler] = set()
         self._connected = threading.Event()
+        #: Set when a viewer is ready for a live frame: none in flight, or one just drawn.
+        self.frame_shown = threading.Event()
         self._started = threading.Event()
         self._closed = False
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -183,9 +152,10 @@ class ReplayServer:
 
     async def _serve(self, sockets: list[socket.socket], hosts: set[str] | None) -> None:
         app = tornado.web.Application(
-            [(r"/static/(.*)", _StaticHandler, {"path": _viewer_root(),
+            [(r"/static/(.*)", StaticHandler, {"path": viewer_root(),
                                                  "default_filename": "index.html"}),
-             (r"/", _SocketHandler, {"server": self})],
+             (r"/planar-ctrl/", PageHandler, {"server": self}),
+             (r"/", SocketHandler, {"server": self})],
             allowed_hosts=hosts, websocket_ping_interval=20)
         http = tornado.httpserver.HTTPServer(app)
         http.add_sockets(sockets)
@@ -213,9 +183,13 @@ class ReplayServer:
     async def _apply(self, kind: str, path: str, data: bytes) -> None:
         self._log.apply(kind, path, data)
         for client in list(self._clients):
-            try:
-                client.write_message(data, binary=True)
-            except tornado.websocket.WebSocketClosedError:
+            if not write(client, data, binary=True):
+                self._clients.discard(client)
+
+    async def _set_panel(self, text: str) -> None:
+        self._panel = text
+        for client in list(self._clients):
+            if not write(client, text):
                 self._clients.discard(client)
 
     async def _messages(self) -> list[bytes]:
@@ -225,6 +199,64 @@ class ReplayServer:
     def send(self, kind: str, path: str, data: bytes) -> None:
         """Apply one packed command to the scene and forward it to every open viewer."""
         self._call(self._apply(kind, path, data))
+
+    def post(self, kind: str, path: str, data: bytes) -> None:
+        """:meth:`send` without waiting for the server's thread (for a running simulation).
+
+        Commands posted from one thread arrive in order; a closed server drops them.
+        """
+        loop = self._loop
+        if loop is None or self._closed or loop.is_closed():
+            return
+        try:
+            asyncio.run_coroutine_threadsafe(self._apply(kind, path, data), loop)
+        except RuntimeError:
+            pass  # the loop ended meanwhile
+
+    async def _apply_frame(self, frame: list[tuple[str, str, bytes]], text: str) -> None:
+        for kind, path, data in frame:
+            await self._apply(kind, path, data)
+        for client in list(self._clients):
+            if not write(client, text):
+                self._clients.discard(client)
+
+    def post_frame(self, frame: list[tuple[str, str, bytes]], text: str = _FRAME_END) -> bool:
+        """Post one live frame if a viewer is ready for it; never waits.
+
+        ``frame``: packed commands (kept in the scene log); ``text``: one JSON text
+        message ``{"frame": [{"path": ..., "matrix": [16 numbers]}, ...]}`` whose
+        transforms the page applies at once (one message for the whole pose, not kept in
+        the log: a page that connects later gets the next frame).
+
+        A frame goes out only when a viewer has drawn the previous one (or just
+        connected), so the stream follows the browser's own frame rate and nothing
+        queues up behind a slow page.  Returns whether the frame was posted.
+        """
+        loop = self._loop
+        if loop is None or self._closed or not self.frame_shown.is_set():
+            return False
+        self.frame_shown.clear()
+        try:
+            asyncio.run_coroutine_threadsafe(self._apply_frame(frame, text), loop)
+        except RuntimeError:
+            return False
+        return True
+
+    @property
+    def viewers(self) -> int:
+        """Open viewer connections."""
+        return len(self._clients)
+
+    def set_panel(self, panel: dict[str, Any], wait: bool = True) -> None:
+        """Show ``panel`` (``{"info": ..., "panel": ...}``) under the scene of every viewer."""
+        text = json.dumps(panel, separators=(",", ":"))
+        if wait:
+            self._call(self._set_panel(text))
+        elif self._loop is not None and not self._closed:
+            try:
+                asyncio.run_coroutine_threadsafe(self._set_panel(text), self._loop)
+            except RuntimeError:
+                pass
 
     def messages(self) -> list[bytes]:
         """The commands rebuilding the current scene."""
