@@ -38,7 +38,7 @@ def test_a_failed_run_leaves_no_reservation(tmp_path: Path) -> None:
              "--quiet")
     _, err = p.communicate(timeout=120)
     assert p.returncode == 2 and "raised KeyError" in err
-    assert list((tmp_path / "runs").iterdir()) == []
+    assert list(tmp_path.iterdir()) == []  # nor the runs/ folder it made
 
 
 def test_recordings_follow_the_umask(tmp_path: Path) -> None:
