@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -108,10 +110,21 @@ def test_wrong_gain_length_names_the_controller(other_arm: ArmModel) -> None:
         pd.reset(other_arm, 1e-3)
 
 
-def test_large_alpha_warns_with_the_bound() -> None:
-    """An LMS rate above the bound for the input scale warns and states the bound."""
-    with pytest.warns(PlanarCtrlWarning, match="stability bound"):
-        run(RunSpec(controller="nn-pid", duration=0.01, overrides={"alpha": "5"}))
+@pytest.mark.parametrize("rule,alpha,warns", [("target", "0.5", True), ("target", "0.025", False),
+                                               ("magnitude", "5", True),
+                                               ("magnitude", "1", False),
+                                               ("gradient", "5", False)])
+def test_large_alpha_warns_with_the_bound_of_its_rule(rule: str, alpha: str, warns: bool) -> None:
+    """A rate above its training rule's bound warns (LMS: 1/lambda, magnitude: 1/(leak lambda));
+    the gradient rule's error does not depend on the output, so it has no such bound."""
+    spec = RunSpec(controller="nn-pid", duration=0.003,
+                   overrides={"nn-pid.alpha": alpha, "nn-pid.learning": rule})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        run(spec)
+    hits = [w for w in caught if issubclass(w.category, PlanarCtrlWarning)
+            and "stability bound" in str(w.message) and f"{rule} rule" in str(w.message)]
+    assert bool(hits) == warns, [str(w.message) for w in caught]
 
 
 def test_nan_torque_is_caught_and_names_the_controller() -> None:

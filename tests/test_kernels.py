@@ -15,7 +15,9 @@ from planar_ctrl import native
 from planar_ctrl.config import flatten
 from planar_ctrl.controllers import PD
 from planar_ctrl.controllers.base import ControlInput, Controller
+from planar_ctrl.controllers.fuzzy_pid import STRUCTURES, FuzzyPID, FuzzyPIDConfig
 from planar_ctrl.controllers.kernel import KernelSpec
+from planar_ctrl.controllers.nn_pid import LEARNING_RULES
 from planar_ctrl.controllers.registry import controller_class, make_controller
 from planar_ctrl.model import ArmModel
 from planar_ctrl.scenarios import SCENARIOS, build_task
@@ -128,6 +130,7 @@ _MOVES: dict[str, Any] = {
 _CONTEXT: dict[str, dict[str, Any]] = {
     "leak": {"learning": "magnitude", "e_scale": 100.0},  # else O sits at its bound
     "g_min": {"structure": "gain-updating"},
+    "rescale_gain": {"structure": "blend"},
 }
 #: Fields that deliberately never reach a kernel, with the reason.  None today.
 PYTHON_ONLY: dict[tuple[str, str], str] = {}
@@ -183,6 +186,28 @@ def test_every_config_field_reaches_the_kernel(arm: ArmModel, name: str, key: st
         for k, v in sig_1.items())
     assert changed, f"{name}: {key} -> {moved[key]!r} did not change the kernel"
     _assert_match(arm, lambda: _with(name, moved), inputs)  # and the kernel still agrees
+
+
+def _option_cases() -> list[tuple[str, dict[str, Any]]]:
+    """Every value of every enumerated option, on the controllers that take it."""
+    cases: list[tuple[str, dict[str, Any]]] = []
+    for structure in STRUCTURES:
+        cases.append(("fuzzy-pid", {"structure": structure}))
+        cases.append(("proposed", {"fuzzy.structure": structure}))
+    cases.append(("fuzzy-pid", {"structure": "blend", "rescale_gain": True}))
+    for rule in LEARNING_RULES:
+        cases.append(("nn-pid", {"learning": rule}))
+        cases.append(("proposed", {"pid.learning": rule}))
+    cases.append(("nn-pid", {"learn": False, "o_init": (3.0, 2.5, 1.05)}))
+    cases.append(("nn-pid", {"learning": "target", "o_init": (2.0, 0.7, 1.0)}))
+    return cases
+
+
+@pytest.mark.parametrize("name,values", _option_cases())
+def test_every_option_value_runs_the_same_on_the_kernel(arm: ArmModel, name: str,
+                                                        values: dict[str, Any]) -> None:
+    """Each structure, training rule and O start gives the kernel compute's torque and signals."""
+    _assert_match(arm, lambda: _with(name, values), _inputs(np.random.default_rng(23), arm.nv, 400))
 
 
 class _MyPD(PD):
@@ -260,3 +285,41 @@ def test_unknown_kernel_kind_is_refused() -> None:
     """A KernelSpec names one of the kinds the compiled module builds."""
     with pytest.raises(ValueError, match=r"kernel kind 'lqr' is not one of"):
         KernelSpec("lqr")
+
+
+def _force_inputs(arm: ArmModel, errors: list[float]) -> list[ControlInput]:
+    """The arm at rest in contact along +x, with the force error F^d - f of each step."""
+    q = np.array([0.3, -0.6, 0.3])
+    J = arm.tip_jacobian(q)
+    normal = np.array([1.0, 0.0])
+    z = np.zeros(3)
+    return [ControlInput(k, k * DT, q, z, q, z, z, arm.tip_pose(q), z, arm.tip_pose(q), z, z, J,
+                         -(10.0 - ef) * normal, 10.0 - ef, 10.0, normal)
+            for k, ef in enumerate(errors)]
+
+
+@pytest.mark.parametrize("path", ["python", "kernel"])
+@pytest.mark.parametrize("rescale", [False, True])
+def test_blend_hands_the_pd_part_over_to_the_pi_part(arm: ArmModel, path: str,
+                                                     rescale: bool) -> None:
+    """structure=blend: in a fast transient g is Table 2's least, at rest its steady value
+    38/45, and U = (1 - w) alpha u_F + w beta int(u_F) with w = g (or g rescaled to [0, 1])."""
+    # A ramp at 100 N/s above 1 N (both inputs saturated: rule (PB, PB) -> ZE), then rest.
+    errors = [1.0 + 0.1 * k for k in range(60)] + [0.0] * 200
+    cfg = FuzzyPIDConfig(structure="blend", rescale_gain=rescale, alpha=1.3, beta=0.7)
+    inputs = _force_inputs(arm, errors)
+    if path == "kernel":
+        _, sig, _ = _kernel_run(arm, FuzzyPID(cfg), inputs)
+    else:
+        _, sig = _python_run(arm, FuzzyPID(cfg), inputs)
+    g, uF, integ, U = (np.asarray(sig[k]).ravel() for k in ("gain", "u_F", "e_f_int", "U"))
+    g_lo, g_hi = 1.0 / 15.0, 38.0 / 45.0  # centroids of a full ZE and a full PB
+    assert_allclose(g[5:60], g_lo, atol=1e-12)
+    assert_allclose(g[-100:], g_hi, atol=1e-12)
+    w = (g - g_lo) / (g_hi - g_lo) if rescale else g
+    assert_allclose(U, (1.0 - w) * (1.3 * uF) + w * (0.7 * integ), rtol=1e-12, atol=1e-15)
+    pd_weight = 1.0 - w
+    assert_allclose(pd_weight[-1], 0.0 if rescale else 7.0 / 45.0, atol=1e-12)
+    assert_allclose(pd_weight[30], 1.0 if rescale else 14.0 / 15.0, atol=1e-12)
+    # At rest the PD-like action is gone and the integral alone holds the command.
+    assert uF[-1] == 0.0 and U[-1] == pytest.approx(w[-1] * 0.7 * integ[-1], rel=1e-12)

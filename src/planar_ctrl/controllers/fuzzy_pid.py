@@ -9,7 +9,11 @@ available):
 * ``"pid-type"`` (default): ``U = alpha u_F + beta int(g u_F) dt`` -- the
   PID-type fuzzy controller with the integral action scheduled by g;
 * ``"gain-updating"``: ``U = (g_min + (1 - g_min) g) (alpha u_F + beta int(u_F) dt)``
-  -- g as the gain-updating factor of self-tuning fuzzy PI/PD controllers.
+  -- g as the gain-updating factor of self-tuning fuzzy PI/PD controllers;
+* ``"blend"``: ``U = (1 - g) alpha u_F + g beta int(u_F) dt`` -- the paper's sentence
+  literally, a PD-like action in transients (g small) handed over to a PI-like one
+  at steady state (g large), so the proportional part fades as g grows
+  (``rescale_gain`` maps g's reachable range onto [0, 1], so that it fades fully).
 
 The command acts along the contact normal: ``tau_f = Gain J_xy^T n U``.
 """
@@ -31,7 +35,7 @@ from .kernel import KernelSignal, KernelSpec, kernel_applies
 
 __all__ = ["STRUCTURES", "FuzzyPID", "FuzzyPIDConfig"]
 
-STRUCTURES: tuple[str, ...] = ("pid-type", "gain-updating")
+STRUCTURES: tuple[str, ...] = ("pid-type", "gain-updating", "blend")
 
 
 @dataclass(frozen=True)
@@ -46,13 +50,17 @@ class FuzzyPIDConfig:
         k_derr: Input scaling of de_f/dt [s/N] (the paper's k_delta_e = 0.078).
         universe: Half-width of both inputs' normalised universe [-]; scaled
             inputs beyond it are clipped.
-        structure: ``"pid-type"`` or ``"gain-updating"`` (module docstring).
+        structure: ``"pid-type"``, ``"gain-updating"`` or ``"blend"`` (module docstring).
         alpha: Weight of the PD-like action u_F [-].
         beta: Weight of the integral action [1/s].
         g_min: Floor of the gain-updating factor [-] (``"gain-updating"`` only).
         integral_limit: Clamp of the integral state [s].
         feedforward: Add J^T n F^d (desired force feed-forward) [not in the paper].
         rate_filter: Time constant of a first-order filter on de_f/dt [s] (0: none).
+        rescale_gain: ``"blend"`` only: map Table 2's gain from its reachable range
+            (centroids of a full ZE and a full PB, [1/15, 38/45] on the default
+            partition) onto [0, 1], so that the PD-like part vanishes exactly at
+            (ZE, ZE) and the PI-like one in the largest transients.
     """
 
     gain: tuple[float, ...] = (45.0, 35.0, 20.0)
@@ -66,6 +74,7 @@ class FuzzyPIDConfig:
     integral_limit: float = 10.0
     feedforward: bool = False
     rate_filter: float = 0.0
+    rescale_gain: bool = False
 
     def __post_init__(self) -> None:
         check_gains("gain", self.gain)
@@ -108,6 +117,9 @@ class FuzzyPID(Controller):
         self._integral = 0.0
         self._int_ef = 0.0
         self._lim = c.universe
+        # Table 2's reachable range: a full ZE at a corner, a full PB at (ZE, ZE).
+        self._g_lo = self._eval2(-c.universe, -c.universe)
+        self._g_hi = self._eval2(0.0, 0.0)
 
     def compute(self, inp: ControlInput) -> np.ndarray:
         c = self.config
@@ -131,9 +143,13 @@ class FuzzyPID(Controller):
         if c.structure == "pid-type":
             self._integral = min(il, max(-il, self._integral + g * uF * self.dt))
             U = c.alpha * uF + c.beta * self._integral
-        else:
+        elif c.structure == "gain-updating":
             self._integral = min(il, max(-il, self._integral + uF * self.dt))
             U = (c.g_min + (1.0 - c.g_min) * g) * (c.alpha * uF + c.beta * self._integral)
+        else:  # blend: PD-like weight 1 - w, PI-like weight w
+            self._integral = min(il, max(-il, self._integral + uF * self.dt))
+            w = (g - self._g_lo) / (self._g_hi - self._g_lo) if c.rescale_gain else g
+            U = (1.0 - w) * (c.alpha * uF) + w * (c.beta * self._integral)
         J = inp.J
         n = inp.normal
         jn = J[0] * n[0] + J[1] * n[1]  # J_xy^T n, (nv,)
@@ -166,7 +182,8 @@ class FuzzyPID(Controller):
             "gain": self._gain, "k_err": c.k_err, "k_derr": c.k_derr, "lim": self._lim,
             "alpha": c.alpha, "beta": c.beta, "g_min": c.g_min,
             "integral_limit": c.integral_limit, "rate_filter": c.rate_filter,
-            "pid_type": c.structure == "pid-type", "feedforward": c.feedforward,
+            "structure": STRUCTURES.index(c.structure), "feedforward": c.feedforward,
+            "rescale_gain": c.rescale_gain, "g_lo": self._g_lo, "g_hi": self._g_hi,
             "dt": self.dt, "table1": t1, "table2": t2,
         }
         scalars = tuple(KernelSignal(k) for k in ("e_f", "de_f", "u_F", "gain", "int_e_f",

@@ -24,7 +24,7 @@ from .kernel import KernelSignal, KernelSpec, kernel_applies
 __all__ = ["LEARNING_RULES", "NNPID", "NN_INPUTS", "NNPIDConfig"]
 
 NN_INPUTS: tuple[str, ...] = ("desired_actual", "desired_actual_error")
-LEARNING_RULES: tuple[str, ...] = ("gradient", "magnitude")
+LEARNING_RULES: tuple[str, ...] = ("gradient", "magnitude", "target")
 
 
 @dataclass(frozen=True)
@@ -44,8 +44,11 @@ class NNPIDConfig:
         input_scale: Angles are divided by this before entering the network [rad].
         learning: Training error E per neuron: ``"gradient"`` (E_j = e_j u_j /
             (e_scale u_scale), the gradient of e^2/2 w.r.t. the gain multiplier
-            with a positive plant sign) or ``"magnitude"`` (E_j = |e_j|/e_scale -
-            leak (O_j - 1): gains grow with the error and relax back).
+            with a positive plant sign), ``"magnitude"`` (E_j = |e_j|/e_scale -
+            leak (O_j - 1): gains grow with the error and relax back) or
+            ``"target"`` (LMS proper, E_j = T_j - o_j towards the normalised tracking
+            error T_j = 1 + (o_max_j - 1) |e_j| / (|e_j| + e_scale), which lies in
+            [1, o_max_j) and reaches the bound only for an infinite error).
         e_scale: Error normalisation of the training signal [rad].
         u_scale: PID torque normalisation of the training signal [N m].
         leak: Relaxation of O towards 1 in the ``"magnitude"`` rule [-].
@@ -53,7 +56,11 @@ class NNPIDConfig:
         o_max: Upper bound of O; below the sampled loop's margin at dt = 1 ms
             (see docs/paper-notes.md, "gain multiplier bound").
         integral_limit: Clamp of |int e dt| per joint [rad s] (anti-windup).
-        learn: ``False`` freezes O = 1: the plain PID with the base gains.
+        learn: ``False`` freezes O at ``o_init``: the plain PID with ``o_init`` x the
+            base gains.
+        o_init: Initial gain multiplier (the neurons' initial bias) [-]; the paper
+            starts from the base gains (1).  ``o_init=o_max`` with ``learn=false`` is the
+            "frozen at o_max" ablation.
     """
 
     kp: tuple[float, ...] = (31.0, 45.0, 15.0)
@@ -71,9 +78,10 @@ class NNPIDConfig:
     o_max: tuple[float, ...] = (3.0, 2.5, 1.05)
     integral_limit: float = 1.0
     learn: bool = True
+    o_init: tuple[float, ...] = (1.0, 1.0, 1.0)
 
     def __post_init__(self) -> None:
-        for key in ("kp", "ki", "kd", "o_min", "o_max"):
+        for key in ("kp", "ki", "kd", "o_min", "o_max", "o_init"):
             check_gains(key, getattr(self, key))
         check_scalar("alpha", self.alpha, strict=True)
         for key in ("input_scale", "e_scale", "u_scale", "integral_limit"):
@@ -99,7 +107,7 @@ class NNPID(Controller):
 
     name = "nn-pid"
     Config = NNPIDConfig
-    JOINT_KEYS = ("kp", "ki", "kd", "o_min", "o_max")
+    JOINT_KEYS = ("kp", "ki", "kd", "o_min", "o_max", "o_init")
     config: NNPIDConfig
 
     def reset(self, arm: ArmModel, dt: float) -> None:
@@ -112,7 +120,8 @@ class NNPID(Controller):
         self._omax = gain_vector(self.name, "o_max", c.o_max, n).tolist()
         n_sig = 2 * n if c.inputs == "desired_actual" else 3 * n
         self.line = TappedDelayLine(n_sig, c.delays)
-        self.net = Adaline(self.line.size, n, c.alpha, bias0=1.0)
+        self.net = Adaline(self.line.size, n, c.alpha,
+                           bias0=gain_vector(self.name, "o_init", c.o_init, n))
         self._integral = [0.0] * n  # (nv,)
         self._O, self._tau, self._E = [1.0] * n, [0.0] * n, [0.0] * n
         self._started = False
@@ -124,11 +133,26 @@ class NNPID(Controller):
             return np.concatenate((q_ref, q)) * self._scale
         return np.concatenate((q_ref, q, q_ref - q)) * self._scale
 
+    def output_feedback(self) -> float:
+        """-dE_j/do_j of the training rule: how strongly its error pulls the output back.
+
+        ``target`` is LMS proper (E = T - o: 1), ``magnitude`` relaxes O by ``leak``
+        (E = ... - leak (O - 1): ``leak``), ``gradient``'s E = e u does not depend on the
+        output at all (0: no LMS stability bound applies, the rate only sets how fast O
+        moves).  Off the bounds; a clipped O feeds nothing back.
+        """
+        c = self.config
+        return {"target": 1.0, "magnitude": c.leak, "gradient": 0.0}[c.learning]
+
     def start(self, q_ref: np.ndarray, q: np.ndarray) -> None:
         """First step: fill the delay line with the first sample (a start at rest) and
-        warn if ``alpha`` is at or above the LMS bound for it.  Called by :meth:`compute`
-        (and by the compiled loop, which runs the rest itself)."""
-        self.net.check_rate(self.line.fill(self._sample(q_ref, q)), where=f"{self.name}.alpha")
+        warn if ``alpha`` is at or above the stability bound of this training rule for
+        it (:meth:`output_feedback`).  Called by :meth:`compute` (and by the compiled
+        loop, which runs the rest itself)."""
+        P = self.line.fill(self._sample(q_ref, q))
+        if self.config.learn:
+            self.net.check_rate(P, where=f"{self.name}.alpha ({self.config.learning} rule)",
+                                feedback=self.output_feedback())
         self._started = True
 
     def compute(self, inp: ControlInput) -> np.ndarray:
@@ -147,17 +171,20 @@ class NNPID(Controller):
         o = self.net.output(P).tolist()
         kp, ki, kd, omin, omax = self._kp, self._ki, self._kd, self._omin, self._omax
         gains, tau, E = self._O, self._tau, self._E
-        gradient = c.learning == "gradient"
+        rule = c.learning
         for j in range(len(e)):
             oj = o[j]
             Oj = omin[j] if oj < omin[j] else (omax[j] if oj > omax[j] else oj)
             u = kp[j] * e[j] + ki[j] * integ[j] + kd[j] * de[j]  # base PID torque
             gains[j] = Oj
             tau[j] = Oj * u
-            if gradient:
+            if rule == "gradient":
                 Ej = e[j] * u * self._norm
-            else:
+            elif rule == "magnitude":
                 Ej = abs(e[j]) / c.e_scale - c.leak * (Oj - 1.0)
+            else:  # LMS towards the normalised tracking error, in [1, o_max)
+                ae = abs(e[j])
+                Ej = 1.0 + (omax[j] - 1.0) * (ae / (ae + c.e_scale)) - oj
             # Do not push a neuron further into its bound: the weights would drift.
             if (oj >= omax[j] and Ej > 0.0) or (oj <= omin[j] and Ej < 0.0):
                 Ej = 0.0
@@ -184,7 +211,7 @@ class NNPID(Controller):
             "e_scale": c.e_scale, "leak": c.leak, "integral_limit": c.integral_limit,
             "max_norm": net.max_norm, "delays": c.delays,
             "with_error": c.inputs == "desired_actual_error",
-            "gradient": c.learning == "gradient", "learn": c.learn, "dt": self.dt,
+            "rule": LEARNING_RULES.index(c.learning), "learn": c.learn, "dt": self.dt,
             "W": net.W.copy(), "b": net.b.copy(),
         }
         return KernelSpec("nn-pid", params,

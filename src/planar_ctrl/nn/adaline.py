@@ -36,7 +36,7 @@ class Adaline:
         n_inputs: R.
         n_outputs: S.
         alpha: LMS learning rate alpha (eq. 13-14), > 0.
-        bias0: Initial bias (all neurons) [-].
+        bias0: Initial bias [-]: one number for all neurons, or one per neuron (S,).
         weight0: Initial weight (all entries) [-].
         max_norm: Weight norm above which the network is declared diverged.
 
@@ -44,7 +44,8 @@ class Adaline:
         ConfigError: Non-positive sizes, or a non-finite / non-positive ``alpha``.
     """
 
-    def __init__(self, n_inputs: int, n_outputs: int, alpha: float, *, bias0: float = 0.0,
+    def __init__(self, n_inputs: int, n_outputs: int, alpha: float, *,
+                 bias0: float | Sequence[float] | np.ndarray = 0.0,
                  weight0: float = 0.0, max_norm: float = 1e6) -> None:
         if not (isinstance(n_inputs, int) and n_inputs >= 1):
             raise ConfigError("adaline.n_inputs", n_inputs, "an integer >= 1")
@@ -55,14 +56,18 @@ class Adaline:
         self.R, self.S = n_inputs, n_outputs
         self.alpha = float(alpha)
         self.max_norm = float(max_norm)
-        self._bias0, self._weight0 = float(bias0), float(weight0)
+        b0 = np.asarray(bias0, dtype=float)
+        if b0.shape not in ((), (n_outputs,)) or not np.all(np.isfinite(b0)):
+            raise ConfigError("adaline.bias0", bias0, f"a finite number or {n_outputs} of them")
+        self._bias0 = np.broadcast_to(b0, (n_outputs,)).copy()  # (S,)
+        self._weight0 = float(weight0)
         self.updates = 0
         self.reset()
 
     def reset(self) -> None:
         """Back to the initial weights."""
         self.W = np.full((self.S, self.R), self._weight0)  # (S, R)
-        self.b = np.full(self.S, self._bias0)  # (S,)
+        self.b = self._bias0.copy()  # (S,)
         self.updates = 0
 
     def output(self, P: np.ndarray) -> np.ndarray:
@@ -94,17 +99,27 @@ class Adaline:
         self.update(P, np.asarray(target, dtype=float) - o)
         return o
 
-    def check_rate(self, P: np.ndarray, where: str = "adaline") -> float:
-        """Warn if ``alpha`` is at or above the LMS bound for inputs like ``P``; return the bound.
+    def check_rate(self, P: np.ndarray, where: str = "adaline", feedback: float = 1.0) -> float:
+        """Warn if ``alpha`` is at or above the stability bound for inputs like ``P``;
+        return the bound.
 
-        For a single input vector the bound is ``1 / (|P|^2 + 1)`` (bias included).
+        ``feedback`` is -dE/do, how the training error depends on the output.  LMS
+        proper (E = target - o) has 1, and the bound is ``1 / lambda_max(E[p p^T])``,
+        ``1 / (|P|^2 + 1)`` for a single input vector (bias included).  A rule
+        ``E = ... - k o`` has ``k`` and the bound ``1 / (k lambda_max)``.  An error that
+        does not depend on the output (``feedback=0``, e.g. a plant gradient) has no
+        such bound: ``inf``, and no warning.
         """
-        bound = lms_step_bound(np.atleast_2d(P))
+        if not (math.isfinite(feedback) and feedback >= 0):
+            raise ConfigError("feedback", feedback, "a finite number >= 0")
+        if feedback == 0.0:
+            return math.inf
+        bound = lms_step_bound(np.atleast_2d(P)) / feedback
         if self.alpha >= bound:
-            warnings.warn(f"{where}: alpha={self.alpha:g} is at or above the LMS stability "
+            warnings.warn(f"{where}: alpha={self.alpha:g} is at or above the stability "
                           f"bound {bound:.4g} for inputs of this scale (0 < alpha < "
-                          "1/lambda_max(E[p p^T])); learning may diverge", PlanarCtrlWarning,
-                          stacklevel=2)
+                          f"1/({feedback:g} lambda_max(E[p p^T]))); learning may diverge",
+                          PlanarCtrlWarning, stacklevel=2)
         return bound
 
 

@@ -22,7 +22,8 @@ struct NNPIDSpec {
   double alpha = 0.0, scale = 1.0, norm = 1.0, e_scale = 1.0, leak = 0.0;
   double integral_limit = 1.0, max_norm = 1e6, dt = 1e-3;
   int delays = 0;
-  bool with_error = false, gradient = true, learn = true;
+  int rule = 0;  // LEARNING_RULES index: 0 gradient, 1 magnitude, 2 target
+  bool with_error = false, learn = true;
   Eigen::MatrixXd W;  // (S, R) initial weights
   Eigen::VectorXd b;  // (S,) initial bias
 };
@@ -65,7 +66,15 @@ class NNPID : public Kernel {
       const double u = s_.kp[j] * e + s_.ki[j] * integ_[j] + s_.kd[j] * de;
       O_[j] = Oj;
       tau_[j] = Oj * u;
-      double Ej = s_.gradient ? e * u * s_.norm : std::abs(e) / s_.e_scale - s_.leak * (Oj - 1.0);
+      double Ej;
+      if (s_.rule == 0) {
+        Ej = e * u * s_.norm;
+      } else if (s_.rule == 1) {
+        Ej = std::abs(e) / s_.e_scale - s_.leak * (Oj - 1.0);
+      } else {  // LMS towards the normalised tracking error, in [1, o_max)
+        const double ae = std::abs(e);
+        Ej = 1.0 + (s_.omax[j] - 1.0) * (ae / (ae + s_.e_scale)) - o;
+      }
       // Do not push a neuron further into its bound: the weights would drift.
       if ((o >= s_.omax[j] && Ej > 0.0) || (o <= s_.omin[j] && Ej < 0.0)) Ej = 0.0;
       E_[j] = Ej;
@@ -124,7 +133,9 @@ struct FuzzyPIDSpec {
   Eigen::VectorXd gain;  // (nv,)
   double k_err = 1.0, k_derr = 0.0, lim = 1.0, alpha = 1.0, beta = 1.0, g_min = 0.0;
   double integral_limit = 10.0, rate_filter = 0.0, dt = 1e-3;
-  bool pid_type = true, feedforward = false;
+  double g_lo = 0.0, g_hi = 1.0;  // Table 2's reachable gain range (blend's rescale)
+  int structure = 0;              // STRUCTURES index: 0 pid-type, 1 gain-updating, 2 blend
+  bool feedforward = false, rescale_gain = false;
   FuzzyTables table1, table2;
 };
 
@@ -160,12 +171,16 @@ class FuzzyPID : public Kernel {
     const double den = clamp(s_.k_derr * rate, s_.lim);
     uF = s_.table1.evaluate(en, den);
     g = s_.table2.evaluate(en, den);
-    if (s_.pid_type) {
+    if (s_.structure == 0) {
       integral = clamp(integral + g * uF * s_.dt, s_.integral_limit);
       U = s_.alpha * uF + s_.beta * integral;
-    } else {
+    } else if (s_.structure == 1) {
       integral = clamp(integral + uF * s_.dt, s_.integral_limit);
       U = (s_.g_min + (1.0 - s_.g_min) * g) * (s_.alpha * uF + s_.beta * integral);
+    } else {  // blend: PD-like weight 1 - w, PI-like weight w
+      integral = clamp(integral + uF * s_.dt, s_.integral_limit);
+      const double w = s_.rescale_gain ? (g - s_.g_lo) / (s_.g_hi - s_.g_lo) : g;
+      U = (1.0 - w) * (s_.alpha * uF) + w * (s_.beta * integral);
     }
     for (int j = 0; j < tau_.size(); ++j) {
       const double jn = Jx[j] * nx + Jy[j] * ny;  // J_xy^T n

@@ -117,8 +117,9 @@ std::unique_ptr<pn::Kernel> nnpid(const py::dict& d, int nv) {
   s.integral_limit = num(d, "integral_limit"), s.max_norm = num(d, "max_norm");
   s.dt = num(d, "dt");
   s.delays = d["delays"].cast<int>();
-  s.with_error = flag(d, "with_error"), s.gradient = flag(d, "gradient");
+  s.with_error = flag(d, "with_error"), s.rule = d["rule"].cast<int>();
   s.learn = flag(d, "learn");
+  if (s.rule < 0 || s.rule > 2) throw std::invalid_argument("native nn-pid: rule must be 0-2");
   s.W = d["W"].cast<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>();
   s.b = vec(d, "b");
   if (s.kp.size() != nv || s.W.rows() != nv || s.b.size() != nv ||
@@ -134,7 +135,10 @@ std::unique_ptr<pn::Kernel> fuzzypid(const py::dict& d) {
   s.alpha = num(d, "alpha"), s.beta = num(d, "beta"), s.g_min = num(d, "g_min");
   s.integral_limit = num(d, "integral_limit"), s.rate_filter = num(d, "rate_filter");
   s.dt = num(d, "dt");
-  s.pid_type = flag(d, "pid_type"), s.feedforward = flag(d, "feedforward");
+  s.structure = d["structure"].cast<int>(), s.feedforward = flag(d, "feedforward");
+  s.rescale_gain = flag(d, "rescale_gain"), s.g_lo = num(d, "g_lo"), s.g_hi = num(d, "g_hi");
+  if (s.structure < 0 || s.structure > 2 || s.g_hi <= s.g_lo)
+    throw std::invalid_argument("native fuzzy-pid: structure must be 0-2 and g_hi > g_lo");
   s.table1 = tables(d["table1"].cast<py::dict>());
   s.table2 = tables(d["table2"].cast<py::dict>());
   return std::make_unique<pn::FuzzyPID>(s);
