@@ -17,7 +17,8 @@ import numpy as np
 
 from .model import ArmModel
 
-__all__ = ["impedance_torque", "recording_metrics", "row_at", "run_metrics", "table3", "table4"]
+__all__ = ["gain_bounds", "impedance_torque", "recording_metrics", "row_at", "run_metrics",
+           "table3", "table4"]
 
 
 def row_at(t: np.ndarray, instant: float) -> int:
@@ -77,10 +78,56 @@ def table4(data: Mapping[str, np.ndarray], events: Mapping[str, float]) -> dict[
     return out
 
 
+def _nn_bounds(config: Mapping[str, Any] | None) -> tuple[list[float], list[float]] | None:
+    """(o_min, o_max) of an ADALINE-tuned PID config (``nn-pid``'s, or ``proposed``'s
+    ``pid`` part), as JSON; ``None`` for any other controller."""
+    if not isinstance(config, Mapping):
+        return None
+    for part in (config, config.get("pid")):
+        if isinstance(part, Mapping) and "o_min" in part and "o_max" in part:
+            return list(part["o_min"]), list(part["o_max"])
+    return None
+
+
+def gain_bounds(signals: Mapping[str, np.ndarray], t: np.ndarray,
+                config: Mapping[str, Any] | None,
+                events: Mapping[str, float]) -> dict[str, Any] | None:
+    """How much of the run the ADALINE's gain multipliers O_j sit at their bounds.
+
+    Returns ``at_upper`` / ``at_lower``: fraction of the run's steps with O_j at
+    o_max_j / o_min_j [-] (per joint); ``at_bound_approach``: fraction of the steps
+    before the ``start`` event with O_j at either bound; ``first_at_upper``: first
+    time O_j reaches o_max_j [s] (NaN if never); ``mean``: mean O_j.  ``None`` when
+    the run has no ``O`` signal or its config no bounds.
+    """
+    bounds = _nn_bounds(config)
+    key = next((k for k in sorted(signals) if k == "O" or k.endswith("nn-pid/O")), None)
+    if bounds is None or key is None or t.shape[0] == 0:
+        return None
+    gains = np.asarray(signals[key])  # (N, nv)
+    n = gains.shape[1]
+    lo = np.broadcast_to(np.asarray(bounds[0], dtype=float), (n,))
+    hi = np.broadcast_to(np.asarray(bounds[1], dtype=float), (n,))
+    # O is clipped to the bounds, so "at a bound" is equality up to round-off.
+    upper, lower = gains >= hi - 1e-12, gains <= lo + 1e-12
+    before = t < events.get("start", np.inf) - 1e-12
+    either = (upper | lower)[before] if before.any() else np.zeros((0, n), bool)
+    first = [float(t[np.argmax(upper[:, j])]) if upper[:, j].any() else float("nan")
+             for j in range(n)]
+    return {"at_upper": upper.mean(axis=0).tolist(), "at_lower": lower.mean(axis=0).tolist(),
+            "at_bound_approach": either.mean(axis=0).tolist() if either.size else [0.0] * n,
+            "first_at_upper": first, "mean": gains.mean(axis=0).tolist()}
+
+
 def run_metrics(data: Mapping[str, np.ndarray], arm: ArmModel, scenario: str,
                 events: Mapping[str, float], *, wall_seconds: float,
-                status: str) -> dict[str, Any]:
-    """Every summary metric of a run (the ``run --json`` object, minus file paths)."""
+                status: str, signals: Mapping[str, np.ndarray] | None = None,
+                controller_config: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Every summary metric of a run (the ``run --json`` object, minus file paths).
+
+    With the controller's ``signals`` and its (JSON) config, an ADALINE-tuned PID's
+    bound occupancy is added as ``nn_pid`` (:func:`gain_bounds`).
+    """
     t = data["t"]
     n = t.shape[0]
     dt = float(t[1] - t[0]) if n > 1 else 0.0
@@ -106,6 +153,9 @@ def run_metrics(data: Mapping[str, np.ndarray], arm: ArmModel, scenario: str,
         "peak_abs_tau": np.abs(tau).max(axis=0).tolist() if n else [],
         "tau_energy": float(np.sum(tau * tau) * dt),
     }
+    occupancy = gain_bounds(signals or {}, t, controller_config, events)
+    if occupancy is not None:
+        out["nn_pid"] = occupancy
     complete = n > 0 and t[-1] >= events.get("stop", np.inf) - 1e-9
     if scenario == "wall" and complete:
         out["table3"] = table3(data, arm, events)
@@ -121,4 +171,5 @@ def recording_metrics(rec: Any) -> dict[str, Any]:
     scen = rec.scenario
     wall = float(rec.metrics.get("wall_seconds", 0.0)) if rec.metrics else 0.0
     return run_metrics(rec.data, arm, scen.get("name", ""), scen.get("events", {}),
-                       wall_seconds=wall, status=rec.status)
+                       wall_seconds=wall, status=rec.status, signals=rec.signals,
+                       controller_config=scen.get("controller_config"))

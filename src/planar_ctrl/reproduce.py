@@ -30,6 +30,7 @@ from typing import Any, NamedTuple
 
 from tqdm import tqdm
 
+from .controllers.nn_pid import NNPIDConfig
 from .controllers.registry import controller_class, controller_names
 from .errors import ConfigError, RecordingError, RecordingExistsError
 from .figures.compare import ablation_figure, controllers_figure
@@ -60,9 +61,18 @@ QUICK_OVERRIDES: dict[str, dict[str, float]] = {
 }
 #: Fig. 5 ablation under the other reading of eq. 9's gains: no integral action
 #: (section 4 gives only "the PD gains"); (label, controller, file tag, overrides).
+#: Then the ADALINE's own ablation: the PID frozen at o_max x the base gains, no learning
+#: (what the default training signal settles into), and the two other training-signal
+#: readings of nn-pid alone (docs/paper-notes.md, eq. 12-14).
+_FROZEN = {"nn-pid.learn": "false",
+           "nn-pid.o_init": ",".join(f"{v:g}" for v in NNPIDConfig().o_max)}
 ABLATION_VARIANTS: tuple[tuple[str, str, str, dict[str, str]], ...] = (
     ("nn-pid (K_I = 0)", "nn-pid", "ki0", {"nn-pid.ki": "0,0,0"}),
     ("proposed (K_I = 0)", "proposed", "ki0", {"nn-pid.ki": "0,0,0"}),
+    ("nn-pid (frozen at o_max)", "nn-pid", "frozen", _FROZEN),
+    ("proposed (frozen at o_max)", "proposed", "frozen", _FROZEN),
+    ("nn-pid (learning = magnitude)", "nn-pid", "magnitude", {"nn-pid.learning": "magnitude"}),
+    ("nn-pid (learning = target)", "nn-pid", "target", {"nn-pid.learning": "target"}),
 )
 #: The runs the paper shows figures of.
 PAPER_RUNS: tuple[tuple[str, str], ...] = (("wall", "proposed"), ("circle", "proposed"),

@@ -50,7 +50,7 @@ __all__ = [
 DEFAULT_CONTROLLER = "proposed"
 #: RunSpec fields reachable as top-level ``--set`` keys.
 SIM_KEYS: tuple[str, ...] = ("payload", "dt", "integrator", "duration", "saturate", "max_speed",
-                             "backend", "kernels", "gains")
+                             "backend", "kernels", "gains", "gravity_scale")
 #: ``RunSpec.gains`` values: ``default`` is ``paper`` on the bundled arm, ``auto`` elsewhere.
 GAINS: tuple[str, ...] = ("default", *GAIN_RULES)
 
@@ -83,6 +83,8 @@ class RunSpec:
         gains: ``auto`` (gains from the arm's inertia, :mod:`planar_ctrl.gains`),
             ``paper`` (the configs' defaults, the paper's) or ``default``: ``paper``
             on the bundled arm, ``auto`` on any other.  Keys you set win over both.
+        gravity_scale: Gravity multiplied by this [-] (1: the arm's gravity, 0: none),
+            applied after the plane is found, so the plane and the task do not move.
         overrides: Dotted-key overrides (``--set``), values as strings or typed.
     """
 
@@ -100,6 +102,7 @@ class RunSpec:
     backend: str = "auto"
     kernels: bool = True
     gains: str = "default"
+    gravity_scale: float = 1.0
     overrides: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -113,6 +116,9 @@ class RunSpec:
             raise ConfigError("payload", self.payload, "a finite mass >= 0 [kg]")
         if self.duration is not None and not (math.isfinite(self.duration) and self.duration > 0):
             raise ConfigError("duration", self.duration, "a finite duration > 0 [s]")
+        if not (isinstance(self.gravity_scale, (int, float))
+                and math.isfinite(self.gravity_scale)):
+            raise ConfigError("gravity_scale", self.gravity_scale, "a finite factor [-]")
         if self.gains not in GAINS:
             raise ConfigError("gains", self.gains, f"one of {list(GAINS)}")
         self.sim_config()  # validates
@@ -197,21 +203,28 @@ def valid_keys(scenario: str, controller: str | Controller, *,
 
 
 @functools.lru_cache(maxsize=8)
-def _cached_arm(path: str | None, mtime: float, tip_frame: str, payload: float) -> ArmModel:
-    return ArmModel.from_urdf(path, tip_frame=tip_frame, payload=payload)
+def _cached_arm(path: str | None, mtime: float, tip_frame: str, payload: float,
+                gravity_scale: float) -> ArmModel:
+    arm = ArmModel.from_urdf(path, tip_frame=tip_frame, payload=payload)
+    if gravity_scale != 1.0:
+        # After planarize: the plane (found from gravity) stays the arm's own.
+        arm.model.gravity.linear = gravity_scale * np.asarray(arm.model.gravity.linear)
+        arm.gravity = gravity_scale * arm.gravity
+    return arm
 
 
 def load_arm(urdf: str | None, tip_frame: str = "tip", payload: float = 0.1,
-             robot: str | None = None) -> ArmModel:
-    """Load (once per process, cached on path, mtime, tip and payload) an arm.
+             robot: str | None = None, gravity_scale: float = 1.0) -> ArmModel:
+    """Load (once per process, cached on path, mtime, tip, payload and gravity) an arm.
 
-    ``robot`` names an example-robot-data robot instead of ``urdf``.
+    ``robot`` names an example-robot-data robot instead of ``urdf``; ``gravity_scale``
+    multiplies the arm's gravity (0: none) in its plane coordinates.
     """
     if robot is not None:
         urdf = str(robot_urdf(robot))
         tip_frame = AUTO_TIP if tip_frame == "tip" else tip_frame
     mtime = Path(urdf).stat().st_mtime if urdf is not None and Path(urdf).exists() else 0.0
-    return _cached_arm(urdf, mtime, tip_frame, float(payload))
+    return _cached_arm(urdf, mtime, tip_frame, float(payload), float(gravity_scale))
 
 
 @dataclass
@@ -265,7 +278,7 @@ def run(
         check_writable(out, force)
     _, task_keys, env_keys, ctrl_keys = spec.split()
     spec, task_cfg, env_cfg, ctrl_cfg = spec.resolved()
-    arm = load_arm(spec.urdf, spec.tip_frame, spec.payload, spec.robot)
+    arm = load_arm(spec.urdf, spec.tip_frame, spec.payload, spec.robot, spec.gravity_scale)
     sim_cfg = spec.sim_config()
     scale = 1.0
     placed_by_user = set(task_keys) & PLACEMENT_KEYS or set(env_keys) & PLACEMENT_KEYS
@@ -336,7 +349,8 @@ def run(
         tip_frame=arm.tip_frame, payload_mass=arm.payload, gravity=arm.gravity,
         integrator=spec.integrator, dt=spec.dt)
     metrics = run_metrics(rec.data, arm, spec.scenario, task.events,
-                          wall_seconds=result.wall_seconds, status=result.status)
+                          wall_seconds=result.wall_seconds, status=result.status,
+                          signals=rec.signals, controller_config=scenario_json["controller_config"])
     metrics["backend"] = result.backend  # which plant produced the numbers (and the rtf)
     metrics["controller_path"] = result.controller_path  # kernel or per-step Python
     metrics.update(gains=rule, task_scale=scale, payload=arm.payload)

@@ -126,6 +126,11 @@ def _print_summary(scenario: str, controller: str, m: dict) -> None:
     print(f"  max tip error [m]         {m['max_tip_error']:.4g}")
     print(f"  max |force error| [N]     {m['max_abs_force_error']:.4g}")
     print(f"  peak |tau| [N m]          {_fmt(m['peak_abs_tau'])}")
+    if "nn_pid" in m:
+        occ = m["nn_pid"]
+        print(f"  NN gain multiplier O: mean {_fmt(occ['mean'])}, at o_max for "
+              f"{_fmt([100 * v for v in occ['at_upper']])} % of the run, at a bound for "
+              f"{_fmt([100 * v for v in occ['at_bound_approach']])} % of the approach")
     if "table3" in m:
         t3 = m["table3"]
         print("  Table 3 analogue (desired - actual):")

@@ -8,6 +8,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
+from ..controllers.nn_pid import NNPIDConfig
 from ..recording import Recording, package_versions
 from ..run import load_arm
 from .consistency import consistency_markdown, paper_consistency
@@ -19,16 +20,21 @@ from .tables import (
     ablation_stats,
     comparison_markdown,
     comparison_row,
+    fmt,
+    occupancy_markdown,
+    occupancy_row,
     table3_markdown,
     table4_markdown,
 )
+
+_NN = NNPIDConfig()
 
 __all__ = ["TABLE_KEYS", "TASKS", "RunLike", "build_tables", "render_markdown"]
 
 TASKS: tuple[str, ...] = ("wall", "circle")
 #: Top-level keys of ``tables.json``.
-TABLE_KEYS: tuple[str, ...] = ("meta", "table3", "table4", "ablation", "comparison",
-                               "consistency", "runs")
+TABLE_KEYS: tuple[str, ...] = ("meta", "table3", "table4", "ablation", "occupancy",
+                               "comparison", "consistency", "runs")
 
 
 class RunLike(Protocol):
@@ -62,12 +68,15 @@ def build_tables(runs: Sequence[RunLike], recs: Mapping[tuple[str, str], Recordi
     wall, circle = recs.get(("wall", "proposed")), recs.get(("circle", "proposed"))
     ablation: dict[str, Any] = {}
     force: dict[str, Any] = {}
+    occupancy: dict[str, Any] = {}
     labels = ["nn-pid", "proposed"] + [r.label for r in runs if r.variant and r.task == "wall"]
     for label in labels:
         rec = recs.get(("wall", label))
         ablation[label] = ablation_stats(rec.data, rec.scenario["events"]) if rec else None
         force[label] = (comparison_row(rec.metrics, rec.data, rec.scenario["events"])
                         if rec else None)
+        occupancy[label] = (occupancy_row(rec.metrics, rec.data, rec.scenario["events"])
+                            if rec else None)
     comparison: dict[str, dict[str, Any]] = {task: {} for task in TASKS}
     for r in runs:
         if r.variant:
@@ -87,6 +96,7 @@ def build_tables(runs: Sequence[RunLike], recs: Mapping[tuple[str, str], Recordi
                    "ours": circle.metrics.get("table4") if circle else None},
         "ablation": {"task": "wall", "paper": PAPER_ABLATION, "ours": ablation,
                      "ours_summary": force},
+        "occupancy": {"task": "wall", "ours": occupancy},
         "comparison": comparison,
         "consistency": paper_consistency(load_arm(None)),
         "runs": [{"task": r.task, "label": r.label, "controller": r.controller,
@@ -117,7 +127,15 @@ def render_markdown(tables: Mapping[str, Any], level: int = 2) -> str:
              "The paper's ratio compares its Fig. 5 \"minimum error\" with Table 3's start "
              "row.", "", "The same wall runs, summarised:", "",
              comparison_markdown({k: v for k, v in tables["ablation"]["ours_summary"].items()
-                                  if v is not None})]
+                                  if v is not None}), "",
+             "`(frozen at o_max)`: the PID at o_max × the base gains from t = 0, without "
+             "learning (`nn-pid.learn=false`, `nn-pid.o_init` = o_max). `(learning = ...)`: "
+             "the other training-signal readings (docs/paper-notes.md, eq. 12-14).", "",
+             f"{h} The ADALINE's gain multipliers O on the wall", "",
+             occupancy_markdown(tables["occupancy"]["ours"]), "",
+             f"O is clipped to [o_min, o_max] = [{fmt(_NN.o_min)}, {fmt(_NN.o_max)}]; "
+             "\"at a bound\" is O_j equal to one of them. The approach is [0, 10 s), before "
+             "the start point."]
     for task in TASKS:
         parts += ["", f"{h} All controllers, {task} task", "",
                   comparison_markdown(tables["comparison"][task])]

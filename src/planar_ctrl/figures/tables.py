@@ -28,6 +28,8 @@ __all__ = [
     "fmt",
     "max_force_error_last",
     "md_table",
+    "occupancy_markdown",
+    "occupancy_row",
     "run_summary_markdown",
     "table3_markdown",
     "table4_markdown",
@@ -152,7 +154,9 @@ _PAPER_ROWS = {"nn-pid": "paper (\"minimum error\", Fig. 5)",
                "proposed": "paper (Table 3, start)"}
 #: (without, with the force part) pairs whose error ratios the ablation prints.
 RATIO_PAIRS: tuple[tuple[str, str], ...] = (("nn-pid", "proposed"),
-                                            ("nn-pid (K_I = 0)", "proposed (K_I = 0)"))
+                                            ("nn-pid (K_I = 0)", "proposed (K_I = 0)"),
+                                            ("nn-pid (frozen at o_max)",
+                                             "proposed (frozen at o_max)"))
 
 
 def ablation_markdown(ours: Mapping[str, Mapping[str, list[float]] | None]) -> str:
@@ -178,6 +182,34 @@ def ablation_markdown(ours: Mapping[str, Mapping[str, list[float]] | None]) -> s
                          *(fmt(r) for r in ratio)])
     return md_table(["Controller", "Statistic", "Joint 1 (rad)", "Joint 2 (rad)",
                      "Joint 3 (rad)"], rows)
+
+
+def occupancy_row(metrics: Mapping[str, Any], data: Mapping[str, np.ndarray],
+                  events: Mapping[str, float]) -> dict[str, Any] | None:
+    """The ADALINE's bound occupancy (``metrics["nn_pid"]``) and the RMS joint error [rad]
+    over the approach [0, start); ``None`` for a run without an ADALINE."""
+    occ = metrics.get("nn_pid")
+    if not occ:
+        return None
+    t = data["t"]
+    before = t < float(events.get("start", np.inf)) - 1e-12
+    e = (data["q_ref"] - data["q"])[before]
+    rms = np.sqrt((e**2).mean(axis=0)).tolist() if e.size else None
+    return {**occ, "rms_approach": rms}
+
+
+def occupancy_markdown(rows: Mapping[str, Mapping[str, Any] | None]) -> str:
+    """One row per wall run with an ADALINE: where its O sat, and the approach's error."""
+    head = ["Run", "mean O j1/j2/j3", "O at o_max, whole run (%)",
+            "O at a bound, approach (%)", "first at o_max (s)", "RMS e_q, approach (rad)"]
+    body = []
+    for label, r in rows.items():
+        if not r:
+            continue
+        body.append([f"`{label}`", fmt(r["mean"]), fmt([100 * v for v in r["at_upper"]]),
+                     fmt([100 * v for v in r["at_bound_approach"]]),
+                     fmt(r["first_at_upper"]), fmt(r.get("rms_approach"))])
+    return md_table(head, body)
 
 
 def comparison_row(metrics: Mapping[str, Any], data: Mapping[str, np.ndarray],
@@ -227,6 +259,16 @@ def run_summary_markdown(metrics: Mapping[str, Any], scenario: Mapping[str, Any]
              ("∫ tauᵀ tau dt [N² m² s]", fmt(metrics.get("tau_energy")))]
     parts = [f"## {name} task, controller `{ctrl}`", "",
              md_table(["Metric", "Value"], [[k, str(v)] for k, v in items])]
+    occ = metrics.get("nn_pid")
+    if occ:
+        parts += ["", "### The ADALINE's gain multipliers O", "",
+                  md_table(["Metric", "Joint values"],
+                           [["mean O", fmt(occ["mean"])],
+                            ["at o_max (fraction of the run)", fmt(occ["at_upper"])],
+                            ["at o_min (fraction of the run)", fmt(occ["at_lower"])],
+                            ["at a bound (fraction of the approach)",
+                             fmt(occ["at_bound_approach"])],
+                            ["first at o_max [s]", fmt(occ["first_at_upper"])]])]
     if "table3" in metrics:
         parts += ["", "### Table 3 analogue (desired − actual; the paper's values are for "
                   "`proposed`)", "", table3_markdown(metrics["table3"])]
