@@ -19,6 +19,7 @@ __all__ = [
     "DivergenceError",
     "FuzzyError",
     "LearningDivergedError",
+    "MissingDependencyError",
     "NativeUnavailableError",
     "NonFiniteForceError",
     "PlanarCtrlError",
@@ -235,6 +236,20 @@ class NativeUnavailableError(PlanarCtrlError, ImportError):
     def __init__(self, reason: str) -> None:
         self.reason = reason
         super().__init__(reason)
+
+
+class MissingDependencyError(PlanarCtrlError, ImportError):
+    """An optional dependency a feature needs is not installed.
+
+    Attributes:
+        package: The missing package.
+        feature: What needs it.
+        install: The command that installs it.
+    """
+
+    def __init__(self, package: str, feature: str, install: str) -> None:
+        self.package, self.feature, self.install = package, feature, install
+        super().__init__(f"{feature} needs {package}, which is not installed: {install}")
 
 
 class ReplayError(PlanarCtrlError, RuntimeError):

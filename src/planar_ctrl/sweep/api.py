@@ -98,7 +98,8 @@ def sweep(scenario: str, controllers: str | Sequence[str] = DEFAULT_CONTROLLER, 
           workers: int | None = None, scheduler: str | None = None, resume: bool = False,
           force: bool = False, retries: int = 3, save_runs: str | Path | None = None,
           urdf: str | None = None, tip_frame: str = "tip", quiet: bool = True,
-          on_row: RowCallback | None = None) -> pd.DataFrame:
+          on_row: RowCallback | None = None,
+          design: Sequence[Mapping[str, Any]] | None = None) -> pd.DataFrame:
     """Run a parameter sweep on Dask and return one row per run.
 
     Args:
@@ -119,6 +120,9 @@ def sweep(scenario: str, controllers: str | Sequence[str] = DEFAULT_CONTROLLER, 
         tip_frame: Tip frame of the arm.
         quiet: No progress bar.
         on_row: Called in the driver with each row as it is added.
+        design: Explicit sample points instead of ``random`` (e.g. a Latin hypercube),
+            each ``{key: value}`` with the same keys; crossed with ``grid`` and
+            ``controllers`` like random samples.
 
     Raises:
         ConfigError: An unknown key (the message lists the valid ones) or a bad
@@ -126,7 +130,8 @@ def sweep(scenario: str, controllers: str | Sequence[str] = DEFAULT_CONTROLLER, 
         SweepError: A malformed sweep, an existing ``out``, or an unusable cluster.
     """
     space = space_from_mappings(scenario, controllers, grid, random, samples=samples,
-                                seed=seed, urdf=urdf, tip_frame=tip_frame)
+                                seed=seed, urdf=urdf, tip_frame=tip_frame,
+                                design=tuple(tuple(p.items()) for p in design or ()))
     return run_sweep(space, out=out, cluster=ClusterConfig(workers, scheduler, retries),
                      resume=resume, force=force, save_runs=save_runs, quiet=quiet,
                      on_row=on_row)

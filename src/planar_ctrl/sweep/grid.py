@@ -99,10 +99,13 @@ def _urdf_digest(urdf: str | None) -> str | None:
 
 @dataclass(frozen=True)
 class ParameterSpace:
-    """Controllers x random samples x grid, for one scenario.
+    """Controllers x random samples (or design points) x grid, for one scenario.
 
     The same random samples (drawn once from ``seed``) are crossed with every
     grid point and every controller, so controllers are compared on equal draws.
+    ``design`` gives the samples explicitly instead (a Latin hypercube or Sobol
+    design drawn by the caller): one ``((key, value), ...)`` per point, every point
+    with the same keys.
     """
 
     scenario: str
@@ -113,8 +116,17 @@ class ParameterSpace:
     seed: int = 0
     urdf: str | None = None
     tip_frame: str = "tip"
+    design: tuple[tuple[tuple[str, Any], ...], ...] = ()
 
     def __post_init__(self) -> None:
+        if self.design:
+            if self.random:
+                raise SweepError("design points and random axes exclude each other")
+            first = [k for k, _ in self.design[0]]
+            for i, point in enumerate(self.design):
+                if [k for k, _ in point] != first:
+                    raise SweepError(f"design point {i} has keys {[k for k, _ in point]}, "
+                                     f"point 0 has {first}: every point needs the same keys")
         if not self.controllers or len(set(self.controllers)) != len(self.controllers):
             raise SweepError(f"controllers must be non-empty and distinct: {self.controllers}")
         keys = self.keys
@@ -131,8 +143,9 @@ class ParameterSpace:
 
     @property
     def keys(self) -> list[str]:
-        """Swept keys: grid keys, then random keys."""
-        return [a.key for a in self.grid] + [a.key for a in self.random]
+        """Swept keys: grid keys, then random (or design) keys."""
+        design = [k for k, _ in self.design[0]] if self.design else []
+        return [a.key for a in self.grid] + [a.key for a in self.random] + design
 
     def _check_keys(self) -> dict[str, dict[str, Any]]:
         known: dict[str, dict[str, Any]] = {}
@@ -141,6 +154,7 @@ class ParameterSpace:
             known[name] = valid_keys(self.scenario, name, aliases=True)
             first: list[tuple[str, Any]] = [(a.key, a.values[0]) for a in self.grid]
             first += [(a.key, a.lo) for a in self.random]
+            first += list(self.design[0]) if self.design else []
             for key, value in first:
                 if key not in known[name]:
                     raise ConfigError(key, value, f"a known key for {self.scenario}/{name}: "
@@ -148,6 +162,8 @@ class ParameterSpace:
         return known
 
     def _draws(self, defaults: Mapping[str, Any]) -> list[dict[str, Any]]:
+        if self.design:
+            return [dict(point) for point in self.design]
         if not self.random:
             return [{}]
         rng = np.random.default_rng(self.seed)

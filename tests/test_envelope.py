@@ -1,0 +1,145 @@
+"""Tests of planar_ctrl.envelope (design, keys, scores, sensitivity) and sims/envelope.py."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from planar_ctrl.controllers.nn_pid import NNPIDConfig
+from planar_ctrl.envelope import (
+    ENTRIES3,
+    PAPER_RATIO,
+    PARAMETERS,
+    Parameter,
+    design,
+    first_order,
+    overrides,
+    paper_checks,
+    paper_value,
+)
+from planar_ctrl.errors import ConfigError, MissingDependencyError, SweepError
+from planar_ctrl.run import valid_keys
+from planar_ctrl.sweep import ParameterSpace
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("n", [9, 30])
+def test_design_is_a_latin_hypercube(n: int) -> None:
+    """Each continuous parameter has one point per 1/n stratum; readings are balanced."""
+    pts = design(n, seed=3)
+    assert len(pts) == n
+    for p in PARAMETERS:
+        vals = [pt[p.name] for pt in pts]
+        if p.levels:
+            counts = [vals.count(level) for level in p.levels]
+            assert max(counts) - min(counts) <= 1, (p.name, counts)
+            continue
+        v = np.array(vals, dtype=float)
+        u = (np.log(v / p.lo) / np.log(p.hi / p.lo)) if p.log else (v - p.lo) / (p.hi - p.lo)
+        assert sorted(np.floor(u * n).astype(int).tolist()) == list(range(n)), p.name
+
+
+def test_design_without_scipy_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    """No scipy: a MissingDependencyError that says how to install it."""
+    monkeypatch.setitem(sys.modules, "scipy.stats", None)
+    with pytest.raises(MissingDependencyError, match=r"needs scipy.*planar-ctrl\[bench\]"):
+        design(4)
+
+
+@pytest.mark.parametrize("bad", [
+    {"name": "x", "lo": 1.0, "hi": 1.0}, {"name": "x", "lo": 0.0, "hi": 1.0, "log": True}])
+def test_bad_parameter_range_is_refused(bad: dict[str, Any]) -> None:
+    """An empty range, or a log range through 0, is a ConfigError naming it."""
+    with pytest.raises(ConfigError, match=r"envelope\.x"):
+        Parameter(**bad)
+
+
+@pytest.mark.parametrize("controller", ["proposed", "nn-pid"])
+def test_overrides_are_valid_keys_and_the_defaults_at_the_default_point(controller: str) -> None:
+    """Every key exists for its controller; f = 1 and r = 1 give the default o_max and K_I."""
+    point = {p.name: (p.levels[0] if p.levels else p.lo) for p in PARAMETERS}
+    point.update(o_max_frac=1.0, ki_ratio=1.0)
+    keys = overrides(point, controller)
+    assert set(keys) <= set(valid_keys("wall", controller))
+    assert not any(k.startswith("fuzzy-pid.") for k in keys) or controller == "proposed"
+    base = NNPIDConfig()
+    assert_allclose([float(v) for v in keys["nn-pid.o_max"].split(",")], base.o_max, rtol=1e-12)
+    assert_allclose([float(v) for v in keys["nn-pid.ki"].split(",")], base.kp, rtol=1e-12)
+
+
+def _row(scale: float, status: str = "completed") -> dict[str, Any]:
+    row: dict[str, Any] = {"status": status}
+    for k in ENTRIES3:
+        row[k] = scale * paper_value(k)
+    return row
+
+
+def test_paper_checks_counts_each_entry() -> None:
+    """Half the paper's errors with a large enough ablation ratio meets all 10 entries;
+    twice them (and so a quarter of that ratio) meets none; a diverged run meets nothing."""
+    prop = _row(0.5)
+    start = [f"table3.joint_error_start_{j}" for j in range(3)]
+    nn = {"status": "completed",
+          **{k: 2.0 * PAPER_RATIO[j] * abs(prop[k]) for j, k in enumerate(start)}}
+    good = paper_checks(prop, nn)
+    assert good["all"] and good["count"] == 10
+    assert_allclose(good["ratios"], 2.0 * np.array(PAPER_RATIO), rtol=1e-12)
+    bad = paper_checks(_row(2.0), nn)
+    assert not any(bad["joints"]) and not bad["force"] and bad["count"] == 0
+    assert_allclose(bad["ratios"], 0.5 * np.array(PAPER_RATIO), rtol=1e-12)
+    assert paper_checks(_row(0.5, "diverged"), nn)["count"] == 0
+    assert paper_checks(prop, None)["ratio"] == [False] * 3
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_first_order_index_separates_signal_from_noise(seed: int) -> None:
+    """S1 ~ 1 for y = f(x), ~ 0 for y independent of x, and the share for y = f(x1) + f(x2)."""
+    rng = np.random.default_rng(seed)
+    x1, x2 = rng.uniform(size=2000), rng.uniform(size=2000)
+    assert first_order(x1, np.exp(x1), False) > 0.97
+    assert first_order(x1, rng.normal(size=2000), False) < 0.02
+    assert first_order(x1, x1 + x2, False) == pytest.approx(0.5, abs=0.05)
+    levels = rng.choice(np.array(["a", "b", "c"], dtype=object), size=2000)
+    y = np.where(levels == "a", 1.0, 0.0) + 0.1 * rng.normal(size=2000)
+    assert first_order(levels, y, True) > 0.9
+
+
+def test_sweep_design_points_run_as_given() -> None:
+    """A design gives one point per entry with its keys; unequal keys are refused."""
+    pts = ({"env.k_e": 500}, {"env.k_e": 2000})
+    space = ParameterSpace("wall", ("pd",), design=tuple(tuple(p.items()) for p in pts))
+    got = space.points()
+    assert [dict(p.overrides)["env.k_e"] for p in got] == ["500.0", "2000.0"]
+    with pytest.raises(SweepError, match="same keys"):
+        ParameterSpace("wall", ("pd",), design=((("env.k_e", 1),), (("env.x_e", 1),)))
+
+
+def test_envelope_script_runs_quick(tmp_path: Path) -> None:
+    """sims/envelope.py --quick writes its figures, summary and Markdown block."""
+    proc = subprocess.run([sys.executable, str(ROOT / "sims" / "envelope.py"), "--quick",
+                           "--quiet", "--samples", "4", "--workers", "1", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=600, check=False)
+    assert proc.returncode == 0, proc.stderr
+    docs = tmp_path / "docs"
+    for name in ("parallel.png", "scatter.png", "sensitivity.png", "envelope.md"):
+        assert (docs / name).stat().st_size > 0, name
+    summary = json.loads((docs / "summary.json").read_text())
+    assert summary["n"] == 4 and len(summary["count"]) == 4
+    assert set(summary["ranking"]) == {p.name for p in PARAMETERS}
+    assert "all three at once" in (docs / "envelope.md").read_text()
+
+
+def test_circle_gravity_script_runs_quick() -> None:
+    """sims/circle_gravity.py --quick prints a row per variant, radial and tangential parts."""
+    proc = subprocess.run([sys.executable, str(ROOT / "sims" / "circle_gravity.py"), "--quick"],
+                          capture_output=True, text=True, timeout=300, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert "RMS tan" in proc.stdout and "gravity off" in proc.stdout
