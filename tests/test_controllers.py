@@ -198,3 +198,35 @@ def test_nan_into_the_fuzzy_engine_is_a_named_divergence() -> None:
     outcome = run(RunSpec(controller="tests.test_controllers:NaNForce", duration=0.1))
     assert outcome.error is not None and "fuzzy-nan" in str(outcome.error)
     assert outcome.result.steps == 3
+
+
+@pytest.mark.parametrize("overrides,at_upper", [
+    ({"nn-pid.learn": "false", "nn-pid.o_init": "3,2.5,1.05"}, [1.0, 1.0, 1.0]),
+    ({"nn-pid.learning": "target"}, [0.0, 0.0, 0.0])])
+def test_nn_pid_bound_occupancy_per_reading(overrides: dict[str, str],
+                                            at_upper: list[float]) -> None:
+    """Frozen at o_max sits at the bound all run; the target rule never reaches it; the
+    recording gives back the same occupancy."""
+    from planar_ctrl.metrics import recording_metrics
+
+    out = run(RunSpec(controller="nn-pid", duration=2.0, overrides=overrides))
+    occ = out.metrics["nn_pid"]
+    assert_allclose(occ["at_upper"], at_upper, atol=0)
+    again = recording_metrics(out.recording)["nn_pid"]
+    assert set(again) == set(occ)
+    for key, value in occ.items():  # NaN (never at o_max) compares equal here
+        assert_allclose(again[key], value, rtol=0, atol=0, err_msg=key)
+
+
+def test_gravity_scale_zero_removes_gravity_and_keeps_the_plane() -> None:
+    """sim.gravity_scale=0: no gravity torque, same plane; a non-finite factor is refused."""
+    from planar_ctrl.run import load_arm, valid_keys
+
+    arm, free = load_arm(None), load_arm(None, gravity_scale=0.0)
+    q = np.array([0.3, -0.5, 0.2])
+    assert_allclose(free.gravity_torque(q), 0.0, atol=1e-15)
+    assert np.abs(arm.gravity_torque(q)).max() > 1.0
+    assert_allclose(free.plane.rotation, arm.plane.rotation, atol=0)
+    assert valid_keys("circle", "proposed")["sim.gravity_scale"] == 1.0
+    with pytest.raises(ConfigError, match="gravity_scale"):
+        RunSpec(gravity_scale=float("nan"))

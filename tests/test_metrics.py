@@ -200,3 +200,24 @@ def test_paper_table4_implied_stiffness() -> None:
     assert_allclose(c["start"]["implied_stiffness"], [7.394 / 1.067, 8.261 / 1.371], rtol=1e-12)
     assert_allclose(c["stop"]["expected_force_error"], [0.901, 10.0 * 1.157e-3 / 0.5],
                     rtol=1e-12)
+
+
+@pytest.mark.parametrize("key,config", [
+    ("O", {"o_min": [0.5, 0.5, 0.5], "o_max": [3.0, 2.5, 1.05]}),
+    ("nn-pid/O", {"pid": {"o_min": [0.5, 0.5, 0.5], "o_max": [3.0, 2.5, 1.05]}})])
+def test_gain_bounds_counts_the_steps_at_each_bound(key: str, config: dict) -> None:
+    """O_j at o_max / o_min: fractions of the run and of the approach, first time, mean."""
+    from planar_ctrl.metrics import gain_bounds
+
+    t = np.arange(N) * DT
+    gains = np.ones((N, 3))
+    gains[500:, 0] = 3.0  # at o_max from 5 s: half the approach, 1501 of the 2001 rows
+    gains[:200, 1] = 0.5  # at o_min for the first 2 s
+    occ = gain_bounds({key: gains}, t, config, EVENTS)
+    assert occ is not None
+    assert_allclose(occ["at_upper"], [1501 / N, 0.0, 0.0], rtol=1e-12)
+    assert_allclose(occ["at_lower"], [0.0, 200 / N, 0.0], rtol=1e-12)
+    assert_allclose(occ["at_bound_approach"], [0.5, 0.2, 0.0], rtol=1e-12)
+    assert occ["first_at_upper"][0] == pytest.approx(5.0) and np.isnan(occ["first_at_upper"][1])
+    assert gain_bounds({}, t, config, EVENTS) is None
+    assert gain_bounds({key: gains}, t, {"kp": [1, 2, 3]}, EVENTS) is None
