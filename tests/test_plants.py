@@ -160,6 +160,8 @@ _EARLY_WALL = {"env.x_e": 1.6}  # contact from about t = 2.5 s, so short runs pr
     {"pid.inputs": "desired_actual_error", "pid.delays": 2},
     {"pid.learning": "magnitude"},
     {"pid.learn": False, "fuzzy.gain": "30"},
+    {"fuzzy-pid.structure": "blend", "fuzzy-pid.rescale_gain": True},
+    {"nn-pid.learning": "target", "nn-pid.o_init": "2,1.5,1"},
 ])
 def test_options_agree(options: dict[str, Any]) -> None:
     """Every simulator and proposed option changes both plants the same way."""
