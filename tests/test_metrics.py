@@ -221,3 +221,13 @@ def test_gain_bounds_counts_the_steps_at_each_bound(key: str, config: dict) -> N
     assert occ["first_at_upper"][0] == pytest.approx(5.0) and np.isnan(occ["first_at_upper"][1])
     assert gain_bounds({}, t, config, EVENTS) is None
     assert gain_bounds({key: gains}, t, {"kp": [1, 2, 3]}, EVENTS) is None
+
+
+def test_stop_off_the_step_grid_still_gets_table3() -> None:
+    """A wall segment of 1.0004 s ends on the row 0.4 ms before its stop: Table 3 is there."""
+    from planar_ctrl.run import RunSpec, run
+
+    out = run(RunSpec(controller="pd", overrides={"scenario.t_approach": "1",
+                                                  "scenario.t_wall": "1.0004"}))
+    assert out.completed and "table3" in out.metrics
+    assert out.recording.data["t"][-1] == pytest.approx(2.0, abs=1e-9)

@@ -156,7 +156,9 @@ def run_metrics(data: Mapping[str, np.ndarray], arm: ArmModel, scenario: str,
     occupancy = gain_bounds(signals or {}, t, controller_config, events)
     if occupancy is not None:
         out["nn_pid"] = occupancy
-    complete = n > 0 and t[-1] >= events.get("stop", np.inf) - 1e-9
+    # A stop instant off the step grid (a duration like 9.9996 s) ends the run on the row
+    # before it: that row is its nearest (row_at), so the run is complete.
+    complete = n > 0 and t[-1] >= events.get("stop", np.inf) - 0.5 * dt - 1e-9
     if scenario == "wall" and complete:
         out["table3"] = table3(data, arm, events)
     if scenario == "circle" and complete:
