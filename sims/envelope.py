@@ -103,15 +103,18 @@ def analyse(points: list[dict[str, Any]], wall: pd.DataFrame, nn: pd.DataFrame,
     force = np.array([c["force"] for c in checks])
     ratio = np.array([all(c["ratio"]) for c in checks])
     # How far each run is from meeting everything: the worst factor over the 10 entries.
-    short = []
+    short, factors = [], []
+    names = [k.replace("table3.", "") for k in ENTRIES3[:6]] + ["force bound", *RATIO_NAMES]
     for p, c in zip(rows_p, checks, strict=True):
         if p["status"] != "completed":
             short.append(math.inf)
+            factors.append([math.inf] * len(names))
             continue
         f = [abs(float(p[k])) / abs(paper_value(k)) for k in ENTRIES3[:6]]
         f.append(float(p[ENTRIES3[-1]]) / paper_value(ENTRIES3[-1]))
         f += [PAPER_RATIO[j] / r if r > 0 else math.inf for j, r in enumerate(c["ratios"])]
         short.append(max(f) if all(math.isfinite(v) for v in f) else math.inf)
+        factors.append(f)
     short_arr = np.array(short)
     best = int(np.argmin(short_arr))
     outputs: dict[str, np.ndarray] = {k: _log_abs(_col(wall, k)) for k in ENTRIES3}
@@ -139,6 +142,7 @@ def analyse(points: list[dict[str, Any]], wall: pd.DataFrame, nn: pd.DataFrame,
                           **{n: int(sum(c["ratio"][j] for c in checks))
                              for j, n in enumerate(RATIO_NAMES)}},
         "best": {"index": best, "worst_factor": float(short_arr[best]),
+                 "factors": dict(zip(names, factors[best], strict=True)),
                  "point": points[best], "count": int(count[best]),
                  "values": {k: float(rows_p[best][k]) for k in ENTRIES3},
                  "ratios": checks[best]["ratios"]},
@@ -182,9 +186,14 @@ def plot_parallel(points: list[dict[str, Any]], count: np.ndarray, path: Path) -
         ax.plot(x, vals[i], color=colors(norm(count[i])), lw=0.6 if count[i] < 7 else 1.4,
                 alpha=0.35 if count[i] < 7 else 0.9)
     labels = []
-    for p in PARAMETERS:
-        span = "/".join(p.levels) if p.levels else f"{p.lo:g}..{p.hi:g}{' (log)' if p.log else ''}"
-        labels.append(f"{p.name}\n{span}")
+    for k, p in enumerate(PARAMETERS):
+        if p.levels:  # each reading named where its lines cross the axis
+            for i, level in enumerate(p.levels):
+                ax.text(k + 0.05, (i + 0.5) / len(p.levels), level, fontsize=7, va="center",
+                        bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
+            labels.append(f"{p.name}\n(readings)")
+        else:
+            labels.append(f"{p.name}\n{p.lo:g}..{p.hi:g}{' (log)' if p.log else ''}")
     ax.set_xticks(x, labels, fontsize=7)
     ax.set_yticks([0, 1], ["low", "high"])
     ax.set_xlim(-0.3, len(PARAMETERS) - 0.7)
@@ -211,11 +220,16 @@ def plot_scatter(points: list[dict[str, Any]], summary: Mapping[str, Any], path:
         for c, b in enumerate(top):
             ax = axes[r][c]
             if r == c:
-                ax.hist([vals[count == k, idx[a]] for k in range(11) if (count == k).any()],
-                        bins=10, stacked=True)
+                ks = [k for k in range(11) if (count == k).any()]
+                ax.hist([vals[count == k, idx[a]] for k in ks], bins=10, stacked=True,
+                        color=[mpl.colormaps["viridis"](k / 10) for k in ks])
             else:
                 sc = ax.scatter(vals[order, idx[b]], vals[order, idx[a]], c=count[order], s=6,
                                 cmap="viridis", vmin=0, vmax=10)
+            for p, axis in ((params[b], ax.xaxis), (params[a], ax.yaxis)):
+                if p.levels and not (r == c and axis is ax.yaxis):
+                    axis.set_ticks([(i + 0.5) / len(p.levels) for i in range(len(p.levels))],
+                                   list(p.levels))
             if r == len(top) - 1:
                 ax.set_xlabel(b + (" (log)" if params[b].log else ""), fontsize=8)
             if c == 0:
@@ -282,7 +296,9 @@ def markdown(summary: Mapping[str, Any], meta: Mapping[str, Any], fig_rel: str) 
              f"{fmt(best['worst_factor'])}× off): {best['count']} entries met, at "
              + ", ".join(f"{k} = {fmt(v) if isinstance(v, float) else v}"
                          for k, v in best["point"].items())
-             + f"; ratios {fmt(best['ratios'])}, force {fmt(best['values'][ENTRIES3[-1]])} N.", "",
+             + f"; ratios {fmt(best['ratios'])}, force {fmt(best['values'][ENTRIES3[-1]])} N. "
+             "Its factor off each entry (≤ 1 meets it): "
+             + ", ".join(f"{k} {fmt(v, 2)}" for k, v in best["factors"].items()) + ".", "",
              f"Rods inertia reading: {summary['rods']['completed']} of {summary['rods']['n']} "
              f"wall runs complete. Circle: {summary['circle']['completed']} of "
              f"{summary['circle']['n']} complete; runs by Table 4 entries met (0 … 8): "
