@@ -117,6 +117,11 @@ def analyse(points: list[dict[str, Any]], wall: pd.DataFrame, nn: pd.DataFrame,
         factors.append(f)
     short_arr = np.array(short)
     best = int(np.argmin(short_arr))
+    fac = np.array(factors)  # (n, 10): factor off each entry, <= 1 meets it
+    group = {"joints": fac[:, :6].max(axis=1), "force": fac[:, 6], "ratios": fac[:, 7:].max(axis=1)}
+    closest = {f"{a}+{b}": float(np.min(np.maximum(group[a], group[b])))
+               for a, b in (("joints", "force"), ("joints", "ratios"), ("force", "ratios"))}
+    closest["all three"] = float(short_arr[best])
     outputs: dict[str, np.ndarray] = {k: _log_abs(_col(wall, k)) for k in ENTRIES3}
     for j, name in enumerate(RATIO_NAMES):
         outputs[name] = np.log10(np.array([c["ratios"][j] for c in checks]))
@@ -141,6 +146,7 @@ def analyse(points: list[dict[str, Any]], wall: pd.DataFrame, nn: pd.DataFrame,
                           ENTRIES3[-1]: int(force.sum()),
                           **{n: int(sum(c["ratio"][j] for c in checks))
                              for j, n in enumerate(RATIO_NAMES)}},
+        "closest": closest,
         "best": {"index": best, "worst_factor": float(short_arr[best]),
                  "factors": dict(zip(names, factors[best], strict=True)),
                  "point": points[best], "count": int(count[best]),
@@ -201,7 +207,7 @@ def plot_parallel(points: list[dict[str, Any]], count: np.ndarray, path: Path) -
          label="paper entries met (of 10: 6 joint errors, force bound, 3 ablation ratios)")
     ax.set_title(f"Reproducibility envelope: {len(points)} wall runs (proposed + nn-pid alone)")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=80)
     return path
 
 
@@ -299,6 +305,10 @@ def markdown(summary: Mapping[str, Any], meta: Mapping[str, Any], fig_rel: str) 
              + f"; ratios {fmt(best['ratios'])}, force {fmt(best['values'][ENTRIES3[-1]])} N. "
              "Its factor off each entry (≤ 1 meets it): "
              + ", ".join(f"{k} {fmt(v, 2)}" for k, v in best["factors"].items()) + ".", "",
+             "How close any run comes to meeting each pair of claims, and all three: the "
+             "smallest, over the runs, of the larger factor off (≤ 1 meets; the factor of a "
+             "group is its worst entry's): "
+             + ", ".join(f"{k} {fmt(v, 3)}×" for k, v in summary["closest"].items()) + ".", "",
              f"Rods inertia reading: {summary['rods']['completed']} of {summary['rods']['n']} "
              f"wall runs complete. Circle: {summary['circle']['completed']} of "
              f"{summary['circle']['n']} complete; runs by Table 4 entries met (0 … 8): "
