@@ -231,3 +231,15 @@ def test_stop_off_the_step_grid_still_gets_table3() -> None:
                                                   "scenario.t_wall": "1.0004"}))
     assert out.completed and "table3" in out.metrics
     assert out.recording.data["t"][-1] == pytest.approx(2.0, abs=1e-9)
+
+
+def test_a_gravity_free_recording_gives_back_its_table3() -> None:
+    """sim.gravity_scale=0: report's metrics from the file equal the run's (same plane)."""
+    from planar_ctrl.run import RunSpec, run
+
+    out = run(RunSpec(controller="proposed", overrides={
+        "scenario.t_approach": "1", "scenario.t_wall": "1", "sim.gravity_scale": "0"}))
+    assert_allclose(out.recording.gravity, 0.0, atol=0)
+    again = recording_metrics(out.recording)["table3"]
+    for key, value in out.metrics["table3"].items():
+        assert_allclose(again[key], value, rtol=1e-12, atol=1e-15, err_msg=key)

@@ -168,8 +168,12 @@ def run_metrics(data: Mapping[str, np.ndarray], arm: ArmModel, scenario: str,
 
 def recording_metrics(rec: Any) -> dict[str, Any]:
     """Recompute every metric from a :class:`~planar_ctrl.recording.Recording` alone."""
+    # Zero gravity is a run's sim.gravity_scale=0 on the arm's rule gravity: the plane
+    # comes from that rule (a zero vector would pick another plane), and the metrics
+    # need only the plane's kinematics.
+    gravity = tuple(rec.gravity) if any(float(g) != 0.0 for g in rec.gravity) else None
     arm = ArmModel.from_urdf(urdf_text=rec.urdf, tip_frame=rec.tip_frame,
-                             payload=rec.payload_mass, gravity=tuple(rec.gravity))
+                             payload=rec.payload_mass, gravity=gravity)
     scen = rec.scenario
     wall = float(rec.metrics.get("wall_seconds", 0.0)) if rec.metrics else 0.0
     return run_metrics(rec.data, arm, scen.get("name", ""), scen.get("events", {}),
