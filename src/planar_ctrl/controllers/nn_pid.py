@@ -58,9 +58,9 @@ class NNPIDConfig:
         integral_limit: Clamp of |int e dt| per joint [rad s] (anti-windup).
         learn: ``False`` freezes O at ``o_init``: the plain PID with ``o_init`` x the
             base gains.
-        o_init: Initial gain multiplier (the neurons' initial bias) [-]; the paper
-            starts from the base gains (1).  ``o_init=o_max`` with ``learn=false`` is the
-            "frozen at o_max" ablation.
+        o_init: Initial gain multiplier (the neurons' initial bias) [-], one per joint
+            or one for all; the paper starts from the base gains (1).
+            ``o_init=o_max`` with ``learn=false`` is the "frozen at o_max" ablation.
     """
 
     kp: tuple[float, ...] = (31.0, 45.0, 15.0)
@@ -78,7 +78,7 @@ class NNPIDConfig:
     o_max: tuple[float, ...] = (3.0, 2.5, 1.05)
     integral_limit: float = 1.0
     learn: bool = True
-    o_init: tuple[float, ...] = (1.0, 1.0, 1.0)
+    o_init: tuple[float, ...] = (1.0,)
 
     def __post_init__(self) -> None:
         for key in ("kp", "ki", "kd", "o_min", "o_max", "o_init"):
