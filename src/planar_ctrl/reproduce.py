@@ -238,7 +238,9 @@ def _figures(cfg: ReproduceConfig, runs: list[RunRecord],
             paths += [f.path for f in files]
     cmp_dir = fig_dir / "compare"
     cmp_dir.mkdir(parents=True, exist_ok=True)
-    labels = ["nn-pid", "proposed"] + [label for label, *_ in ABLATION_VARIANTS]
+    # Fig. 5's comparison under both K_I readings; the ADALINE's own variants are in the
+    # tables (on one figure they hide each other).
+    labels = ["nn-pid", "proposed"] + [label for label, *_ in ABLATION_VARIANTS[:2]]
     ablation = {label: recs[("wall", label)] for label in labels if ("wall", label) in recs}
     if ablation:
         paths.append(ablation_figure(ablation, cmp_dir / "ablation_joint_errors.png"))
