@@ -1,6 +1,6 @@
 """Study: the reproducibility envelope of the paper's section 4 over its unstated parameters.
 
-    python sims/envelope.py           # 600 Latin-hypercube points, full-length tasks (~20 min)
+    python sims/envelope.py           # 600 Latin-hypercube points, full-length tasks (~7 min)
     python sims/envelope.py --quick   # 12 points on 2 s tasks (CI), written under out/
 
 Every point of a Latin hypercube over the parameters the paper does not give
