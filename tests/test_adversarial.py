@@ -201,3 +201,12 @@ def test_a_refused_run_with_the_default_name_leaves_no_folder(tmp_path: Path,
     """The default name is reserved under runs/; a refused run takes both away again."""
     _one_line_refusal(_cli(tmp_path, "run", "wall", *args))
     assert list(tmp_path.iterdir()) == []
+
+
+def test_out_in_a_new_folder_makes_it_and_a_refused_run_takes_it_away(tmp_path: Path) -> None:
+    """`--out new/sub/r.h5` creates new/sub; a run refused before writing removes them."""
+    ok = _cli(tmp_path, "run", "free", "--duration", "0.01", "--out", "new/sub/r.h5", "--quiet")
+    assert ok.returncode == 0, ok.stderr
+    assert (tmp_path / "new" / "sub" / "r.h5").stat().st_size > 1000
+    _one_line_refusal(_cli(tmp_path, "run", "free", "--dt", "100", "--out", "other/sub/r.h5"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["new"]

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import parse_assignments
+from ..errors import RecordingError
 from ..run import DEFAULT_CONTROLLER, RunSpec, run
 from ..scenarios import SCENARIOS
 from ..simulator import BACKENDS, INTEGRATORS
@@ -104,6 +105,24 @@ def default_output(scenario: str, controller: str, folder: Path = Path("runs")) 
             i += 1
 
 
+def _missing_folder(folder: Path) -> Path | None:
+    """The top-most folder of ``folder`` that does not exist yet, or ``None``."""
+    top = None
+    for f in (folder, *folder.parents):
+        if f.exists():
+            break
+        top = f
+    return top
+
+
+def _make_folder(folder: Path) -> None:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise RecordingError(str(folder), f"cannot create the output folder: {err.strerror}"
+                             ) from err
+
+
 def _run(args: argparse.Namespace) -> int:
     spec = RunSpec(scenario=args.scenario, controller=args.controller, urdf=args.urdf,
                    robot=args.robot,
@@ -113,7 +132,9 @@ def _run(args: argparse.Namespace) -> int:
                    overrides=parse_assignments(args.set))
     spec.resolved()  # reject bad keys before touching the file system
     reserved = not args.out  # a default name is ours: reserved empty, replaced by the run
-    made_folder = reserved and not Path("runs").exists()
+    made = _missing_folder(Path(args.out).parent if args.out else Path("runs"))
+    if made is not None and args.out:  # `--out runs/x.h5` on a fresh clone just works
+        _make_folder(Path(args.out).parent)
     out = Path(args.out) if args.out else default_output(args.scenario, args.controller)
     progress = Progress(f"{args.scenario}/{args.controller}", quiet=args.quiet)
     viewer, live = None, None
@@ -127,9 +148,14 @@ def _run(args: argparse.Namespace) -> int:
             viewer.close()
         if reserved and out.is_file() and out.stat().st_size == 0:
             out.unlink()  # the reservation of a run that wrote nothing
-            if made_folder:
-                with contextlib.suppress(OSError):  # not empty: another run's file is there
-                    out.parent.rmdir()
+        if made is not None and not out.exists():  # the folders this run made, if still empty
+            folder = out.parent
+            with contextlib.suppress(OSError):  # not empty: another run's file is there
+                while True:
+                    folder.rmdir()
+                    if folder == made:
+                        break
+                    folder = folder.parent
         raise
     finally:
         progress.close()

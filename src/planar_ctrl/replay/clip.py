@@ -167,7 +167,11 @@ def write_clip(recs: Sequence[Recording], path: str | Path, *, fps: int = DEFAUL
     fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
     FigureCanvasAgg(fig)
     ax = fig.add_axes((0.02, 0.02, 0.96, 0.96))
-    pts = np.vstack([np.vstack([tr.chain.reshape(-1, 2), tr.tip, tr.ref]) for tr in tracks])
+    # The view holds the arms, the paths and every arrow's head (an arrow pointing into
+    # the wall would otherwise leave the frame).
+    heads = [tr.chain[:, -1] - tr.force * scale for tr in tracks]
+    pts = np.vstack([np.vstack([tr.chain.reshape(-1, 2), tr.tip, tr.ref, h])
+                     for tr, h in zip(tracks, heads, strict=True)])
     pts = pts[np.isfinite(pts).all(1)]
     lo, hi = pts.min(axis=0) - 0.1, pts.max(axis=0) + 0.1
     seen: set[str] = set()
