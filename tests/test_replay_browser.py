@@ -164,6 +164,21 @@ def _check_page(page: Any, rec: Recording) -> bytes:
     return png
 
 
+def _guard_origin(page: Any, origin: str) -> list[str]:
+    """Abort every request that does not go to ``origin``; return the blocked list."""
+    blocked: list[str] = []
+
+    def guard(route: Any) -> None:
+        if route.request.url.startswith(origin + "/"):
+            route.continue_()
+        else:
+            blocked.append(route.request.url)
+            route.abort()
+
+    page.route("**/*", guard)
+    return blocked
+
+
 def _guard_file_only(page: Any) -> tuple[list[str], list[str]]:
     """Abort every non-file:// request; return (blocked, all requests seen) lists."""
     blocked: list[str] = []
@@ -223,17 +238,8 @@ def test_served_page_shows_the_replay(browser: Any, wall: Recording) -> None:
     """The loopback server's page gets the scene over its websocket; nothing else is fetched."""
     with replay(wall, fps=FPS, port=0) as viewer:
         origin = viewer.url().split("/planar-ctrl/")[0]
-        blocked: list[str] = []
         page = browser.new_page()
-
-        def guard(route: Any) -> None:
-            if route.request.url.startswith(origin + "/"):
-                route.continue_()
-            else:
-                blocked.append(route.request.url)
-                route.abort()
-
-        page.route("**/*", guard)
+        blocked = _guard_origin(page, origin)
         try:
             page.goto(viewer.url())
             _check_page(page, wall)

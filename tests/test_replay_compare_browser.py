@@ -22,7 +22,12 @@ import pytest
 from planar_ctrl.recording import read_recording, write_recording
 from planar_ctrl.replay import export_html, replay
 from planar_ctrl.run import RunSpec, run
-from tests.test_replay_browser import _distinct_colours, _guard_file_only, browser  # noqa: F401
+from tests.test_replay_browser import (  # noqa: F401
+    _distinct_colours,
+    _guard_file_only,
+    _guard_origin,
+    browser,
+)
 
 pytestmark = pytest.mark.browser
 
@@ -142,16 +147,7 @@ def test_served_compare_page(browser: Any, compared: list[Path]) -> None:  # noq
     with replay(compared, port=0) as viewer:
         origin = viewer.url().split("/planar-ctrl/")[0]
         page = browser.new_page()
-        blocked: list[str] = []
-
-        def guard(route: Any) -> None:
-            if route.request.url.startswith(origin + "/"):
-                route.continue_()
-            else:
-                blocked.append(route.request.url)
-                route.abort()
-
-        page.route("**/*", guard)
+        blocked = _guard_origin(page, origin)
         page.add_init_script("window.__csp = []; document.addEventListener("
                              "'securitypolicyviolation', (e) => window.__csp.push(e.blockedURI));")
         try:
