@@ -181,7 +181,9 @@ def mujoco_pd(mj: Any, model: Any, q_ref: np.ndarray, v_ref: np.ndarray,
     label = "MuJoCo + Python PD" + (", wall spring per step" if wall else ", free")
     if model.body_gravcomp.any():
         label = label.replace("PD", "PD + gravcomp")
-    return Row(label, n * model.opt.timestep, wall_s), q_log, touching
+    # n samples span n - 1 steps, as SimResult.steps counts ours (each loop also takes
+    # the step after its last sample).
+    return Row(label, (n - 1) * model.opt.timestep, wall_s), q_log, touching
 
 
 def mujoco_controller(mj: Any, model: Any, ctrl: Controller, task: Task) -> tuple[Row, np.ndarray]:
@@ -214,7 +216,8 @@ def mujoco_controller(mj: Any, model: Any, ctrl: Controller, task: Task) -> tupl
         qfrc[:] = tau
         mj.mj_step(model, data)
     wall_s = time.perf_counter() - start
-    return Row(f"MuJoCo + {USER_PD} (same class), wall", n * model.opt.timestep, wall_s), q_log
+    return (Row(f"MuJoCo + {USER_PD} (same class), wall", (n - 1) * model.opt.timestep,
+                wall_s), q_log)
 
 
 def ours(name: str, duration: float | None, backend: str = "auto",
@@ -346,7 +349,7 @@ def main(argv: list[str] | None = None) -> int:
     stats += [mj_user, mj_free, mj_wall]
     load1 = os.getloadavg()
 
-    sim_s = task.reference.t.shape[0] * 1e-3
+    sim_s = (task.reference.t.shape[0] - 1) * 1e-3
     print(f"Wall task, {sim_s:.3f} simulated s, RK4, dt = 1 ms (MuJoCo {mj.__version__}), "
           f"{reps} runs per row; load average {load0[0]:.2f} before, {load1[0]:.2f} after "
           f"({os.cpu_count()} cores)\n")
