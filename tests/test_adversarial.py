@@ -210,3 +210,15 @@ def test_out_in_a_new_folder_makes_it_and_a_refused_run_takes_it_away(tmp_path: 
     assert (tmp_path / "new" / "sub" / "r.h5").stat().st_size > 1000
     _one_line_refusal(_cli(tmp_path, "run", "free", "--dt", "100", "--out", "other/sub/r.h5"))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["new"]
+
+
+@pytest.mark.parametrize("controller,key,value", [
+    ("proposed", "nn-pid.learning", "bogus"), ("nn-pid", "nn-pid.learning", "bogus"),
+    ("proposed", "fuzzy-pid.structure", "nope"), ("proposed", "sim.gravity_scale", "nan"),
+    ("pd", "sim.gains", "x")])
+def test_a_bad_value_is_named_by_the_key_typed(tmp_path: Path, controller: str, key: str,
+                                               value: str) -> None:
+    """The refusal names the public key (nn-pid.learning), not the config's field path."""
+    line = _one_line_refusal(_cli(tmp_path, "run", "wall", "--controller", controller,
+                                  "--set", f"{key}={value}", "--duration", "0.1"))
+    assert line.startswith(f"planar-ctrl: error: invalid {key}={value!r}: allowed "), line

@@ -11,11 +11,12 @@ its dotted keys (``--set``) are:
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import math
 import typing
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -145,15 +146,18 @@ class RunSpec:
         """
         sim, task, env, ctrl = self.split()
         hints = typing.get_type_hints(RunSpec)
-        typed = {k: (parse_value(k, v, hints[k]) if isinstance(v, str) else v)
-                 for k, v in sim.items()}
-        spec = dataclasses.replace(self, overrides={}, **typed)
+        table = key_table_of(self.scenario, self.controller)
+        with _public_keys(table, "sim"):
+            typed = {k: (parse_value(k, v, hints[k]) if isinstance(v, str) else v)
+                     for k, v in sim.items()}
+            spec = dataclasses.replace(self, overrides={}, **typed)
         entry = SCENARIOS[self.scenario]
         task_cfg = apply_overrides(entry.task(), task, "scenario.")
         env_cfg = apply_overrides(entry.env_config(), env, "env.")
         if isinstance(self.controller, Controller):
             return spec, task_cfg, env_cfg, self.controller.config
-        return spec, task_cfg, env_cfg, controller_config(self.controller, ctrl)
+        with _public_keys(table, "controller"):
+            return spec, task_cfg, env_cfg, controller_config(self.controller, ctrl)
 
     def split(self) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any], dict[str, Any]]:
         """``overrides`` by group: (run keys, ``scenario.*``, ``env.*``, controller keys),
@@ -252,6 +256,19 @@ class RunOutcome:
     def completed(self) -> bool:
         """True if the run reached its end."""
         return self.error is None
+
+
+@contextlib.contextmanager
+def _public_keys(table: KeyTable, group: str) -> Iterator[None]:
+    """A bad value is reported under the key the user typed (``nn-pid.learning``), not
+    the config's own field path (``pid.learning``)."""
+    try:
+        yield
+    except ConfigError as err:
+        name = table.public(group, err.key)
+        if name == err.key:
+            raise
+        raise ConfigError(name, err.value, err.allowed) from err
 
 
 def run(
