@@ -123,6 +123,15 @@ def _make_folder(folder: Path) -> None:
                              ) from err
 
 
+def _remove_empty(folder: Path, top: Path) -> None:
+    """Remove ``folder`` and its parents up to ``top``, the folders a run made, while empty."""
+    with contextlib.suppress(OSError):  # not empty: another run's file is there
+        for f in (folder, *folder.parents):
+            f.rmdir()
+            if f == top:
+                return
+
+
 def _run(args: argparse.Namespace) -> int:
     spec = RunSpec(scenario=args.scenario, controller=args.controller, urdf=args.urdf,
                    robot=args.robot,
@@ -132,9 +141,9 @@ def _run(args: argparse.Namespace) -> int:
                    overrides=parse_assignments(args.set))
     spec.resolved()  # reject bad keys before touching the file system
     reserved = not args.out  # a default name is ours: reserved empty, replaced by the run
-    made = _missing_folder(Path(args.out).parent if args.out else Path("runs"))
-    if made is not None and args.out:  # `--out runs/x.h5` on a fresh clone just works
-        _make_folder(Path(args.out).parent)
+    folder = Path(args.out).parent if args.out else Path("runs")
+    made = _missing_folder(folder)  # `--out runs/x.h5` on a fresh clone just works
+    _make_folder(folder)
     out = Path(args.out) if args.out else default_output(args.scenario, args.controller)
     progress = Progress(f"{args.scenario}/{args.controller}", quiet=args.quiet)
     viewer, live = None, None
@@ -148,14 +157,8 @@ def _run(args: argparse.Namespace) -> int:
             viewer.close()
         if reserved and out.is_file() and out.stat().st_size == 0:
             out.unlink()  # the reservation of a run that wrote nothing
-        if made is not None and not out.exists():  # the folders this run made, if still empty
-            folder = out.parent
-            with contextlib.suppress(OSError):  # not empty: another run's file is there
-                while True:
-                    folder.rmdir()
-                    if folder == made:
-                        break
-                    folder = folder.parent
+        if made is not None and not out.exists():
+            _remove_empty(folder, made)
         raise
     finally:
         progress.close()
