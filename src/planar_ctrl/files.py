@@ -15,7 +15,13 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["folder_refusal", "remove_stale_twins", "write_new"]
+__all__ = ["folder_refusal", "kept_path", "remove_stale_twins", "write_new"]
+
+
+def kept_path(target: str | Path) -> Path:
+    """Where a result that could not be written to ``target`` is kept instead: the
+    temporary folder, under this process's id and (the end of) the target's name."""
+    return Path(tempfile.gettempdir()) / f"planar-ctrl-{os.getpid()}-{Path(target).name[-80:]}"
 
 
 def folder_refusal(folder: Path) -> str | None:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
@@ -21,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from .errors import RecordingError, RecordingExistsError, RecordingNotFoundError
-from .files import folder_refusal, write_new
+from .files import folder_refusal, kept_path, write_new
 from .simulator import SimResult
 
 __all__ = [
@@ -215,7 +214,7 @@ def write_or_keep(rec: Recording, path: str | Path, *, force: bool = False) -> P
     except RecordingExistsError:
         raise
     except RecordingError as err:
-        keep = Path(tempfile.gettempdir()) / f"planar-ctrl-{os.getpid()}-{Path(path).name[-80:]}"
+        keep = kept_path(path)
         try:
             write_recording(rec, keep, force=True)
         except RecordingError:

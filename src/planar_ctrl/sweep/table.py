@@ -15,7 +15,6 @@ from __future__ import annotations
 import contextlib
 import math
 import os
-import tempfile
 import threading
 import time
 from collections.abc import Iterable, Mapping
@@ -25,7 +24,7 @@ from typing import Any
 import pandas as pd
 
 from ..errors import SweepError
-from ..files import folder_refusal
+from ..files import folder_refusal, kept_path
 
 __all__ = ["FINAL_STATUSES", "FORMATS", "ResultsTable", "read_results"]
 
@@ -163,10 +162,7 @@ class ResultsTable:
             tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
             df = self.frame()
             try:
-                if self._fmt == "csv":
-                    df.to_csv(tmp, index=False)
-                else:
-                    df.to_parquet(tmp, index=False, engine="pyarrow")
+                self._write(df, tmp)
                 os.replace(tmp, self.path)
             except Exception as err:  # OSError, or pyarrow's conversion errors
                 tmp.unlink(missing_ok=True)
@@ -176,15 +172,18 @@ class ResultsTable:
                                     else "no copy could be kept either")) from err
             self._pending = 0
 
+    def _write(self, df: pd.DataFrame, path: Path) -> None:
+        if self._fmt == "csv":
+            df.to_csv(path, index=False)
+        else:
+            df.to_parquet(path, index=False, engine="pyarrow")
+
     def _keep(self, df: pd.DataFrame) -> Path | None:
         """The rows in the temporary folder, where a failed write leaves them; or None."""
         assert self.path is not None  # only called by flush() with a path
-        keep = Path(tempfile.gettempdir()) / f"planar-ctrl-{os.getpid()}-{self.path.name[-80:]}"
+        keep = kept_path(self.path)
         try:
-            if self._fmt == "csv":
-                df.to_csv(keep, index=False)
-            else:
-                df.to_parquet(keep, index=False, engine="pyarrow")
+            self._write(df, keep)
         except Exception:  # the disk is full, or the rows do not convert: nothing to keep
             keep.unlink(missing_ok=True)
             return None
