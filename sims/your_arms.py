@@ -9,7 +9,7 @@ each arm but the bundled one, the task is placed by the arm's reach
 the peak normal force, the largest force error, the force error at the end and the
 task scale.
 
-    python sims/your_arms.py [--quick] [--arm NAME ...]
+    python sims/your_arms.py [--quick] [--arm NAME ...] [--controller NAME ...] [--set K=V]
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from planar_ctrl.config import parse_assignments
 from planar_ctrl.errors import PlanarCtrlError
 from planar_ctrl.run import RunSpec, run
 
@@ -38,7 +39,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="3 s of each task")
     parser.add_argument("--arm", action="append", choices=sorted(ARMS), help="only these arms")
+    parser.add_argument("--controller", action="append", choices=CONTROLLERS,
+                        help="only these controllers")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="a key for every run, e.g. fuzzy-pid.gravity=false to see "
+                        "fuzzy-pid alone without G(q)")
     args = parser.parse_args(argv)
+    overrides = parse_assignments(args.set)
     duration = 3.0 if args.quick else None
     print(f"{'arm':16s} {'task':6s} {'controller':16s} {'status':10s} {'contact':7s} "
           f"{'peak f [N]':>10s} {'max|F^d-f| [N]':>14s} {'end|F^d-f| [N]':>14s} {'scale':>6s}")
@@ -47,8 +54,11 @@ def main(argv: list[str] | None = None) -> int:
             continue
         for scenario in ("wall", "circle"):
             for controller in CONTROLLERS:
+                if args.controller and controller not in args.controller:
+                    continue
                 try:
-                    out = run(RunSpec(scenario, controller, duration=duration, **keys))
+                    out = run(RunSpec(scenario, controller, duration=duration, overrides=overrides,
+                                      **keys))
                 except PlanarCtrlError as err:
                     print(f"{name:16s} {scenario:6s} {controller:16s} error: {err}")
                     continue

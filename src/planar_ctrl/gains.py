@@ -19,8 +19,8 @@ controller:
   :mod:`planar_ctrl.placement` on every joint (its force command scales with the
   desired force).  ``fuzzy-pid`` alone also gets ``gravity=true``: it has no
   position loop, and without G(q) the arm falls and flails (force errors of
-  21-204 N on the five arms of ``sims/your_arms.py``; on its 4R arm past the
-  200 rad/s speed bound).
+  21-204 N on the five arms of ``sims/your_arms.py --controller fuzzy-pid --set
+  fuzzy-pid.gravity=false``; on its 4R arm past the 200 rad/s speed bound).
 * task space (``impedance``, ``hybrid``): the same rule on the operational-space
   inertia ``Λ = (J M⁻¹ Jᵀ)⁻¹`` along the path, row by row (x, y, phi); the
   hybrid force loop's damping is critical on the surface spring,
