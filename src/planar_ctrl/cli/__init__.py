@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
 import traceback
 import warnings
@@ -116,6 +117,9 @@ def _entry() -> None:  # pragma: no cover - console script shim
         # The reader went away (`... | head`): not an error of ours, and no traceback.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         code = 141
+    # The command is over: a Ctrl-C now has nothing left to stop, and during the
+    # interpreter's shutdown it would end a complete run with death by SIGINT.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     sys.exit(code)
 
 
