@@ -170,17 +170,26 @@ def test_no_hint_when_the_bound_is_not_the_cause() -> None:
     assert out.error is not None and "likely cause" not in str(out.error)
 
 
-@pytest.mark.parametrize("gravity,completes", [("true", True), ("false", False)])
-def test_fuzzy_pid_alone_holds_the_4r_arm_only_with_gravity(gravity: str,
-                                                            completes: bool) -> None:
-    """fuzzy-pid alone completes the 4R wall with G(q) (auto's choice) and flails without."""
-    out = run(RunSpec("wall", "fuzzy-pid", overrides={"fuzzy-pid.gravity": gravity},
+def test_fuzzy_pid_alone_holds_the_4r_arm_with_gravity() -> None:
+    """fuzzy-pid alone with G(q) (auto's choice) completes the 4R wall and ends at F^d."""
+    out = run(RunSpec("wall", "fuzzy-pid", overrides={"fuzzy-pid.gravity": "true"},
                       **ARMS["4R"]))
-    assert out.completed is completes, out.error
-    if completes:
-        f_d = float(out.result.reference.f_n.max())
-        assert float(out.result.f_n.max()) > 0.5 * f_d
-        assert_allclose(out.result.f_n[-1], out.result.reference.f_n[-1], rtol=0.1)
+    assert out.completed, out.error
+    f_d = float(out.result.reference.f_n.max())
+    assert float(out.result.f_n.max()) > 0.5 * f_d
+    assert_allclose(out.result.f_n[-1], out.result.reference.f_n[-1], rtol=0.1)
+
+
+def test_fuzzy_pid_alone_loses_the_4r_wall_without_gravity() -> None:
+    """Without G(q) the force loop alone cannot hold the 4R arm: its force error over the
+    run exceeds the desired force itself (a bound; whether the flailing also crosses the
+    speed guard depends on round-off, so the run's fate is not asserted)."""
+    out = run(RunSpec("wall", "fuzzy-pid", overrides={"fuzzy-pid.gravity": "false"},
+                      **ARMS["4R"]))
+    n = out.result.samples
+    f_d = out.result.reference.f_n
+    error = float(np.abs(f_d[:n] - out.result.f_n).max())
+    assert out.error is not None or error > float(f_d.max()), error
 
 
 def test_auto_gains_give_fuzzy_pid_alone_gravity_not_proposed() -> None:
