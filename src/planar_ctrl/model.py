@@ -40,7 +40,7 @@ def bundled_urdf_path(name: str = "planar_3dof.urdf") -> Path:
     except ModuleNotFoundError:
         # Imported from a source checkout that shadows the installed package:
         # the URDFs sit in the repository's urdf/ folder.
-        return Path(__file__).resolve().parents[1] / "urdf" / name
+        return Path(__file__).resolve().parents[2] / "urdf" / name
 
 
 @dataclass(frozen=True)
