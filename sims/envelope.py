@@ -49,7 +49,7 @@ from planar_ctrl.envelope import (
 from planar_ctrl.errors import PlanarCtrlError
 from planar_ctrl.figures.tables import fmt, md_table
 from planar_ctrl.reproduce import update_doc
-from planar_ctrl.sweep import sweep
+from planar_ctrl.sweep import local_cluster, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 RODS = ROOT / "urdf" / "planar_3dof_rods.urdf"
@@ -73,10 +73,10 @@ def _design_keys(points: Sequence[Mapping[str, Any]], controller: str, scenario:
 
 
 def _run(scenario: str, controller: str, points: Sequence[Mapping[str, Any]], out: Path,
-         args: argparse.Namespace, urdf: Path | None = None) -> pd.DataFrame:
+         args: argparse.Namespace, scheduler: str, urdf: Path | None = None) -> pd.DataFrame:
     keys = _design_keys(points, controller, scenario, args.quick)
     df = sweep(scenario, controller, design=keys, grid=QUICK_TASK if args.quick else None,
-               out=out, workers=args.workers, resume=out.exists() and not args.fresh,
+               out=out, scheduler=scheduler, resume=out.exists() and not args.fresh,
                force=args.fresh, quiet=args.quiet, urdf=str(urdf) if urdf else None)
     if len(df) != len(points):
         raise PlanarCtrlError(f"{out}: {len(df)} rows for {len(points)} points")
@@ -370,10 +370,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         points = design(n, args.seed)
         out.mkdir(parents=True, exist_ok=True)
-        wall = _run("wall", "proposed", points, out / "wall_proposed.parquet", args)
-        nn = _run("wall", "nn-pid", points, out / "wall_nn_pid.parquet", args)
-        circle = _run("circle", "proposed", points[:n_c], out / "circle_proposed.parquet", args)
-        rods = _run("wall", "proposed", points[:n_r], out / "wall_rods.parquet", args, RODS)
+        # One cluster for the four sweeps: its workers start and warm up once.
+        with local_cluster(args.workers) as cluster:
+            at = cluster.scheduler_address
+            wall = _run("wall", "proposed", points, out / "wall_proposed.parquet", args, at)
+            nn = _run("wall", "nn-pid", points, out / "wall_nn_pid.parquet", args, at)
+            circle = _run("circle", "proposed", points[:n_c], out / "circle_proposed.parquet",
+                          args, at)
+            rods = _run("wall", "proposed", points[:n_r], out / "wall_rods.parquet", args, at,
+                        RODS)
         summary = analyse(points, wall, nn, circle, rods)
     except PlanarCtrlError as err:
         print(f"envelope: {err}", file=sys.stderr)

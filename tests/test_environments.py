@@ -63,3 +63,15 @@ def test_free_space_exerts_nothing() -> None:
     free = FreeSpace()
     assert free.force(5.0, 5.0) == (0.0, 0.0, 0.0)
     assert_allclose(free.desired_force(np.ones((4, 3))), 0.0)
+
+
+@pytest.mark.parametrize("env", [Wall(), Bore(BoreConfig()), FreeSpace()],
+                         ids=["wall", "bore", "free"])
+def test_normals_on_arrays_match_normal_per_point(env) -> None:
+    """Each built-in environment's vectorised normals equal its per-point normal."""
+    rng = np.random.default_rng(7)
+    pts = rng.uniform(-3.0, 3.0, size=(500, 3))
+    pts[0, :2] = getattr(env, "_cx", 0.0), getattr(env, "_cy", 0.0)  # the centre itself
+    expected = np.array([env.normal(float(x), float(y)) for x, y, _ in pts])
+    assert_allclose(env.normals(pts), expected, rtol=0, atol=1e-15)
+    assert_allclose(super(type(env), env).normals(pts), expected, rtol=0, atol=0)

@@ -40,6 +40,8 @@ FORMAT_VERSION = 1
 #: Root datasets every recording holds.
 DATASETS: tuple[str, ...] = ("t", "q", "v", "tau", "tau_ext", "q_ref", "v_ref", "a_ref", "x",
                              "xd", "x_ref", "xd_ref", "force", "force_ref", "f_n", "f_n_ref")
+#: How every dataset is stored (``bench/bench_recording.py`` measures the alternatives).
+DATASET_OPTIONS: dict[str, object] = {}
 _PACKAGES = ("planar-ctrl", "pin", "numpy", "h5py", "meshcat", "yourdfpy")
 
 

@@ -15,6 +15,7 @@ import contextlib
 import dataclasses
 import functools
 import math
+import time
 import typing
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -44,6 +45,7 @@ __all__ = [
     "SIM_KEYS",
     "RunOutcome",
     "RunSpec",
+    "RunTimings",
     "load_arm",
     "run",
     "valid_keys",
@@ -232,6 +234,34 @@ def load_arm(urdf: str | None, tip_frame: str = "tip", payload: float = 0.1,
     return _cached_arm(urdf, mtime, tip_frame, float(payload), float(gravity_scale))
 
 
+@dataclass(frozen=True)
+class RunTimings:
+    """Wall-clock seconds [s] :func:`run` spent in each phase, in order.
+
+    Attributes:
+        resolve: The spec's keys applied and checked.
+        arm: The arm loaded and validated (nothing on a cached arm).
+        task: The task placed and its reference built (IK, eq. 1-5).
+        controller: The controller built (and its gains derived under ``sim.gains=auto``).
+        loop: The simulation (plant and controller), including its start.
+        record: The recording and its metrics assembled.
+        write: The recording written (0 without ``out``).
+    """
+
+    resolve: float = 0.0
+    arm: float = 0.0
+    task: float = 0.0
+    controller: float = 0.0
+    loop: float = 0.0
+    record: float = 0.0
+    write: float = 0.0
+
+    @property
+    def total(self) -> float:
+        """Their sum [s]."""
+        return sum(dataclasses.astuple(self))
+
+
 @dataclass
 class RunOutcome:
     """What :func:`run` returns.
@@ -243,6 +273,7 @@ class RunOutcome:
         metrics: Summary metrics (``run --json``).
         path: Where the recording was written, if anywhere.
         error: The divergence that stopped the run, if any.
+        timings: Where the call's time went, phase by phase.
     """
 
     spec: RunSpec
@@ -251,6 +282,7 @@ class RunOutcome:
     metrics: dict[str, Any]
     path: Path | None = None
     error: DivergenceError | None = None
+    timings: RunTimings = field(default_factory=RunTimings)
 
     @property
     def completed(self) -> bool:
@@ -297,18 +329,22 @@ def run(
         ConfigError, URDFError, UnreachableError: Bad input, before anything runs.
         RecordingExistsError: ``out`` exists and ``force`` is off (checked first).
     """
+    clock = _Clock()
     if out is not None:
         check_writable(out, force)
     _, task_keys, env_keys, ctrl_keys = spec.split()
     given = dict(spec.overrides)  # resolved() empties them; the recording names them
     spec, task_cfg, env_cfg, ctrl_cfg = spec.resolved()
+    clock.lap("resolve")
     arm = load_arm(spec.urdf, spec.tip_frame, spec.payload, spec.robot, spec.gravity_scale)
+    clock.lap("arm")
     sim_cfg = spec.sim_config()
     scale = 1.0
     placed_by_user = set(task_keys) & PLACEMENT_KEYS or set(env_keys) & PLACEMENT_KEYS
     if spec.user_arm and not placed_by_user:  # the paper's task, to this arm's reach
         task_cfg, env_cfg, scale = fit_to_arm(arm, task_cfg, env_cfg)
     task: Task = build_task(spec.scenario, arm, spec.dt, task_cfg, env_cfg, spec.duration)
+    clock.lap("task")
     rule = spec.gains if spec.gains != "default" else ("auto" if spec.user_arm else "paper")
     auto: dict[str, Any] = {}
     if controller is None and isinstance(spec.controller, Controller):
@@ -331,6 +367,7 @@ def run(
                           f"{arm.nv} values each (the arm has {arm.nv} joints), or 1 for all",
                           detail="entries given: "
                           + ", ".join(f"{k} {n}" for k, n in wrong.items()))
+    clock.lap("controller")
     error: DivergenceError | None = None
     try:
         result = simulate(arm, controller, task.env, task.reference, sim_cfg, q0=q0,
@@ -344,10 +381,10 @@ def run(
         if hint is not None:  # the same error, told why
             error = DivergenceError(err.t, err.step, f"{err.what}; {hint}")
             error.result, error.__cause__ = result, err.__cause__
+    clock.lap("loop")
     n = result.samples
     ref = task.reference
-    force_ref = -ref.f_n[:n, None] * np.array(
-        [task.env.normal(float(p[0]), float(p[1])) for p in ref.x[:n]]).reshape(n, 2)
+    force_ref = -ref.f_n[:n, None] * task.env.normals(ref.x[:n])  # (n, 2)
     scenario_json = {
         "name": spec.scenario,
         "controller": spec.controller_name,
@@ -380,5 +417,20 @@ def run(
     metrics["controller_path"] = result.controller_path  # kernel or per-step Python
     metrics.update(gains=rule, task_scale=scale, payload=arm.payload)
     rec.metrics = metrics
+    clock.lap("record")
     path = write_or_keep(rec, out, force=force) if out is not None else None
-    return RunOutcome(spec, result, rec, metrics, path, error)
+    clock.lap("write")
+    return RunOutcome(spec, result, rec, metrics, path, error, RunTimings(**clock.laps))
+
+
+class _Clock:
+    """Seconds between successive :meth:`lap` calls, by phase name."""
+
+    def __init__(self) -> None:
+        self.laps: dict[str, float] = {}
+        self._last = time.perf_counter()
+
+    def lap(self, phase: str) -> None:
+        now = time.perf_counter()
+        self.laps[phase] = self.laps.get(phase, 0.0) + now - self._last
+        self._last = now

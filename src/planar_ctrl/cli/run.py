@@ -162,7 +162,9 @@ def _run(args: argparse.Namespace) -> int:
         raise
     finally:
         progress.close()
-    summary = {**outcome.metrics, "recording": str(outcome.path)}
+    # Where this run's seconds went, phase by phase (bench/bench_e2e.py reads it).
+    timings = {k: round(v, 6) for k, v in vars(outcome.timings).items()}
+    summary = {**outcome.metrics, "recording": str(outcome.path), "timings": timings}
     if args.json:
         print_json(summary)
     else:

@@ -44,11 +44,20 @@ class Environment(ABC):
     def desired_force(self, x_ref: np.ndarray) -> np.ndarray:
         """Desired normal force F^d [N] along a tip reference ``x_ref`` (N, 3), shape (N,)."""
 
+    def normals(self, xy: np.ndarray) -> np.ndarray:
+        """:meth:`normal` at every row of ``xy`` (N, >=2) [m], shape (N, 2).
+
+        This loops over :meth:`normal`; the built-in environments override it with the
+        same arithmetic on whole arrays, so a user's environment needs only ``normal``.
+        """
+        pts = np.asarray(xy, dtype=float)
+        out = np.array([self.normal(float(p[0]), float(p[1])) for p in pts], dtype=float)
+        return out.reshape(pts.shape[0], 2)
+
     def desired_force_vector(self, x_ref: np.ndarray) -> np.ndarray:
         """Desired force the tip exerts on the surface, world frame [N], shape (N, 2)."""
         fd = self.desired_force(x_ref)
-        n = np.array([self.normal(float(p[0]), float(p[1])) for p in x_ref])  # (N, 2)
-        return fd[:, None] * n
+        return fd[:, None] * self.normals(x_ref)  # (N, 2)
 
     def contact_surface(self) -> dict[str, float | str]:
         """Geometry for drawing (replay): a dict with a ``"kind"`` key."""

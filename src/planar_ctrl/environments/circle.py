@@ -72,6 +72,15 @@ class Bore(Environment):
             return 1.0, 0.0
         return dx / r, dy / r
 
+    def normals(self, xy: np.ndarray) -> np.ndarray:
+        pts = np.asarray(xy, dtype=float)
+        d = np.column_stack([pts[:, 0] - self._cx, pts[:, 1] - self._cy])  # (N, 2)
+        r = np.hypot(d[:, 0], d[:, 1])
+        centre = r == 0.0
+        out = d / np.where(centre, 1.0, r)[:, None]
+        out[centre] = (1.0, 0.0)
+        return out
+
     def desired_force(self, x_ref: np.ndarray) -> np.ndarray:
         xr = np.asarray(x_ref)
         r = np.hypot(xr[:, 0] - self._cx, xr[:, 1] - self._cy)

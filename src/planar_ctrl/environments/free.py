@@ -30,6 +30,11 @@ class FreeSpace(Environment):
     def normal(self, x: float, y: float) -> tuple[float, float]:
         return 1.0, 0.0
 
+    def normals(self, xy: np.ndarray) -> np.ndarray:
+        out = np.zeros((np.asarray(xy).shape[0], 2))  # (N, 2)
+        out[:, 0] = 1.0
+        return out
+
     def desired_force(self, x_ref: np.ndarray) -> np.ndarray:
         return np.zeros(np.asarray(x_ref).shape[0])
 

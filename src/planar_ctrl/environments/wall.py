@@ -56,6 +56,11 @@ class Wall(Environment):
     def normal(self, x: float, y: float) -> tuple[float, float]:
         return 1.0, 0.0
 
+    def normals(self, xy: np.ndarray) -> np.ndarray:
+        out = np.zeros((np.asarray(xy).shape[0], 2))  # (N, 2)
+        out[:, 0] = 1.0
+        return out
+
     def desired_force(self, x_ref: np.ndarray) -> np.ndarray:
         fd = self._k * (np.asarray(x_ref)[:, 0] - self._xe)  # eq. 10
         return np.maximum(fd, 0.0) if self.config.clip_desired else fd

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from .api import run_sweep, sweep
 from .axes import GridAxis, RandomAxis, parse_grid, parse_random
-from .engine import ClusterConfig, SweepStats, default_workers
+from .engine import ClusterConfig, SweepStats, default_workers, local_cluster
 from .grid import ParameterSpace, RunPoint
 from .table import FORMATS, ResultsTable, read_results
 from .task import STATUSES, flatten_metrics
@@ -26,6 +26,7 @@ __all__ = [
     "SweepStats",
     "default_workers",
     "flatten_metrics",
+    "local_cluster",
     "parse_grid",
     "parse_random",
     "read_results",

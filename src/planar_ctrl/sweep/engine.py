@@ -34,6 +34,7 @@ __all__ = [
     "SweepStats",
     "default_workers",
     "execute",
+    "local_cluster",
     "open_client",
 ]
 
@@ -114,8 +115,7 @@ def _children_ignore_sigint() -> Iterator[None]:
 @contextmanager
 def open_client(cfg: ClusterConfig, n_runs: int) -> Iterator[Any]:
     """A connected :class:`distributed.Client`; everything it started is closed after."""
-    import dask
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     from . import quiet
 
@@ -130,11 +130,38 @@ def open_client(cfg: ClusterConfig, n_runs: int) -> Iterator[Any]:
             client.close()
         return
     n = min(cfg.workers or default_workers(), max(n_runs, 1))
+    with local_cluster(n, cfg.retries) as cluster:
+        client = Client(cluster)
+        try:
+            quiet.install()  # threads of the scheduler's process log on the same loggers
+            client.register_plugin(quiet.QuietShutdownPlugin())
+            yield client
+        finally:
+            client.close()
+
+
+@contextmanager
+def local_cluster(workers: int | None = None, retries: int = 3) -> Iterator[Any]:
+    """A :class:`distributed.LocalCluster` on 127.0.0.1, closed on exit.
+
+    One single-threaded worker process per core by default, no dashboard.  A script
+    that runs several sweeps passes its ``scheduler_address`` to each (``scheduler=``)
+    so the cluster starts, and its workers import planar-ctrl and load the arm, once.
+
+    Raises:
+        SweepError: The cluster could not start.
+    """
+    import dask
+    from distributed import LocalCluster
+
+    n = workers or default_workers()
+    if not isinstance(n, int) or n < 1:
+        raise SweepError(f"workers must be an integer >= 1, got {workers!r}")
     # The scheduler reads allowed-failures when it starts, inside LocalCluster(); the
     # nannies pass the config on to their workers, whose statistical profiler would
     # interrupt every run 100 times a second for a dashboard that is off.  The HTTP
     # routes (no dashboard) move off 8787 when another cluster holds it: not news.
-    settings = {"distributed.scheduler.allowed-failures": cfg.retries,
+    settings = {"distributed.scheduler.allowed-failures": retries,
                 "distributed.worker.profile.enabled": False}
     with dask.config.set(settings), warnings.catch_warnings(), _children_ignore_sigint():
         warnings.filterwarnings("ignore", message="Port .* is already in use")
@@ -146,13 +173,7 @@ def open_client(cfg: ClusterConfig, n_runs: int) -> Iterator[Any]:
                              "script calling sweep() needs `if __name__ == \"__main__\":`)"
                              ) from err
     try:
-        client = Client(cluster)
-        try:
-            quiet.install()  # threads of the scheduler's process log on the same loggers
-            client.register_plugin(quiet.QuietShutdownPlugin())
-            yield client
-        finally:
-            client.close()
+        yield cluster
     finally:
         cluster.close()
 
