@@ -13,6 +13,7 @@ from typing import Literal
 
 import numpy as np
 
+from .choices import ELBOWS  # there for the CLI's parser (no heavy import)
 from .errors import ConfigError, UnreachableError
 from .ik_numeric import ik_numeric
 from .model import ArmModel, LinkGeometry
@@ -28,7 +29,6 @@ __all__ = [
 ]
 
 Elbow = Literal["up", "down"]
-ELBOWS: tuple[str, ...] = ("up", "down")
 # Targets on the annulus boundary are reachable; this absorbs rounding in r.
 _EDGE_TOL = 1e-12
 

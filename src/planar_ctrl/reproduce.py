@@ -30,6 +30,7 @@ from typing import Any, NamedTuple
 
 from tqdm import tqdm
 
+from .choices import QUICK_OVERRIDES  # there for the CLI's parser (no heavy import)
 from .controllers.nn_pid import NNPIDConfig
 from .controllers.registry import controller_class, controller_names
 from .errors import ConfigError, RecordingError, RecordingExistsError
@@ -54,11 +55,6 @@ __all__ = [
     "update_doc",
 ]
 
-#: ``--quick`` durations [s]: long enough for contact, short enough for CI.
-QUICK_OVERRIDES: dict[str, dict[str, float]] = {
-    "wall": {"scenario.t_approach": 1.0, "scenario.t_wall": 1.0},
-    "circle": {"scenario.t_approach": 1.0, "scenario.t_circle": 2.0},
-}
 #: Fig. 5 ablation under the other reading of eq. 9's gains: no integral action
 #: (section 4 gives only "the PD gains"); (label, controller, file tag, overrides).
 #: Then the ADALINE's own ablation: the PID frozen at o_max x the base gains, no learning

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from .choices import DEFAULT_CONTROLLER  # there for the CLI's parser (no heavy import)
 from .config import apply_overrides, parse_value, to_jsonable
 from .controllers.base import Controller, wrong_joint_keys
 from .controllers.registry import controller_config, make_controller
@@ -49,7 +50,6 @@ __all__ = [
     "valid_keys",
 ]
 
-DEFAULT_CONTROLLER = "proposed"
 #: RunSpec fields reachable as top-level ``--set`` keys.
 SIM_KEYS: tuple[str, ...] = ("payload", "dt", "integrator", "duration", "saturate", "max_speed",
                              "backend", "kernels", "gains", "gravity_scale")

@@ -1,4 +1,8 @@
-"""``planar-ctrl fuzzy``: export the paper's rule systems and plot their control surfaces."""
+"""``planar-ctrl fuzzy``: export the paper's rule systems and plot their control surfaces.
+
+The parser needs only argparse; numpy, the rule systems and matplotlib are imported
+when a command runs.
+"""
 
 from __future__ import annotations
 
@@ -8,14 +12,13 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from ..errors import ConfigError
 from ..files import folder_refusal, write_new
-from ..fuzzy import FuzzySystem, table1_system, table2_system, to_fis, to_json
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+
+    from ..fuzzy import FuzzySystem
 
 __all__ = ["MAX_POINTS", "add_parser"]
 
@@ -34,6 +37,8 @@ def _points(text: str) -> int:
 
 
 def _system(table: int) -> FuzzySystem:
+    from ..fuzzy import table1_system, table2_system
+
     return table1_system() if table == 1 else table2_system()
 
 
@@ -97,6 +102,8 @@ def _write(path: str, data: str | Figure, force: bool = False) -> None:
 
 
 def _export(args: argparse.Namespace) -> int:
+    from ..fuzzy import to_fis, to_json
+
     system = _system(args.table)
     if args.format == "json":
         text = json.dumps(to_json(system), indent=2) + "\n"
@@ -116,6 +123,8 @@ def _emit(out: str | None, text: str, force: bool = False) -> int:
 
 
 def _surface(args: argparse.Namespace) -> int:
+    import numpy as np
+
     system = _system(args.table)
     e_var, de_var = system.inputs
     e = np.linspace(*e_var.universe, args.points)

@@ -1,13 +1,14 @@
-"""``planar-ctrl ik`` and ``planar-ctrl jacobian-check``: the paper's kinematics."""
+"""``planar-ctrl ik`` and ``planar-ctrl jacobian-check``: the paper's kinematics.
+
+The parser needs only light constants; Pinocchio is imported when a command runs.
+"""
 
 from __future__ import annotations
 
 import argparse
 
-from ..audit import jacobian_check
+from ..choices import ELBOWS
 from ..errors import UnreachableError
-from ..kinematics import ELBOWS, inverse_kinematics
-from ..model import ArmModel
 from ._common import finite_float, nonneg_int, positive_int, print_json
 
 __all__ = ["add_parser"]
@@ -39,6 +40,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _ik(args: argparse.Namespace) -> int:
+    from ..kinematics import inverse_kinematics
+    from ..model import ArmModel
+
     arm = ArmModel.from_urdf(args.urdf, tip_frame=args.tip_frame, payload=0.0)
     q = inverse_kinematics(arm, (args.x, args.y, args.phi), elbow=args.elbow)
     lo, hi = arm.model.lowerPositionLimit, arm.model.upperPositionLimit
@@ -55,6 +59,9 @@ def _ik(args: argparse.Namespace) -> int:
 
 
 def _jacobian(args: argparse.Namespace) -> int:
+    from ..audit import jacobian_check
+    from ..model import ArmModel
+
     arm = ArmModel.from_urdf(args.urdf, tip_frame=args.tip_frame, payload=0.0)
     res = jacobian_check(arm, samples=args.samples, seed=args.seed)
     if args.json:

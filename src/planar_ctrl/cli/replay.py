@@ -1,4 +1,7 @@
-"""``planar-ctrl replay``: recordings in Meshcat (served or one offline page), or a clip."""
+"""``planar-ctrl replay``: recordings in Meshcat (served or one offline page), or a clip.
+
+The parser needs only light constants; meshcat and matplotlib are imported when it runs.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +11,7 @@ import threading
 import warnings
 from pathlib import Path
 
+from ..choices import REPLAY_MAX_RUNS
 from ._common import port_number, positive_float, positive_int
 
 __all__ = ["add_parser"]
@@ -15,14 +19,12 @@ __all__ = ["add_parser"]
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``replay``."""
-    from ..replay.runs import MAX_RUNS
-
     p = sub.add_parser(
         "replay", help="replay recordings in Meshcat (browser), export them as HTML, or a clip",
         description="Draw recorded runs in Meshcat: the arm (from the recording's own URDF), "
         "its environment, the desired and actual tip paths and the contact-force arrow, "
         "animated at the recorded timing, with the force and tip error plotted under the "
-        f"scene. Several recordings (up to {MAX_RUNS}) are compared on one timeline, one "
+        f"scene. Several recordings (up to {REPLAY_MAX_RUNS}) are compared on one timeline, one "
         "colour each. Serves on 127.0.0.1 until Ctrl-C; --html writes one offline page; "
         "--gif/--mp4 write a 2-D clip.")
     p.add_argument("recordings", nargs="+", metavar="RECORDING",

@@ -1,14 +1,13 @@
-"""``planar-ctrl report``: the paper's figures and tables of one recording."""
+"""``planar-ctrl report``: the paper's figures and tables of one recording.
+
+The parser needs only argparse; matplotlib and h5py are imported when it runs.
+"""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from ..figures.plots import render_figures
-from ..figures.tables import run_summary_markdown
-from ..metrics import recording_metrics
-from ..recording import read_recording
 from ._common import print_json
 
 __all__ = ["add_parser", "default_figures_dir"]
@@ -34,6 +33,11 @@ def default_figures_dir(recording: Path) -> Path:
 
 
 def _report(args: argparse.Namespace) -> int:
+    from ..figures.plots import render_figures
+    from ..figures.tables import run_summary_markdown
+    from ..metrics import recording_metrics
+    from ..recording import read_recording
+
     path = Path(args.recording)
     rec = read_recording(path)
     metrics = recording_metrics(rec)

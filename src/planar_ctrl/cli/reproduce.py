@@ -1,12 +1,19 @@
-"""``planar-ctrl reproduce``: every run, figure and table of the paper's section 4."""
+"""``planar-ctrl reproduce``: every run, figure and table of the paper's section 4.
+
+The parser needs only light constants; the runs' stack is imported when it runs.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from ..reproduce import QUICK_OVERRIDES, ReproduceConfig, reproduce
+from ..choices import QUICK_OVERRIDES
+
+if TYPE_CHECKING:
+    from ..reproduce import ReproduceConfig
 
 __all__ = ["add_arguments", "add_parser", "config_from_args"]
 
@@ -43,6 +50,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def config_from_args(args: argparse.Namespace) -> ReproduceConfig:
     """The :class:`ReproduceConfig` of parsed options."""
+    from ..reproduce import ReproduceConfig
+
     names = (tuple(n.strip() for n in args.controllers.split(",") if n.strip())
              if args.controllers else None)
     return ReproduceConfig(out=Path(args.out), quick=args.quick, force=args.force,
@@ -52,6 +61,8 @@ def config_from_args(args: argparse.Namespace) -> ReproduceConfig:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    from ..reproduce import reproduce
+
     result = reproduce(config_from_args(args))
     diverged = [r for r in result.runs
                 if r.status != "completed" and not r.status.startswith("error")]

@@ -1,4 +1,9 @@
-"""``planar-ctrl run``: one scenario with one controller, recorded to HDF5."""
+"""``planar-ctrl run``: one scenario with one controller, recorded to HDF5.
+
+Only argparse and light constants at the top: the parser is built for every
+command (``--help`` too), and the run's stack (Pinocchio, h5py, ...) is imported
+by :func:`_run` when the command is dispatched.
+"""
 
 from __future__ import annotations
 
@@ -10,11 +15,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..config import parse_assignments
+from ..choices import BACKENDS, DEFAULT_CONTROLLER, INTEGRATORS, SCENARIO_NAMES
 from ..errors import RecordingError
-from ..run import DEFAULT_CONTROLLER, RunSpec, run
-from ..scenarios import SCENARIOS
-from ..simulator import BACKENDS, INTEGRATORS
 from ._common import (
     Progress,
     nonneg_float,
@@ -32,7 +34,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run a scenario and record it",
                        description="Run a scenario (the paper's wall or circle task, or free "
                        "space) with a controller; write an HDF5 recording; print a summary.")
-    p.add_argument("scenario", choices=sorted(SCENARIOS), help="task to run")
+    p.add_argument("scenario", choices=SCENARIO_NAMES, help="task to run")
     p.add_argument("--controller", default=DEFAULT_CONTROLLER,
                    help="registry name, path/to/file.py:ClassName or package.module:ClassName "
                    f"(default {DEFAULT_CONTROLLER}; docs/controllers.md)")
@@ -133,6 +135,9 @@ def _remove_empty(folder: Path, top: Path) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from ..config import parse_assignments
+    from ..run import RunSpec, run
+
     spec = RunSpec(scenario=args.scenario, controller=args.controller, urdf=args.urdf,
                    robot=args.robot,
                    tip_frame=args.tip_frame, payload=args.payload, dt=args.dt,

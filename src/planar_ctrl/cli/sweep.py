@@ -1,4 +1,8 @@
-"""``planar-ctrl sweep`` (runs on Dask) and ``planar-ctrl sweep-report`` (figures, summary)."""
+"""``planar-ctrl sweep`` (runs on Dask) and ``planar-ctrl sweep-report`` (figures, summary).
+
+The parser needs only light constants; Dask, pandas and matplotlib are imported by
+the work functions when the command is dispatched.
+"""
 
 from __future__ import annotations
 
@@ -9,14 +13,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
 
-from ..robots import robot_urdf
-from ..run import DEFAULT_CONTROLLER
-from ..scenarios import SCENARIOS
-from ..sweep.api import prepare
-from ..sweep.axes import parse_grid, parse_random
-from ..sweep.engine import ClusterConfig, execute
-from ..sweep.grid import MAX_RUNS, ParameterSpace
-from ..sweep.report import report
+from ..choices import DEFAULT_CONTROLLER, SCENARIO_NAMES, SWEEP_MAX_RUNS
 from ._common import nonneg_int, positive_int
 
 __all__ = ["add_parser"]
@@ -32,7 +29,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description="Run a scenario over a grid and/or random samples of --set keys on a "
         "Dask cluster (local by default); one row per run in a Parquet or CSV table, written "
         "as runs finish.")
-    p.add_argument("scenario", choices=sorted(SCENARIOS), help="task to run")
+    p.add_argument("scenario", choices=SCENARIO_NAMES, help="task to run")
     p.add_argument("--controller", default=DEFAULT_CONTROLLER,
                    help="registry name, path/to/file.py:ClassName or package.module:ClassName "
                    f"(default {DEFAULT_CONTROLLER}; docs/controllers.md)")
@@ -41,9 +38,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--random", action="append", default=[], metavar="KEY=LO:HI[:log]",
                    help="draw KEY uniformly (log-uniformly) in [LO, HI] (repeatable)")
     p.add_argument("--samples", type=positive_int, help="random draws (with --random)")
-    p.add_argument("--max-runs", type=nonneg_int, default=MAX_RUNS, metavar="N",
+    p.add_argument("--max-runs", type=nonneg_int, default=SWEEP_MAX_RUNS, metavar="N",
                    help=f"refuse a sweep of more runs than this before any work (default "
-                   f"{MAX_RUNS}; 0 for no limit)")
+                   f"{SWEEP_MAX_RUNS}; 0 for no limit)")
     p.add_argument("--seed", type=nonneg_int, default=0,
                    help="seed of the random draws, >= 0 (default 0)")
     p.add_argument("--out", required=True, help="results table: .parquet, .pq or .csv")
@@ -98,6 +95,12 @@ def _sigterm_as_interrupt() -> Iterator[None]:
 
 
 def _sweep(args: argparse.Namespace) -> int:
+    from ..robots import robot_urdf
+    from ..sweep.api import prepare
+    from ..sweep.axes import parse_grid, parse_random
+    from ..sweep.engine import ClusterConfig, execute
+    from ..sweep.grid import ParameterSpace
+
     urdf, tip = args.urdf, args.tip_frame
     if args.robot is not None:  # a robot is its URDF file, found by its loader
         urdf, tip = str(robot_urdf(args.robot)), ("auto" if tip == "tip" else tip)
@@ -126,6 +129,8 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
+    from ..sweep.report import report
+
     rep = report(args.results, x=args.x, y=args.y, hue=args.hue, figures=args.figures)
     print(rep.summary)
     print()

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ..choices import REPLAY_MAX_RUNS
 from ..errors import ConfigError, PlaneMismatchError
 from ..recording import Recording
 
@@ -23,7 +24,7 @@ __all__ = ["DIMMED", "MAX_RUNS", "PALETTE", "SERIES_POINTS", "RunLabel", "check_
            "check_planes", "highlight_index", "label", "panel_data", "plane_of", "series"]
 
 #: Most recordings one scene compares (the frame rate is measured up to this, bench/).
-MAX_RUNS = 8
+MAX_RUNS = REPLAY_MAX_RUNS
 #: One colour per run (0xRRGGBB), distinct for colour-blind readers too (Okabe-Ito plus two).
 PALETTE: tuple[int, ...] = (0x0072B2, 0xE69F00, 0x009E73, 0xCC79A7, 0x56B4E9, 0xD55E00,
                             0x000000, 0x999933)

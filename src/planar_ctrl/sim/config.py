@@ -5,13 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..choices import BACKENDS, INTEGRATORS  # there for the CLI's parser (no heavy import)
 from ..errors import ConfigError
 
 __all__ = ["BACKENDS", "INTEGRATORS", "SimConfig"]
-
-INTEGRATORS: tuple[str, ...] = ("rk4", "euler")
-#: ``auto``: the compiled plant where it is built and applies, else the Python plant.
-BACKENDS: tuple[str, ...] = ("auto", "python", "native")
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..choices import SWEEP_MAX_RUNS
 from ..config import flatten, to_jsonable
 from ..controllers.registry import controller_class
 from ..errors import ConfigError, SweepError
@@ -99,7 +100,7 @@ def _urdf_digest(urdf: str | None) -> str | None:
 
 #: Largest sweep run without asking (``max_runs``): about an hour of full wall runs
 #: on two cores.
-MAX_RUNS = 10_000
+MAX_RUNS = SWEEP_MAX_RUNS
 
 
 @dataclass(frozen=True)
