@@ -2,11 +2,22 @@
 
 from __future__ import annotations
 
+import atexit
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
 
-from planar_ctrl.model import ArmModel
+# --- i18-imports: the URDF validation cache (planar_ctrl.validation_cache) of a test session
+# is a temporary folder of its own, never the user's cache; subprocesses inherit it.
+_SESSION_CACHE = os.path.join(tempfile.gettempdir(), f"planar-ctrl-test-cache-{os.getpid()}")
+if os.environ.setdefault("PLANAR_CTRL_CACHE_DIR", _SESSION_CACHE) == _SESSION_CACHE:
+    atexit.register(shutil.rmtree, _SESSION_CACHE, ignore_errors=True)
+# --- end i18-imports
+
+from planar_ctrl.model import ArmModel  # noqa: E402  (after the cache folder is set)
 
 ROOT = Path(__file__).resolve().parents[1]
 URDF_DIR = ROOT / "urdf"

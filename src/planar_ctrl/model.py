@@ -18,9 +18,8 @@ import pinocchio as pin
 
 from .arm_rules import AUTO_FRAME, AUTO_TIP, add_auto_tip, default_gravity
 from .errors import ConfigError, URDFError
-from .model_check import build_checked
+from .model_check import checked_model
 from .plane import Plane, planarize
-from .urdf_check import validate_urdf
 from .urdf_file import MAX_URDF_BYTES, read_urdf
 
 __all__ = ["AUTO_TIP", "BUNDLED_URDFS", "MAX_URDF_BYTES", "ArmModel", "LinkGeometry",
@@ -159,9 +158,10 @@ class ArmModel:
             urdf_text = read_urdf(file)
         else:
             source = str(path) if path is not None else "<string>"
-        summary = validate_urdf(urdf_text, source,
-                                tip_frame=None if tip_frame == AUTO_TIP else tip_frame)
-        model = build_checked(urdf_text, source, summary.robot)
+        # Validated and checked against a second parse, or found so by an earlier process
+        # (model_check.checked_model: the validation cache).
+        _, model = checked_model(urdf_text, source,
+                                 tip_frame=None if tip_frame == AUTO_TIP else tip_frame)
         model.gravity.linear = default_gravity(model) if g is None else g
         model, plane = planarize(model, source)
         if tip_frame == AUTO_TIP:

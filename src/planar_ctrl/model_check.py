@@ -9,11 +9,17 @@ rotational inertia, every joint placement, axis and limit are recomputed from th
 validator's parse and compared (and every axis and revolute limit); any mismatch
 is refused, naming the joint or
 link and the field, with urdfdom's own message when it printed one.
+
+:func:`checked_model` is the way in: it skips the second parse (and yourdfpy's
+import) when :mod:`planar_ctrl.validation_cache` holds a successful validation of
+the same text, tip frame, checks and parser versions, and the model Pinocchio
+builds now is, number for number (:func:`model_digest`), the one checked then.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import tempfile
 from collections.abc import Iterator
@@ -23,8 +29,15 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import URDFError
+from .urdf_check import UrdfSummary, validate_urdf
+from .validation_cache import (
+    CachedValidation,
+    load_validation,
+    store_validation,
+    validation_key,
+)
 
-__all__ = ["build_checked", "captured_stderr"]
+__all__ = ["build_checked", "captured_stderr", "checked_model", "model_digest"]
 
 _TOL = 1e-9
 
@@ -90,6 +103,80 @@ def build_checked(text: str, source: str, robot: Any) -> pin.Model:
     if chatter:  # everything matched, yet the parser complained: say so rather than hide it
         raise URDFError(source, f"Pinocchio's URDF parser reported a problem{said}")
     return model
+
+
+def checked_model(text: str, source: str,
+                  tip_frame: str | None = None) -> tuple[UrdfSummary, pin.Model]:
+    """The validated summary of ``text`` and Pinocchio's model of it, checked.
+
+    A validation found in the cache (same key, :func:`~planar_ctrl.validation_cache.
+    validation_key`) is reused when the model built now has the digest recorded then
+    and Pinocchio's parser printed nothing; its summary then has no ``robot``.
+    Otherwise ``text`` is validated and checked in full, and a success is stored.
+
+    Raises:
+        URDFError: As :func:`~planar_ctrl.urdf_check.validate_urdf` and
+            :func:`build_checked` (errors are never cached).
+    """
+    key = validation_key(text, tip_frame)
+    cached = load_validation(key)
+    if cached is not None:
+        model = _rebuilt(text, cached)
+        if model is not None:
+            return UrdfSummary(cached.robot_name, cached.moving_joints, cached.link_names), model
+    summary = validate_urdf(text, source, tip_frame=tip_frame)
+    model = build_checked(text, source, summary.robot)
+    digest = model_digest(model)
+    if digest is not None:
+        store_validation(key, CachedValidation(summary.robot_name, summary.moving_joints,
+                                               summary.link_names, digest))
+    return summary, model
+
+
+def _rebuilt(text: str, cached: CachedValidation) -> pin.Model | None:
+    """Pinocchio's model of ``text`` if it is the one validated, else ``None`` (a miss)."""
+    with captured_stderr() as chatter:
+        try:
+            model = pin.buildModelFromXML(text)
+        except Exception:  # the full path below reports it properly
+            return None
+    if chatter or model_digest(model) != cached.model_digest:
+        return None
+    return model
+
+
+def model_digest(model: pin.Model) -> str | None:
+    """sha256 of every number and name :func:`build_checked` compared (joint names, types,
+    axes, placements, limits, body inertias, frames), or ``None`` for a joint it cannot read.
+
+    Equal digests mean the same model, as built by the same Pinocchio: the bytes of the
+    float64 values are hashed, not rounded ones.
+    """
+    from .plane import joint_axis
+
+    h = hashlib.sha256()
+
+    def numbers(*values: Any) -> None:
+        for v in values:
+            h.update(np.ascontiguousarray(v, dtype=np.float64).tobytes())
+
+    h.update(f"{model.nq} {model.nv} {model.njoints}\0".encode())
+    for i in range(1, model.njoints):
+        joint = model.joints[i]
+        h.update(f"{model.names[i]}\0{joint.shortname()}\0{model.parents[i]}\0".encode())
+        try:
+            axis = joint_axis(joint, model.names[i], "<model>")
+        except URDFError:
+            return None
+        inertia = model.inertias[i]
+        numbers(axis, model.jointPlacements[i].homogeneous, inertia.mass, inertia.lever,
+                inertia.inertia)
+    numbers(model.lowerPositionLimit, model.upperPositionLimit, model.effortLimit,
+            model.velocityLimit)
+    for frame in model.frames:
+        h.update(f"{frame.name}\0{int(frame.type)}\0{frame.parentJoint}\0".encode())
+        numbers(frame.placement.homogeneous)
+    return h.hexdigest()
 
 
 def _placement_to_parent_joint(joint: Any, joint_of: dict[str, Any]) -> pin.SE3:

@@ -38,7 +38,8 @@ class UrdfSummary:
         moving_joints: Names of the revolute joints, base to tip.
         link_names: Every link name.
         robot: The parse itself (yourdfpy's ``Robot``), which the loaded model is
-            checked against (:mod:`planar_ctrl.model_check`).
+            checked against (:mod:`planar_ctrl.model_check`); ``None`` in a summary
+            read back from :mod:`planar_ctrl.validation_cache` (nothing was parsed).
     """
 
     robot_name: str
