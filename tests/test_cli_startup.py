@@ -80,9 +80,15 @@ def test_version_imports_no_heavy_stack() -> None:
 
 
 def test_run_wall_imports_no_plotting_or_cluster_stack(tmp_path: Path) -> None:
-    """`run wall` without --live loads no matplotlib, pandas, dask or meshcat."""
-    code, modules = _loaded(["run", "wall", "--duration", "0.01", "--quiet",
-                             "--out", str(tmp_path / "w.h5")], cwd=tmp_path)
+    """`run wall` without --live loads no matplotlib, pandas, dask or meshcat; once the
+    URDF's validation is cached, no yourdfpy, trimesh or scipy either."""
+    env = {"PLANAR_CTRL_CACHE_DIR": str(tmp_path / "cache")}
+    argv = ["run", "wall", "--duration", "0.01", "--quiet", "--force",
+            "--out", str(tmp_path / "w.h5")]
+    code, cold = _loaded(argv, env=env, cwd=tmp_path)
     assert code == 0
-    assert {"pinocchio", "h5py"} <= modules  # it did run and record
-    assert sorted(modules & set(RUN_FORBIDDEN)) == []
+    assert {"pinocchio", "h5py", "yourdfpy"} <= cold  # it did validate, run and record
+    assert sorted(cold & set(RUN_FORBIDDEN)) == []
+    code, warm = _loaded(argv, env=env, cwd=tmp_path)
+    assert code == 0
+    assert sorted(warm & {*RUN_FORBIDDEN, "yourdfpy", "trimesh", "scipy"}) == []
