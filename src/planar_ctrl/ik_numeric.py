@@ -18,18 +18,21 @@ forward kinematics.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from .model import ArmModel
 
-__all__ = ["IK_TOL", "ik_numeric", "task_rows"]
+__all__ = ["IK_MAX_ITER", "IK_MAX_STEP", "IK_TOL", "ik_numeric", "multi_seed", "solve_seeded",
+           "task_rows"]
 
 #: Tip error a solution must meet, [m] and [rad].
 IK_TOL = 1e-10
-_MAX_ITER = 200
-_MAX_STEP = 0.5  # [rad] per iteration: keeps the linearisation honest far from the target
+#: Damped least-squares iterations per solve.
+IK_MAX_ITER = 200
+#: Largest joint step per iteration [rad]: keeps the linearisation honest far from the target.
+IK_MAX_STEP = 0.5
 
 
 def task_rows(arm: ArmModel) -> list[int]:
@@ -43,19 +46,25 @@ def _error(arm: ArmModel, q: np.ndarray, target: np.ndarray, rows: list[int]) ->
     return e[rows]
 
 
-def _solve(arm: ArmModel, target: np.ndarray, seed: np.ndarray, rows: list[int]
-           ) -> np.ndarray | None:
+def solve_seeded(arm: ArmModel, target: np.ndarray, seed: np.ndarray, rows: list[int]
+                 ) -> np.ndarray | None:
+    """One damped least-squares solve from ``seed`` (nv,) [rad], or ``None`` if it fails.
+
+    ``target`` is the (3,) tip pose with phi in [-pi, pi] [m, m, rad]; ``rows`` are
+    :func:`task_rows`.  The compiled twin (``native/src/ik.hpp``) mirrors this step
+    for step.
+    """
     q = seed.astype(float).copy()
     lam2 = 1e-6
     e = _error(arm, q, target, rows)
-    for _ in range(_MAX_ITER):
+    for _ in range(IK_MAX_ITER):
         if float(np.abs(e).max()) < IK_TOL:
             return q
         J = arm.tip_jacobian(q)[rows]  # (m, nv)
         dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(len(rows)), e)
         step = float(np.abs(dq).max())
-        if step > _MAX_STEP:
-            dq *= _MAX_STEP / step
+        if step > IK_MAX_STEP:
+            dq *= IK_MAX_STEP / step
         q_new = q + dq
         e_new = _error(arm, q_new, target, rows)
         if np.linalg.norm(e_new) < np.linalg.norm(e):
@@ -90,10 +99,21 @@ def ik_numeric(arm: ArmModel, target: Sequence[float] | np.ndarray, *, elbow: st
     t[: tt.size] = tt
     rows = task_rows(arm)
     if seed is not None:
-        return _solve(arm, t, np.asarray(seed, dtype=float), rows)
+        return solve_seeded(arm, t, np.asarray(seed, dtype=float), rows)
+    return multi_seed(lambda s: solve_seeded(arm, t, s, rows), arm.nv, elbow)
+
+
+def multi_seed(solve: Callable[[np.ndarray], np.ndarray | None], nv: int, elbow: str
+               ) -> np.ndarray | None:
+    """The solution nearest its seed over the fixed seeds (see the module), wrapped to
+    [-pi, pi] [rad] (nv,), or ``None`` if no seed converges.
+
+    Args:
+        solve: One seeded solve of the target (:func:`solve_seeded`, or its compiled twin).
+    """
     best: tuple[float, np.ndarray] | None = None
-    for s in _seeds(arm.nv, elbow):
-        q = _solve(arm, t, s, rows)
+    for s in _seeds(nv, elbow):
+        q = solve(s)
         if q is not None:
             q = np.array([math.remainder(a, 2.0 * math.pi) for a in q])
             dist = float(np.linalg.norm(q - s))

@@ -21,7 +21,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .errors import UnreachableError
-from .kinematics import inverse_kinematics
+from .ik_path import ik_path
 from .model import ArmModel
 
 __all__ = ["PAPER_REACH", "PLACEMENT_KEYS", "Placement", "fit_to_arm"]
@@ -62,11 +62,9 @@ def _scaled(cfg: Any, s: float, base: tuple[float, float]) -> Any:
 def _reachable(arm: ArmModel, task: Any) -> bool:
     path = task.path()
     t = np.linspace(0.0, path.duration, _PATH_SAMPLES)
-    poses = [task.home, *(seg.end for seg in path.segments), *path.sample(t).x]
-    q = None
-    try:
-        for pose in poses:
-            q = inverse_kinematics(arm, pose, elbow=task.elbow, seed=q)
+    poses = np.array([task.home, *(seg.end for seg in path.segments), *path.sample(t).x])
+    try:  # each pose seeded by the previous one's answer
+        ik_path(arm, poses, elbow=task.elbow)
     except UnreachableError:
         return False
     return True

@@ -15,7 +15,8 @@ import numpy as np
 
 from .environments import Bore, BoreConfig, Environment, FreeConfig, FreeSpace, Wall, WallConfig
 from .errors import ConfigError, UnreachableError
-from .kinematics import ELBOWS, inverse_kinematics
+from .ik_path import ik_point
+from .kinematics import ELBOWS
 from .model import ArmModel
 from .simulator import Reference
 from .trajectory import DIFF_METHODS, CartesianPath, CircleSegment, Segment, joint_reference
@@ -224,7 +225,7 @@ def build_task(
         (f"segment {i + 1} end", seg.end) for i, seg in enumerate(path.segments)]
     for label, pose in waypoints:
         try:
-            inverse_kinematics(arm, pose, elbow=cfg.elbow)
+            ik_point(arm, pose, elbow=cfg.elbow)
         except UnreachableError as err:
             raise UnreachableError(pose, err.r_min, err.r_max,
                                    detail=f"{name} task's {label} point") from err

@@ -3,7 +3,9 @@
 A :class:`CartesianPath` gives the tip reference ``(x, y, phi)`` and its first two
 time derivatives at any time.  :func:`joint_reference` turns it into joint
 references either as the paper does (IK per sample, q-dot and q-double-dot by
-numerical differentiation) or analytically through Pinocchio's Jacobian.
+numerical differentiation) or analytically through Pinocchio's Jacobian.  The IK
+of all samples is solved at once (:mod:`planar_ctrl.ik_path`) and the result
+cached per process (:mod:`planar_ctrl.reference_cache`).
 """
 
 from __future__ import annotations
@@ -16,8 +18,11 @@ from typing import Literal, NamedTuple
 import numpy as np
 
 from .errors import ConfigError
-from .kinematics import Elbow, inverse_kinematics
+from .fk_batch import tip_jacobians
+from .ik_path import ik_path, ik_path_per_sample
+from .kinematics import Elbow
 from .model import ArmModel
+from .reference_cache import cache_get, cache_put, reference_key
 
 __all__ = [
     "DIFF_METHODS",
@@ -197,14 +202,26 @@ def joint_reference(
     *,
     method: Literal["numerical", "jacobian"] = "numerical",
     elbow: Elbow = "up",
+    batch: bool = True,
+    cache: bool = True,
 ) -> JointReference:
     """Joint references for a sampled Cartesian reference.
 
     ``"numerical"`` (the paper: "higher derivatives are obtained by numerical
     differentiation") differentiates the IK samples with second-order central
     differences (one-sided at the ends).  ``"jacobian"`` uses Pinocchio's tip
-    Jacobian: ``v = J^-1 xd`` and ``a = J^-1 (xdd - Jdot v)``, with ``Jdot v``
-    by a central difference of ``J`` along the path.
+    Jacobian: ``v = J^-1 xd`` and ``a = J^-1 (xdd - Jdot v)`` (the pseudo-inverse, the
+    minimal joint rates on a redundant arm), with ``Jdot v`` by a central difference
+    of ``J`` along the path.
+
+    Args:
+        batch: Solve the IK of all samples at once (:func:`planar_ctrl.ik_path.ik_path`);
+            ``False`` calls :func:`~planar_ctrl.kinematics.inverse_kinematics` per
+            sample, the reference the batch is tested against (agreeing to round-off).
+        cache: With ``batch``, keep the result in the per-process cache
+            (:mod:`planar_ctrl.reference_cache`) and reuse it for the same arm
+            kinematics, path, ``dt``, ``method`` and ``elbow``; its arrays are then
+            read-only and shared.
 
     Raises:
         UnreachableError: A sample is out of reach (names it).
@@ -212,20 +229,45 @@ def joint_reference(
     """
     if method not in DIFF_METHODS:
         raise ConfigError("traj.diff", method, f"one of {list(DIFF_METHODS)}")
-    n = cart.x.shape[0]
-    q = np.empty((n, arm.nq))
-    for k in range(n):
-        # Seeded by the previous sample: closed-loop IK along the path where it is numeric.
-        q[k] = inverse_kinematics(arm, cart.x[k], elbow=elbow, seed=q[k - 1] if k else None)
+    if not batch:
+        return _joint_reference(arm, cart, dt, method, elbow, batch=False)
+    if not cache:
+        return _joint_reference(arm, cart, dt, method, elbow, batch=True)
+    arrays = (cart.x,) if method == "numerical" else (cart.x, cart.xd, cart.xdd)
+    key = reference_key(arm, arrays, dt, elbow, method)
+    found = cache_get(key)
+    if found is None:
+        found = cache_put(key, _joint_reference(arm, cart, dt, method, elbow, batch=True))
+    return JointReference(*found)
+
+
+def _joint_reference(arm: ArmModel, cart: CartesianSample, dt: float, method: str,
+                     elbow: Elbow, *, batch: bool) -> JointReference:
+    q = ik_path(arm, cart.x, elbow) if batch else ik_path_per_sample(arm, cart.x, elbow)
     q = np.unwrap(q, axis=0)  # keep the branch continuous across +-pi
     if method == "numerical":
         v = np.asarray(np.gradient(q, dt, axis=0, edge_order=2))
         a = np.asarray(np.gradient(v, dt, axis=0, edge_order=2))
         return JointReference(q, v, a)
     rows = [0, 1, 2] if arm.nq >= 3 else [0, 1]  # (x, y, phi) from 3 joints on; (x, y) for 2R
+    if not batch:
+        return _jacobian_per_sample(arm, cart, dt, q, rows)
+    Js = tip_jacobians(arm, q)[:, rows]  # (N, m, nv)
+    # The pseudo-inverse with lstsq's default cut-off (rcond=None): the same solutions.
+    pinv = np.linalg.pinv(Js, rcond=max(Js.shape[1:]) * np.finfo(float).eps)  # (N, nv, m)
+    v = np.einsum("nij,nj->ni", pinv, cart.xd[:, rows])
+    Jdot = np.asarray(np.gradient(Js, dt, axis=0, edge_order=2))
+    rhs = cart.xdd[:, rows] - np.einsum("nij,nj->ni", Jdot, v)  # (N, m)
+    a = np.einsum("nij,nj->ni", pinv, rhs)
+    return JointReference(q, v, a)
+
+
+def _jacobian_per_sample(arm: ArmModel, cart: CartesianSample, dt: float, q: np.ndarray,
+                         rows: list[int]) -> JointReference:
+    n = q.shape[0]
     v = np.empty_like(q)
     Js = np.empty((n, len(rows), arm.nv))
-    for k in range(n):  # the pseudo-inverse: minimal joint rates on a redundant arm
+    for k in range(n):
         Js[k] = arm.tip_jacobian(q[k])[rows]
         v[k] = np.linalg.lstsq(Js[k], cart.xd[k][rows], rcond=None)[0]
     Jdot = np.asarray(np.gradient(Js, dt, axis=0, edge_order=2))

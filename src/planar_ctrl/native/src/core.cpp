@@ -4,7 +4,9 @@
 // the plant's; each controller's native_kernel() its kernel's); logs and
 // references are numpy arrays the Python side allocated and that these objects keep
 // alive.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -14,6 +16,7 @@
 #include <pybind11/stl.h>
 
 #include "control.hpp"
+#include "ik.hpp"
 #include "kernel.hpp"
 #include "plant.hpp"
 
@@ -441,6 +444,73 @@ class DynamicsCheck {
   pn::Dynamics dyn_;
 };
 
+// Rows of q (n, nv) for the kinematics functions, checked against the model.
+long path_rows(const Arr& q, int nv, const char* what) {
+  if (q.ndim() != 2 || q.shape(1) != nv)
+    throw std::invalid_argument(std::string(what) + ": q must be (n, nv)");
+  return static_cast<long>(q.shape(0));
+}
+
+// Damped least squares along a path (ik.hpp): (q (n, nv), samples solved).
+py::tuple ik_path(const py::dict& model, const Arr& targets, const Arr& seed, int rows,
+                  double tol, int max_iter, double max_step) {
+  pn::Dynamics dyn(model_spec(model));
+  const int nv = dyn.nv();
+  if (targets.ndim() != 2 || targets.shape(1) != 3)
+    throw std::invalid_argument("ik_path: targets must be (n, 3)");
+  if (seed.size() != nv) throw std::invalid_argument("ik_path: seed must have nv entries");
+  pn::IkSettings s;
+  s.rows = rows, s.tol = tol, s.max_iter = max_iter, s.max_step = max_step;
+  const long n = static_cast<long>(targets.shape(0));
+  Arr q(std::vector<py::ssize_t>{n, nv});
+  std::fill(q.mutable_data(), q.mutable_data() + n * nv, std::nan(""));
+  const Eigen::VectorXd q0 = Eigen::Map<const Eigen::VectorXd>(seed.data(), nv);
+  long done = 0;
+  {
+    py::gil_scoped_release release;
+    done = pn::ik_path(dyn, s, targets.data(), n, q0, q.mutable_data());
+  }
+  return py::make_tuple(q, done);
+}
+
+// Tip poses (x, y, yaw) of every row of q (n, nv): (n, 3).
+Arr tip_poses(const py::dict& model, const Arr& q) {
+  pn::Dynamics dyn(model_spec(model));
+  const int nv = dyn.nv();
+  const long n = path_rows(q, nv, "tip_poses");
+  Arr out(std::vector<py::ssize_t>{n, 3});
+  {
+    py::gil_scoped_release release;
+    Eigen::VectorXd qk(nv);
+    for (long k = 0; k < n; ++k) {
+      for (int c = 0; c < nv; ++c) qk[c] = q.data()[k * nv + c];
+      pn::tip_pose(dyn, qk, out.mutable_data() + 3 * k);
+    }
+  }
+  return out;
+}
+
+// Planar tip Jacobians (rows vx, vy, wz) of every row of q (n, nv): (n, 3, nv).
+Arr tip_jacobians(const py::dict& model, const Arr& q) {
+  pn::Dynamics dyn(model_spec(model));
+  const int nv = dyn.nv();
+  const long n = path_rows(q, nv, "tip_jacobians");
+  Arr out(std::vector<py::ssize_t>{n, 3, nv});
+  {
+    py::gil_scoped_release release;
+    Eigen::VectorXd qk(nv);
+    const int rows[3] = {0, 1, 5};
+    for (long k = 0; k < n; ++k) {
+      for (int c = 0; c < nv; ++c) qk[c] = q.data()[k * nv + c];
+      const auto& J = dyn.jacobian(qk);
+      double* o = out.mutable_data() + 3 * nv * k;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < nv; ++c) o[r * nv + c] = J(rows[r], c);
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
@@ -473,6 +543,10 @@ PYBIND11_MODULE(_core, m) {
       .def("tip", &DynamicsCheck::tip, py::arg("q"))
       .def("timing", &DynamicsCheck::timing, py::arg("q"), py::arg("v"), py::arg("tau"),
            py::arg("n"));
+  m.def("ik_path", &ik_path, py::arg("model"), py::arg("targets"), py::arg("seed"),
+        py::arg("rows"), py::arg("tol"), py::arg("max_iter"), py::arg("max_step"));
+  m.def("tip_poses", &tip_poses, py::arg("model"), py::arg("q"));
+  m.def("tip_jacobians", &tip_jacobians, py::arg("model"), py::arg("q"));
   m.def(
       "fuzzy_evaluate",
       [](const py::dict& spec, const Arr& x, const Arr& y) {
