@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,6 +21,8 @@ from planar_ctrl.trajectory import (
     quintic_coefficients,
     quintic_profile,
 )
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @settings(max_examples=50, deadline=None)
@@ -95,3 +98,21 @@ def test_unknown_differentiation_method_is_rejected(arm: ArmModel) -> None:
     cart = CartesianPath([Segment((1.5, 0.3, 0.0), (1.6, 0.3, 0.0), 1.0)]).sample(np.zeros(3))
     with pytest.raises(ConfigError, match="numerical"):
         joint_reference(arm, cart, 1e-3, method="spline")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("urdf, tip", [("urdf/planar_3dof.urdf", "tip"),
+                                       ("tests/data/planar_4r.urdf", "tip"),
+                                       ("tests/data/planar_2r_xz.urdf", "tip")])
+def test_batched_jacobian_route_equals_the_per_sample_lstsq(urdf: str, tip: str) -> None:
+    """The stacked pseudo-inverse gives the per-sample lstsq's v and a to round-off."""
+    arm = ArmModel.from_urdf(ROOT / urdf, tip_frame=tip)
+    home = arm.tip_pose(np.full(arm.nq, 0.4))
+    end = arm.tip_pose(np.full(arm.nq, 0.6))
+    path = CartesianPath([Segment(tuple(home), (end[0], end[1], home[2]), 2.0)])
+    dt = 1e-3
+    cart = path.sample(np.arange(2001) * dt)
+    batch = joint_reference(arm, cart, dt, method="jacobian", cache=False)
+    oracle = joint_reference(arm, cart, dt, method="jacobian", batch=False)
+    assert_allclose(batch.q, oracle.q, rtol=0, atol=1e-12)
+    assert_allclose(batch.v, oracle.v, rtol=0, atol=1e-12)
+    assert_allclose(batch.a, oracle.a, rtol=0, atol=1e-10)

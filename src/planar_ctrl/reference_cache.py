@@ -1,14 +1,16 @@
 """A per-process cache of joint references, keyed on what they depend on.
 
-A sweep point that changes only gains, the environment (``k_e``, the wall's
-place is a task key and changes the path) or the payload reuses the joint
-reference of an earlier point instead of solving the IK again.  The key holds
+A sweep point that changes only gains, the environment's stiffness or the
+payload reuses the joint reference of an earlier point instead of solving the
+IK again (:func:`planar_ctrl.trajectory.joint_reference` looks it up).  The key holds
 everything the reference depends on and nothing else:
 
 * the arm's kinematics: each joint's kind, parent and placement and the tip
-  frame's joint and placement, read from the Pinocchio model (so the payload,
-  inertias and gravity, which do not change the IK, are left out, and two loads of
-  one URDF share entries);
+  frame's joint and placement, read from the Pinocchio model in its plane
+  coordinates (so the payload, the inertias and the gravity's magnitude, which do
+  not change the IK, are left out, and two loads of one URDF share entries; a
+  gravity direction that turns the plane coordinates, in which the path is
+  written, changes the placements and so the key);
 * the sampled Cartesian path: a hash of the pose array's bytes and shape (and of
   the velocity and acceleration arrays for the ``"jacobian"`` method, which reads
   them);
