@@ -3,8 +3,8 @@
 Tolerances: the batch and the per-sample path perform the same operations, the
 closed form in numpy instead of ``math`` and the damped least squares in C++
 instead of numpy, so they may differ by round-off only: ``Q_TOL`` = 1e-12 rad on q
-(the closed form agrees bit for bit on this machine, the C++ solve to about 5e-15
-rad).  ``np.gradient`` turns a q difference e into at most ``4 e / dt`` on v (the
+(both agree bit for bit on x86-64, where the C++ sums follow numpy's OpenBLAS
+kernels; a C++ solve with plain sums differed by 5e-15 rad).  ``np.gradient`` turns a q difference e into at most ``4 e / dt`` on v (the
 second-order end stencil) and ``16 e / dt**2`` on a, the bounds used for v and a.
 """
 

@@ -25,9 +25,10 @@ Python work:
   :func:`~planar_ctrl.ik_numeric.solve_seeded` along the path, sample k seeded by
   sample k-1's solution.  With the extension it runs in C++
   (``native/src/ik.hpp``: the same steps, damping schedule and tolerance, on
-  Pinocchio's C++ forward kinematics and Jacobian), agreeing to round-off; without
-  it, a loop over the Python solve itself, so the answer is bit for bit the
-  per-sample path's.
+  Pinocchio's C++ forward kinematics and Jacobian, each sum in the order numpy's
+  OpenBLAS kernels take it), agreeing bit for bit where numpy runs on those kernels
+  (x86-64 with FMA) and to round-off elsewhere; without it, a loop over the Python
+  solve itself, so the answer is bit for bit the per-sample path's.
 * **Exceptional samples** -- the first sample of a numeric path (no seed), a sample
   whose seeded solve fails, whose closed form misses the check, that is out of the
   closed form's annulus or that is not finite -- get what the per-sample path gives

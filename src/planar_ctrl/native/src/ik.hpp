@@ -1,16 +1,25 @@
 // Inverse kinematics along a sampled path: the damped least squares of
-// planar_ctrl.ik_numeric._solve, step for step, on the Dynamics' Pinocchio model.
+// planar_ctrl.ik_numeric.solve_seeded, step for step, on the Dynamics' Pinocchio model.
 //
 // Sample k is seeded by sample k-1's solution (the first by the given seed), as
-// planar_ctrl.trajectory's per-sample loop does; the walk stops at the first sample
+// planar_ctrl.ik_path.ik_path_per_sample does; the walk stops at the first sample
 // whose seeded solve fails, so the Python side can apply its multi-seed fallback
-// (or raise) there and resume.  The arithmetic follows the Python one operation by
-// operation (sequential sums, LAPACK's pivoting and reciprocal scaling in the 2x2 or
-// 3x3 solve), so the two agree to round-off.
+// (or raise) there and resume.
+//
+// The arithmetic is the Python one's, operation for operation, in the order numpy's
+// OpenBLAS performs it on x86-64 (found by comparing bit patterns on random
+// inputs): J J^T accumulates with fused multiply-adds, its matrix kernel's way;
+// the 2x2 or 3x3 solve is dgesv's unblocked left-looking LU (pivots applied to a
+// column as it is reached, the column's updates as unfused dot products, scaling by
+// the reciprocal pivot) and its triangular solves; J^T y and the norms are unfused
+// sequential sums.  So the two agree bit for bit where numpy runs on those kernels,
+// and to round-off elsewhere.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include "plant.hpp"
 
@@ -57,7 +66,7 @@ class PathIK {
       for (int i = 0; i < m; ++i)  // J J^T + lam2 I
         for (int j = 0; j < m; ++j) {
           double acc = 0.0;
-          for (int c = 0; c < nv; ++c) acc += J6(rows_[i], c) * J6(rows_[j], c);
+          for (int c = 0; c < nv; ++c) acc = std::fma(J6(rows_[i], c), J6(rows_[j], c), acc);
           A[i * 3 + j] = acc + (i == j ? lam2 : 0.0);
         }
       for (int i = 0; i < m; ++i) y[i] = e[i];
@@ -109,20 +118,34 @@ class PathIK {
     return std::sqrt(s);
   }
   // A y = b for m <= 3 (A row-major, 3 wide), b overwritten by y: LU with partial
-  // pivoting (first largest pivot, reciprocal scaling) as LAPACK's dgesv.
+  // pivoting (the first largest pivot), left-looking as dgesv's unblocked kernel.
   static void solve_small(double* A, double* b, int m) {
     int piv[3];
+    double col[3];
     for (int j = 0; j < m; ++j) {
+      for (int i = 0; i < m; ++i) col[i] = A[i * 3 + j];
+      for (int i = 0; i < j; ++i)  // earlier row swaps reach this column now
+        if (piv[i] != i) std::swap(col[i], col[piv[i]]);
+      for (int i = 1; i < j; ++i) {  // U's part of the column: unit-lower solve
+        double dot = 0.0;
+        for (int k = 0; k < i; ++k) dot += A[i * 3 + k] * col[k];
+        col[i] -= dot;
+      }
+      if (j > 0)
+        for (int i = j; i < m; ++i) {  // the rest: minus L's rows times U's part
+          double dot = 0.0;
+          for (int k = 0; k < j; ++k) dot += A[i * 3 + k] * col[k];
+          col[i] -= dot;
+        }
       int p = j;
       for (int i = j + 1; i < m; ++i)
-        if (std::abs(A[i * 3 + j]) > std::abs(A[p * 3 + j])) p = i;
+        if (std::abs(col[i]) > std::abs(col[p])) p = i;
       piv[j] = p;
-      if (p != j)
-        for (int c = 0; c < m; ++c) std::swap(A[j * 3 + c], A[p * 3 + c]);
-      const double inv = 1.0 / A[j * 3 + j];
+      const double inv = 1.0 / col[p];
+      for (int i = 0; i < m; ++i) A[i * 3 + j] = col[i];
+      if (p != j)  // the finished columns 0..j swap rows j and p
+        for (int c = 0; c <= j; ++c) std::swap(A[j * 3 + c], A[p * 3 + c]);
       for (int i = j + 1; i < m; ++i) A[i * 3 + j] *= inv;
-      for (int i = j + 1; i < m; ++i)
-        for (int c = j + 1; c < m; ++c) A[i * 3 + c] -= A[i * 3 + j] * A[j * 3 + c];
     }
     for (int j = 0; j < m; ++j)
       if (piv[j] != j) std::swap(b[j], b[piv[j]]);
