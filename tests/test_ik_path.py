@@ -4,8 +4,9 @@ Tolerances: the batch and the per-sample path perform the same operations, the
 closed form in numpy instead of ``math`` and the damped least squares in C++
 instead of numpy, so they may differ by round-off only: ``Q_TOL`` = 1e-12 rad on q
 (both agree bit for bit on x86-64, where the C++ sums follow numpy's OpenBLAS
-kernels; a C++ solve with plain sums differed by 5e-15 rad).  ``np.gradient`` turns a q difference e into at most ``4 e / dt`` on v (the
-second-order end stencil) and ``16 e / dt**2`` on a, the bounds used for v and a.
+kernels; a C++ solve with plain sums differed by 5e-15 rad).  ``np.gradient``
+turns a q difference e into at most ``4 e / dt`` on v (the second-order end
+stencil) and ``16 e / dt**2`` on a, the bounds used for v and a.
 """
 
 from __future__ import annotations
@@ -21,7 +22,9 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
 from planar_ctrl import ik_path as ik_path_module
+from planar_ctrl import native
 from planar_ctrl.errors import ConfigError, UnreachableError
+from planar_ctrl.fk_batch import native_spec
 from planar_ctrl.ik_numeric import solve_seeded, task_rows
 from planar_ctrl.ik_path import (
     closed_form_batch,
@@ -244,3 +247,23 @@ def test_targets_must_be_rows_of_three() -> None:
     """A target array that is not (N, 3) is refused naming the shape."""
     with pytest.raises(ConfigError, match="targets"):
         ik_path(_arm("paper"), np.zeros((4, 2)))
+
+
+@pytest.mark.parametrize("name", ["paper", "4R"])
+def test_an_empty_path_has_no_rows(name: str) -> None:
+    """Zero samples give a (0, nq) array, as the per-sample loop does."""
+    arm = _arm(name)
+    assert ik_path(arm, np.zeros((0, 3))).shape == (0, arm.nq)
+
+
+@pytest.mark.skipif(not native.available(), reason="no compiled extension")
+def test_compiled_path_solve_refuses_wrong_shapes() -> None:
+    """The C++ ik_path names what is wrong with its arguments."""
+    arm = _arm("4R")
+    spec, core = native_spec(arm), native.load()
+    with pytest.raises(ValueError, match="targets must be"):
+        core.ik_path(spec, np.zeros((3, 2)), np.zeros(4), 3, 1e-10, 200, 0.5)
+    with pytest.raises(ValueError, match="seed must have"):
+        core.ik_path(spec, np.zeros((3, 3)), np.zeros(3), 3, 1e-10, 200, 0.5)
+    with pytest.raises(ValueError, match="rows must be"):
+        core.ik_path(spec, np.zeros((3, 3)), np.zeros(4), 4, 1e-10, 200, 0.5)
