@@ -148,8 +148,9 @@ def _messages(fn: Callable[[], object]) -> tuple[type, str]:
     return type(info.value), str(info.value)
 
 
+@pytest.mark.parametrize("elbow", ["up", "down"])
 @pytest.mark.parametrize("name", sorted(ARMS))
-def test_unreachable_path_raises_the_per_sample_error(name: str) -> None:
+def test_unreachable_path_raises_the_per_sample_error(name: str, elbow: str) -> None:
     """A path leaving the reach raises the per-sample path's error, first sample named."""
     arm = _arm(name)
     home = arm.tip_pose(np.full(arm.nq, 0.3))
@@ -157,8 +158,8 @@ def test_unreachable_path_raises_the_per_sample_error(name: str) -> None:
     far = tuple(base + 1.5 * (home - base))
     far = (far[0], far[1], float(home[2]))
     cart = CartesianPath([Segment(tuple(home), far, 1.0)]).sample(np.arange(101) * 1e-2)
-    batch = _messages(lambda: ik_path(arm, cart.x))
-    oracle = _messages(lambda: ik_path_per_sample(arm, cart.x))
+    batch = _messages(lambda: ik_path(arm, cart.x, elbow))
+    oracle = _messages(lambda: ik_path_per_sample(arm, cart.x, elbow))
     assert batch == oracle and batch[0] is UnreachableError
 
 
