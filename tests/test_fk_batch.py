@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -46,6 +47,16 @@ def test_native_spec_is_none_without_the_extension(any_arm: ArmModel,
     """No compiled extension: no spec, so the callers take the Python loop."""
     monkeypatch.setattr(native, "available", lambda: False)
     assert native_spec(any_arm) is None
+
+
+def test_an_older_build_without_the_functions_is_not_used(
+        any_arm: ArmModel, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An extension built before ik_path and tip_poses existed leaves the Python loops on."""
+    monkeypatch.setattr(native, "available", lambda: True)
+    monkeypatch.setattr(native, "load", lambda: SimpleNamespace(Plant=None))
+    assert native_spec(any_arm) is None
+    q = np.zeros((2, any_arm.nq))
+    assert_allclose(tip_poses(any_arm, q), [any_arm.tip_pose(qk) for qk in q], atol=1e-15)
 
 
 def test_configurations_must_be_rows_of_nq(any_arm: ArmModel) -> None:

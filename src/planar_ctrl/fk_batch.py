@@ -22,19 +22,22 @@ from .sim.compiled import model_spec
 
 __all__ = ["native_spec", "tip_jacobians", "tip_poses"]
 
+_FUNCTIONS = ("ik_path", "tip_poses", "tip_jacobians")  # what the callers use from _core
+
 
 def native_spec(arm: ArmModel) -> dict[str, Any] | None:
     """The compiled model's spec of ``arm``, or ``None`` if the extension cannot model it.
 
-    ``None`` when the extension is not built or a joint is not a revolute joint about z
-    (the only kind the compiled model has; :func:`planar_ctrl.plane.planarize` gives
-    every loaded arm such joints).
+    ``None`` when the extension is not built, is a build older than its kinematics
+    functions (an in-place build left from before them: the Python loops then run), or
+    a joint is not a revolute joint about z (the only kind the compiled model has;
+    :func:`planar_ctrl.plane.planarize` gives every loaded arm such joints).
     """
     model = arm.model
     kinds = [model.joints[i].shortname() for i in range(1, model.njoints)]
     if any(k != "JointModelRZ" for k in kinds) or model.nq != model.nv:
         return None
-    if not native.available():
+    if not native.available() or not all(hasattr(native.load(), f) for f in _FUNCTIONS):
         return None
     return model_spec(arm)
 
