@@ -173,8 +173,7 @@ def main(argv: list[str] | None = None) -> int:
         with tempfile.TemporaryDirectory() as tmp:
             env_s, _ = _fresh([sys.executable, str(ROOT / "sims" / "envelope.py"), "--quick",
                                "--quiet", "--fresh", "--out", str(Path(tmp) / "tables"),
-                               "--docs", str(Path(tmp) / "docs"),
-                               "--doc", str(Path(tmp) / "doc.md")], 1)
+                               "--docs", str(Path(tmp) / "docs")], 1)
         print("envelope")
         _row("python sims/envelope.py --quick (fresh process)", env_s)
 

@@ -401,7 +401,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                                                   indent=1, default=str) + "\n")
     text = markdown(summary, meta, "reproduction/envelope")
     if doc is not None:
-        update_doc(doc, {"envelope": text})
+        try:
+            update_doc(doc, {"envelope": text})
+        except PlanarCtrlError as err:  # the tables and figures are written: say where
+            print(f"envelope: {err}; the tables are in {out}, the figures in {docs}",
+                  file=sys.stderr)
+            return 2
     else:
         (docs / "envelope.md").write_text(text)
     print(text)
