@@ -6,7 +6,11 @@ from pathlib import Path
 
 import pytest
 
-from planar_ctrl.model import ArmModel
+try:
+    from planar_ctrl.model import ArmModel
+except ModuleNotFoundError as err:  # not installed: pytest_configure (below) says so
+    if err.name != "planar_ctrl":
+        raise
 
 ROOT = Path(__file__).resolve().parents[1]
 URDF_DIR = ROOT / "urdf"
@@ -38,3 +42,61 @@ def paper_text() -> str:
     if not PAPER.is_file():
         pytest.skip(f"the paper text is not at {PAPER} (../shared is beside the checkout in CI)")
     return PAPER.read_text()
+
+
+# ----------------------------------------------------------------------------------------
+# Suite speed and set-up (i18-tests): the install check, children that import this
+# checkout, shared expensive results, the `slow` budget.  Kept together, below the
+# fixtures above.
+# ----------------------------------------------------------------------------------------
+import importlib  # noqa: E402
+import os  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Iterator  # noqa: E402
+
+#: A test not marked ``slow`` that takes longer than this (call phase, seconds) gets a
+#: warning: mark it, or make it quicker (PLANAR_CTRL_SLOW_BUDGET overrides; 0 turns it off).
+SLOW_BUDGET = float(os.environ.get("PLANAR_CTRL_SLOW_BUDGET", "3"))
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Stop at once, in one line, where planar-ctrl is not installed (the README's step 1)."""
+    try:
+        importlib.import_module("planar_ctrl")
+    except ModuleNotFoundError as err:
+        if err.name != "planar_ctrl":
+            raise
+        pytest.exit("planar-ctrl is not installed in this Python: run the README's first "
+                    "command (python3 -m pip install .) before the tests", returncode=4)
+    # Children (python -m planar_ctrl, sims/*.py, the console script) started from any
+    # folder import the planar_ctrl under test: a relative PYTHONPATH entry (as in
+    # PYTHONPATH=src) would otherwise be lost, or worse find another checkout's.
+    entries = os.environ.get("PYTHONPATH", "").split(os.pathsep)
+    if any(entries):
+        os.environ["PYTHONPATH"] = os.pathsep.join(os.path.abspath(e) for e in entries if e)
+
+
+@pytest.fixture(scope="session")
+def scheduler() -> Iterator[str]:
+    """A 2-worker local Dask cluster shared by the session's sweeps that do not test the
+    cluster itself (each LocalCluster costs its workers' start-up: seconds)."""
+    from distributed import LocalCluster
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           dashboard_address=None, host="127.0.0.1")
+    try:
+        yield cluster.scheduler_address
+    finally:
+        cluster.close()
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_call(item: pytest.Item) -> Iterator[None]:
+    """Warn when a test not marked ``slow`` runs longer than SLOW_BUDGET seconds."""
+    start = time.perf_counter()
+    yield
+    seconds = time.perf_counter() - start
+    if SLOW_BUDGET and seconds > SLOW_BUDGET and item.get_closest_marker("slow") is None:
+        item.warn(pytest.PytestWarning(
+            f"took {seconds:.1f} s (> {SLOW_BUDGET:g} s) without @pytest.mark.slow: mark it, "
+            "or make it quicker"))

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import logging
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from helpers import Result, cli
 
 from planar_ctrl.errors import SweepError, URDFError
 from planar_ctrl.model import bundled_urdf_path
@@ -20,16 +19,11 @@ from planar_ctrl.sweep.quiet import NOISE, install
 GOOD = bundled_urdf_path().read_text()
 
 
-def _cli(cwd: Path, *args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "planar_ctrl", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=300)
-
-
-def _one_line_refusal(res: subprocess.CompletedProcess[str], code: int = 2) -> str:
-    assert res.returncode == code, (res.returncode, res.stderr)
-    assert "Traceback" not in res.stderr
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1, res.stderr
+def _one_line_refusal(res: Result, code: int = 2) -> str:
+    assert res.code == code, (res.code, res.err)
+    assert "Traceback" not in res.err
+    lines = res.err.strip().splitlines()
+    assert len(lines) == 1, res.err
     return lines[0]
 
 
@@ -42,18 +36,19 @@ def _one_line_refusal(res: subprocess.CompletedProcess[str], code: int = 2) -> s
     (["sweep", "wall"], r"required: --out"),
     (["replay"], r"^planar-ctrl replay: error:"),
 ])
-def test_usage_errors_are_one_line_without_the_usage_block(tmp_path: Path, args: list[str],
-                                                           message: str) -> None:
+def test_usage_errors_are_one_line_without_the_usage_block(
+        tmp_path: Path, args: list[str], message: str, capfd: pytest.CaptureFixture[str]) -> None:
     """argparse's refusals are one line naming the option, and point to --help."""
-    line = _one_line_refusal(_cli(tmp_path, *args))
+    line = _one_line_refusal(cli(capfd, *args, cwd=tmp_path))
     assert re.search(message, line), line
     assert "usage:" not in line and line.endswith("--help)")
     assert list(tmp_path.iterdir()) == []
 
 
-def test_floating_point_warnings_do_not_reach_a_handled_error(tmp_path: Path) -> None:
+def test_floating_point_warnings_do_not_reach_a_handled_error(
+        tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
     """numpy's overflow warning on an absurd target stays off the terminal: one error line."""
-    line = _one_line_refusal(_cli(tmp_path, "ik", "1e308", "0", "0"))
+    line = _one_line_refusal(cli(capfd, "ik", "1e308", "0", "0", cwd=tmp_path))
     assert "unreachable" in line and "overflow" not in line
 
 
@@ -66,33 +61,35 @@ def test_floating_point_warnings_do_not_reach_a_handled_error(tmp_path: Path) ->
     (lambda s: re.sub(r'mass value="[^"]+"', 'mass value="-1"', s, count=1),
      r"\[link1\]: mass -1.0 must be > 0"),
 ])
-def test_absurd_urdf_numbers_are_refused_naming_the_element(tmp_path: Path, edit: object,
-                                                            message: str) -> None:
+def test_absurd_urdf_numbers_are_refused_naming_the_element(
+        tmp_path: Path, edit: object, message: str, capfd: pytest.CaptureFixture[str]) -> None:
     """Overflowing inertials, zero axes and negative masses: one line naming the element."""
     urdf = tmp_path / "arm.urdf"
     urdf.write_text(edit(GOOD))  # type: ignore[operator]
-    line = _one_line_refusal(_cli(tmp_path, "run", "free", "--urdf", str(urdf),
-                                  "--duration", "0.01", "--out", "r.h5"))
+    line = _one_line_refusal(cli(capfd, "run", "free", "--urdf", str(urdf),
+                                 "--duration", "0.01", "--out", "r.h5", cwd=tmp_path))
     assert re.search(message, line), line
     assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.urdf"]
 
 
-def test_a_run_that_diverges_at_its_first_step_prints_a_summary(tmp_path: Path) -> None:
+def test_a_run_that_diverges_at_its_first_step_prints_a_summary(
+        tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
     """A 1e300 kg link diverges at step 0: exit 1, a summary with no samples, no traceback."""
     urdf = tmp_path / "arm.urdf"
     urdf.write_text(re.sub(r'mass value="[^"]+"', 'mass value="1e300"', GOOD, count=1))
-    res = _cli(tmp_path, "run", "free", "--urdf", str(urdf), "--duration", "0.01",
-               "--out", "r.h5")
+    res = cli(capfd, "run", "free", "--urdf", str(urdf), "--duration", "0.01",
+              "--out", "r.h5", cwd=tmp_path)
     line = _one_line_refusal(res, code=1)
     assert "diverged at t=0 s (step 0)" in line
-    assert "max tip error [m]         none (no sample)" in res.stdout
+    assert "max tip error [m]         none (no sample)" in res.out
 
 
-def test_a_huge_sweep_is_refused_before_any_work(tmp_path: Path) -> None:
+def test_a_huge_sweep_is_refused_before_any_work(tmp_path: Path,
+                                                 capfd: pytest.CaptureFixture[str]) -> None:
     """4 million runs without --max-runs: refused in one line naming the count and the flag."""
     values = ",".join(str(1000 + i) for i in range(2000))
-    line = _one_line_refusal(_cli(tmp_path, "sweep", "wall", "--grid", f"env.k_e={values}",
-                                  "--grid", f"sim.dt={values}", "--out", "s.parquet"))
+    line = _one_line_refusal(cli(capfd, "sweep", "wall", "--grid", f"env.k_e={values}",
+                                 "--grid", f"sim.dt={values}", "--out", "s.parquet", cwd=tmp_path))
     assert "4,000,000 runs, more than max_runs=10,000" in line and "--max-runs" in line
     assert list(tmp_path.iterdir()) == []
 
@@ -150,11 +147,11 @@ def _pseudo_folder() -> Path:
     ["sweep", "free", "--grid", "sim.duration=0.01,0.02", "--out", "s.csv", "--save-runs", "{d}"],
     ["fuzzy", "export", "--table", "1", "--out", "{d}/t1.csv"],
 ])
-def test_an_unwritable_folder_is_refused_before_any_work(tmp_path: Path,
-                                                         command: list[str]) -> None:
+def test_an_unwritable_folder_is_refused_before_any_work(tmp_path: Path, command: list[str],
+                                                         capfd: pytest.CaptureFixture[str]) -> None:
     """Every writer probes its folder first: one line, exit 2, nothing run or written."""
     folder = _pseudo_folder()
-    res = _cli(tmp_path, *(a.format(d=folder) for a in command))
+    res = cli(capfd, *(a.format(d=folder) for a in command), cwd=tmp_path)
     line = _one_line_refusal(res)
     assert "not writable" in line and str(folder) in line, line
     assert list(tmp_path.iterdir()) == []
@@ -179,36 +176,40 @@ def test_a_table_write_that_fails_keeps_the_rows(tmp_path: Path) -> None:
         kept.unlink()
 
 
-def test_figures_to_an_unwritable_folder_fail_in_one_line(tmp_path: Path) -> None:
+def test_figures_to_an_unwritable_folder_fail_in_one_line(
+        tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
     """report and sweep-report: one line naming the figure, exit 2, no traceback."""
     folder = _pseudo_folder()
     rec, table = tmp_path / "r.h5", tmp_path / "s.csv"
-    assert _cli(tmp_path, "run", "free", "--controller", "pd", "--duration", "0.05",
-                "--out", str(rec), "--quiet").returncode == 0
-    assert _cli(tmp_path, "sweep", "free", "--controller", "pd", "--grid",
-                "sim.duration=0.02,0.03", "--out", str(table), "--workers", "1",
-                "--quiet").returncode == 0
+    assert cli(capfd, "run", "free", "--controller", "pd", "--duration", "0.05",
+               "--out", str(rec), "--quiet", cwd=tmp_path).code == 0
+    assert cli(capfd, "sweep", "free", "--controller", "pd", "--grid",
+               "sim.duration=0.02,0.03", "--out", str(table), "--workers", "1",
+               "--quiet", cwd=tmp_path).code == 0
     for args in (["report", str(rec), "--figures", str(folder)],
                  ["sweep-report", str(table), "--figures", str(folder)]):
-        line = _one_line_refusal(_cli(tmp_path, *args))
+        line = _one_line_refusal(cli(capfd, *args, cwd=tmp_path))
         assert re.search(r"/proc/\S+\.png: cannot write (the )?figure", line), line
 
 
 @pytest.mark.parametrize("args", [["--dt", "100"], ["--duration", "1e8"],
                                   ["--urdf", "/dev/zero"]])
-def test_a_refused_run_with_the_default_name_leaves_no_folder(tmp_path: Path,
-                                                              args: list[str]) -> None:
+def test_a_refused_run_with_the_default_name_leaves_no_folder(
+        tmp_path: Path, args: list[str], capfd: pytest.CaptureFixture[str]) -> None:
     """The default name is reserved under runs/; a refused run takes both away again."""
-    _one_line_refusal(_cli(tmp_path, "run", "wall", *args))
+    _one_line_refusal(cli(capfd, "run", "wall", *args, cwd=tmp_path))
     assert list(tmp_path.iterdir()) == []
 
 
-def test_out_in_a_new_folder_makes_it_and_a_refused_run_takes_it_away(tmp_path: Path) -> None:
+def test_out_in_a_new_folder_makes_it_and_a_refused_run_takes_it_away(
+        tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
     """`--out new/sub/r.h5` creates new/sub; a run refused before writing removes them."""
-    ok = _cli(tmp_path, "run", "free", "--duration", "0.01", "--out", "new/sub/r.h5", "--quiet")
-    assert ok.returncode == 0, ok.stderr
+    ok = cli(capfd, "run", "free", "--duration", "0.01", "--out", "new/sub/r.h5", "--quiet",
+             cwd=tmp_path)
+    assert ok.code == 0, ok.err
     assert (tmp_path / "new" / "sub" / "r.h5").stat().st_size > 1000
-    _one_line_refusal(_cli(tmp_path, "run", "free", "--dt", "100", "--out", "other/sub/r.h5"))
+    _one_line_refusal(cli(capfd, "run", "free", "--dt", "100", "--out", "other/sub/r.h5",
+                          cwd=tmp_path))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["new"]
 
 
@@ -217,8 +218,9 @@ def test_out_in_a_new_folder_makes_it_and_a_refused_run_takes_it_away(tmp_path: 
     ("proposed", "fuzzy-pid.structure", "nope"), ("proposed", "sim.gravity_scale", "nan"),
     ("pd", "sim.gains", "x")])
 def test_a_bad_value_is_named_by_the_key_typed(tmp_path: Path, controller: str, key: str,
-                                               value: str) -> None:
+                                               value: str,
+                                               capfd: pytest.CaptureFixture[str]) -> None:
     """The refusal names the public key (nn-pid.learning), not the config's field path."""
-    line = _one_line_refusal(_cli(tmp_path, "run", "wall", "--controller", controller,
-                                  "--set", f"{key}={value}", "--duration", "0.1"))
+    line = _one_line_refusal(cli(capfd, "run", "wall", "--controller", controller,
+                                 "--set", f"{key}={value}", "--duration", "0.1", cwd=tmp_path))
     assert line.startswith(f"planar-ctrl: error: invalid {key}={value!r}: allowed "), line

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import h5py
 import pytest
+from helpers import cli
 
 from planar_ctrl.cli import build_parser, main
 from planar_ctrl.recording import DATASETS
@@ -16,18 +15,14 @@ from planar_ctrl.recording import DATASETS
 DATA = Path(__file__).resolve().parent / "data"
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "planar_ctrl", *args], capture_output=True,
-                          text=True, timeout=300)
-
-
-def test_run_wall_pd_writes_a_complete_recording(tmp_path: Path) -> None:
+def test_run_wall_pd_writes_a_complete_recording(tmp_path: Path,
+                                                 capfd: pytest.CaptureFixture[str]) -> None:
     """`run wall --controller pd --json` writes every dataset and prints the summary keys."""
     out = tmp_path / "wall.h5"
-    res = _cli("run", "wall", "--controller", "pd", "--duration", "1", "--out", str(out),
-               "--json", "--quiet")
-    assert res.returncode == 0, res.stderr
-    summary = json.loads(res.stdout)
+    res = cli(capfd, "run", "wall", "--controller", "pd", "--duration", "1", "--out", out,
+              "--json", "--quiet")
+    assert res.code == 0, res.err
+    summary = json.loads(res.out)
     for key in ("status", "steps", "wall_seconds", "max_abs_joint_error", "max_abs_force_error",
                 "recording", "rtf"):
         assert key in summary
@@ -40,23 +35,24 @@ def test_run_wall_pd_writes_a_complete_recording(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("duration,dt,steps", [("0.05", "0.001", 50), ("0.05", "0.0005", 100),
                                                ("1.5", "0.01", 150)])
-def test_duration_is_what_the_summary_reports(tmp_path: Path, duration: str, dt: str,
-                                              steps: int) -> None:
+def test_duration_is_what_the_summary_reports(tmp_path: Path, duration: str, dt: str, steps: int,
+                                              capfd: pytest.CaptureFixture[str]) -> None:
     """--duration T --dt h: T/h steps, T/h + 1 samples, T simulated seconds, t[-1] = T."""
     out = tmp_path / "short.h5"
     # gains=auto: the paper's gains are stable only near dt = 1 ms
-    res = _cli("run", "free", "--controller", "pd", "--duration", duration, "--dt", dt,
-               "--set", "sim.gains=auto", "--out", str(out), "--json", "--quiet")
-    assert res.returncode == 0, res.stderr
-    summary = json.loads(res.stdout)
+    res = cli(capfd, "run", "free", "--controller", "pd", "--duration", duration, "--dt", dt,
+              "--set", "sim.gains=auto", "--out", out, "--json", "--quiet")
+    assert res.code == 0, res.err
+    summary = json.loads(res.out)
     assert summary["steps"] == steps and summary["samples"] == steps + 1
     assert summary["simulated_seconds"] == pytest.approx(float(duration), rel=1e-12)
     with h5py.File(out, "r") as h5:
         assert h5["t"].shape == (steps + 1,)
         assert h5["t"][-1] == pytest.approx(float(duration), rel=1e-12)
-    text = _cli("run", "free", "--controller", "pd", "--duration", duration, "--dt", dt,
-                "--set", "sim.gains=auto", "--out", str(tmp_path / "b.h5"), "--quiet")
-    assert f"{float(duration):g} s simulated: {steps} steps, {steps + 1} samples" in text.stdout
+    text = cli(capfd, "run", "free", "--controller", "pd", "--duration", duration, "--dt", dt,
+               "--set", "sim.gains=auto", "--out", tmp_path / "b.h5", "--quiet")
+    assert text.code == 0, text.err
+    assert f"{float(duration):g} s simulated: {steps} steps, {steps + 1} samples" in text.out
 
 
 def test_default_output_never_overwrites(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -83,21 +79,23 @@ def test_default_output_never_overwrites(tmp_path: Path, monkeypatch: pytest.Mon
         (["jacobian-check", "--samples", "0"], ">= 1"),
     ],
 )
-def test_bad_input_exits_2_with_one_clear_line(args: list[str], message: str,
-                                               tmp_path: Path) -> None:
+def test_bad_input_exits_2_with_one_clear_line(args: list[str], message: str, tmp_path: Path,
+                                               capfd: pytest.CaptureFixture[str]) -> None:
     """Bad arguments exit with code 2 and a message naming the valid values, no traceback."""
-    res = _cli(*args, "--quiet") if args[0] == "run" else _cli(*args)
-    assert res.returncode == 2, res.stderr
-    assert message in res.stderr
-    assert "Traceback" not in res.stderr
+    res = cli(capfd, *args, "--quiet", cwd=tmp_path) if args[0] == "run" else cli(
+        capfd, *args, cwd=tmp_path)
+    assert res.code == 2, res.err
+    assert message in res.err
+    assert "Traceback" not in res.err
+    assert list(tmp_path.iterdir()) == []
 
 
-def test_existing_out_needs_force(tmp_path: Path) -> None:
+def test_existing_out_needs_force(tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
     """An existing --out is refused (exit 2) and accepted with --force."""
     out = tmp_path / "r.h5"
     out.write_bytes(b"keep me")
-    res = _cli("run", "free", "--controller", "pd", "--duration", "0.05", "--out", str(out))
-    assert res.returncode == 2 and "--force" in res.stderr
+    res = cli(capfd, "run", "free", "--controller", "pd", "--duration", "0.05", "--out", out)
+    assert res.code == 2 and "--force" in res.err
     assert out.read_bytes() == b"keep me"
     assert main(["run", "free", "--controller", "pd", "--duration", "0.05", "--out", str(out),
                  "--force", "--quiet"]) == 0

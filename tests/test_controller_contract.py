@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from helpers import Raises, Zero
+from helpers import Raises, Zero, cli
 from numpy.testing import assert_allclose
 
 from planar_ctrl import native
@@ -24,7 +22,6 @@ from planar_ctrl.model import ArmModel
 from planar_ctrl.scenarios import SCENARIOS, Task, build_task
 from planar_ctrl.simulator import SimConfig, simulate
 
-ROOT = Path(__file__).resolve().parents[1]
 BACKENDS = ["python", pytest.param("native", marks=pytest.mark.skipif(
     not native.available(), reason="compiled plant not built"))]
 
@@ -157,27 +154,23 @@ def test_changing_signals_is_refused(arm: ArmModel, change: str, match: str) -> 
         simulate(arm, _Signals(change), _task(arm).env, _task(arm).reference)
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "planar_ctrl", *args], capture_output=True,
-                          text=True, cwd=ROOT / "tests", timeout=120, check=False)
-
-
 @pytest.mark.parametrize("cls,message", [
     ("WrongShape", "'wrong-shape' at step 0: compute() returned an array of shape (2,)"),
     ("Raises", "'raises' raised KeyError at t=0.003 s (step 3): 3 (--debug prints"),
 ])
-def test_cli_reports_controller_errors_in_one_line(tmp_path: Path, cls: str, message: str) -> None:
+def test_cli_reports_controller_errors_in_one_line(tmp_path: Path, cls: str, message: str,
+                                                   capfd: pytest.CaptureFixture[str]) -> None:
     """At the CLI a broken controller exits 2 with one line, and --debug adds the traceback."""
     out = tmp_path / "r.h5"
-    proc = _cli("run", "wall", "--controller", f"helpers:{cls}", "--duration", "0.05",
-                "--out", str(out), "--quiet")
-    assert proc.returncode == 2, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], proc.stderr
-    assert "Traceback" not in proc.stderr and not out.exists()
-    debug = _cli("--debug", "run", "wall", "--controller", f"helpers:{cls}", "--duration",
-                 "0.05", "--out", str(out), "--quiet")
-    assert debug.returncode == 2 and "Traceback" in debug.stderr
+    res = cli(capfd, "run", "wall", "--controller", f"helpers:{cls}", "--duration", "0.05",
+              "--out", out, "--quiet")
+    assert res.code == 2, res.err
+    lines = res.err.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], res.err
+    assert "Traceback" not in res.err and not out.exists()
+    debug = cli(capfd, "--debug", "run", "wall", "--controller", f"helpers:{cls}", "--duration",
+                "0.05", "--out", out, "--quiet")
+    assert debug.code == 2 and "Traceback" in debug.err
 
 
 def test_zero_controller_still_runs(arm: ArmModel) -> None:

@@ -5,10 +5,12 @@ scratch folder (tmp_path) before anything runs; the other Python blocks run ther
 in order, as one script (``python -c``, so the folder is importable as it is for a
 user's script beside ``my_pd.py``), compiled with their line numbers in the page so
 that a traceback points into it.  Each bash block runs command by command with
-cwd=tmp_path: ``planar-ctrl ...`` as ``[sys.executable, "-m", "planar_ctrl", ...]``
-and the few file commands the page uses (mkdir -p, touch, cp) in Python.  The page
-itself uses short runs; rather than shortening them, the test refuses a ``run`` or
-``sweep`` command without a ``duration``, so that the page stays quick to check.
+cwd=tmp_path: ``planar-ctrl ...`` through ``planar_ctrl.cli.main`` in this process
+(``helpers.cli``: its exit code and what a terminal shows, without a new interpreter's
+imports each time) and the few file commands the page uses (mkdir -p, touch, cp) in
+Python.  The page itself uses short runs; rather than shortening them, the test
+refuses a ``run`` or ``sweep`` command without a ``duration``, so that the page stays
+quick to check.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import cli
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "controllers.md"
 _FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
@@ -63,14 +66,13 @@ def _commands(code: str) -> list[list[str]]:
             if (words := shlex.split(line, comments=True))]
 
 
-def _run_command(words: list[str], cwd: Path) -> None:
+def _run_command(words: list[str], cwd: Path, capfd: pytest.CaptureFixture[str]) -> None:
     prog, args = words[0], words[1:]
     if prog == "planar-ctrl":
         if args[:1] in (["run"], ["sweep"]):
             assert any("duration" in a for a in args), f"docs command without a duration: {words}"
-        res = subprocess.run([sys.executable, "-m", "planar_ctrl", *args], cwd=cwd,
-                             capture_output=True, text=True, timeout=300)
-        assert res.returncode == 0, f"{shlex.join(words)} exited {res.returncode}:\n{res.stderr}"
+        res = cli(capfd, *args, cwd=cwd)
+        assert res.code == 0, f"{shlex.join(words)} exited {res.code}:\n{res.err}"
     elif prog == "mkdir" and args[:1] == ["-p"]:
         for name in args[1:]:
             (cwd / name).mkdir(parents=True, exist_ok=True)
@@ -106,11 +108,12 @@ def test_python_blocks_run(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(("line", "code"), _blocks("bash"),
                          ids=[f"line{line + 1}" for line, _ in _blocks("bash")])
-def test_bash_commands_exit_0(line: int, code: str, tmp_path: Path) -> None:
+def test_bash_commands_exit_0(line: int, code: str, tmp_path: Path,
+                             capfd: pytest.CaptureFixture[str]) -> None:
     """Each command of a bash block exits 0, run in order beside the page's files."""
     _write_files(tmp_path)
     for words in _commands(code):
-        _run_command(words, tmp_path)
+        _run_command(words, tmp_path, capfd)
 
 
 def test_page_files_are_the_controllers_the_page_names(tmp_path: Path,

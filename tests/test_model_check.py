@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from helpers import cli
 
 from planar_ctrl.errors import URDFError
 from planar_ctrl.model import ArmModel, bundled_urdf_path
@@ -38,17 +37,16 @@ def test_bundled_urdfs_pass_the_cross_check(name: str) -> None:
     ArmModel.from_urdf(bundled_urdf_path(name))
 
 
-def test_cli_refuses_the_nan_urdf_in_one_line(tmp_path: Path) -> None:
+def test_cli_refuses_the_nan_urdf_in_one_line(tmp_path: Path,
+                                              capfd: pytest.CaptureFixture[str]) -> None:
     """At the CLI the nan URDF exits 2 with one line: no run, no recording, no chatter."""
     path = tmp_path / "nan.urdf"
     path.write_text(GOOD.replace('xyz="1 0 0"', 'xyz="nan 0 0"', 1))
     out = tmp_path / "r.h5"
-    proc = subprocess.run([sys.executable, "-m", "planar_ctrl", "run", "free", "--urdf",
-                           str(path), "--duration", "0.1", "--out", str(out), "--quiet"],
-                          capture_output=True, text=True, timeout=120, check=False)
-    assert proc.returncode == 2
-    assert len(proc.stderr.strip().splitlines()) == 1 and "[link1]" in proc.stderr
-    assert not out.exists()
+    res = cli(capfd, "run", "free", "--urdf", path, "--duration", "0.1", "--out", out, "--quiet")
+    assert res.code == 2
+    assert len(res.err.strip().splitlines()) == 1 and "[link1]" in res.err
+    assert res.out == "" and not out.exists()
 
 
 def _chain(n: int) -> str:

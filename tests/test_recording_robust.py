@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -13,6 +11,7 @@ from typing import Any
 import h5py
 import numpy as np
 import pytest
+from helpers import cli
 
 from planar_ctrl.errors import RecordingError
 from planar_ctrl.recording import read_recording
@@ -78,8 +77,8 @@ def test_broken_recordings_are_refused_in_one_line(good: Path, tmp_path: Path, l
 
 
 @pytest.mark.parametrize("command", [["report"], ["replay", "--html"]])
-def test_report_and_replay_refuse_a_broken_recording_in_one_line(good: Path, tmp_path: Path,
-                                                                 command: list[str]) -> None:
+def test_report_and_replay_refuse_a_broken_recording_in_one_line(
+        good: Path, tmp_path: Path, command: list[str], capfd: pytest.CaptureFixture[str]) -> None:
     """`report` and `replay --html` exit 2 with one line on a recording with a scalar t."""
     bad = tmp_path / "bad.h5"
     shutil.copy(good, bad)
@@ -88,8 +87,8 @@ def test_report_and_replay_refuse_a_broken_recording_in_one_line(good: Path, tmp
     args = [command[0], str(bad), *command[1:]]
     if command[0] == "replay":
         args.append(str(tmp_path / "page.html"))
-    proc = subprocess.run([sys.executable, "-m", "planar_ctrl", *args], capture_output=True,
-                          text=True, timeout=120, check=False, cwd=tmp_path)
-    assert proc.returncode == 2, proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
-    assert "dataset 't' has shape" in proc.stderr
+    res = cli(capfd, *args, cwd=tmp_path)
+    assert res.code == 2, res.err
+    assert len(res.err.strip().splitlines()) == 1 and "Traceback" not in res.err
+    assert "dataset 't' has shape" in res.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.h5"]

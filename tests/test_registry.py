@@ -10,6 +10,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from helpers import cli
 
 from planar_ctrl.controllers.base import Controller
 from planar_ctrl.controllers.registry import controller_class, make_controller
@@ -65,11 +66,6 @@ def _write(path: Path, text: str) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(textwrap.dedent(text))
     return path
-
-
-def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "planar_ctrl", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=300)
 
 
 def test_file_by_relative_and_absolute_path_is_one_class(
@@ -234,16 +230,17 @@ def test_an_init_that_raises_is_a_controller_error(tmp_path: Path,
         make_controller("bad_init.py:BadInit")
 
 
-def test_cli_runs_a_file_by_absolute_path_from_any_cwd(tmp_path: Path) -> None:
-    """`python -m planar_ctrl run wall --controller /abs/my_pd.py:MyPD` exits 0 elsewhere."""
+def test_cli_runs_a_file_by_absolute_path_from_any_cwd(tmp_path: Path,
+                                                       capfd: pytest.CaptureFixture[str]) -> None:
+    """`planar-ctrl run wall --controller /abs/my_pd.py:MyPD` exits 0 elsewhere."""
     path = _write(tmp_path / "ctrl" / "my_pd.py", MY_PD)
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     out = tmp_path / "x.h5"
-    res = _cli("run", "wall", "--controller", f"{path}:MyPD", "--duration", "0.2", "--out",
-               str(out), "--quiet", cwd=elsewhere)
-    assert res.returncode == 0, res.stderr
-    assert out.is_file()
+    res = cli(capfd, "run", "wall", "--controller", f"{path}:MyPD", "--duration", "0.2",
+              "--out", out, "--quiet", cwd=elsewhere)
+    assert res.code == 0, res.err
+    assert out.is_file() and list(elsewhere.iterdir()) == []
 
 
 def test_console_script_imports_a_package_from_the_cwd(tmp_path: Path) -> None:
@@ -263,14 +260,15 @@ def test_console_script_imports_a_package_from_the_cwd(tmp_path: Path) -> None:
     ("def broken(:\n", r"syntax error in .*broken\.py line 1"),
     ("import numpy\nnumpy.nope\n", r"raised AttributeError at .*broken\.py line 2"),
 ])
-def test_cli_broken_file_exits_2_with_one_line(text: str, match: str, tmp_path: Path) -> None:
+def test_cli_broken_file_exits_2_with_one_line(text: str, match: str, tmp_path: Path,
+                                               capfd: pytest.CaptureFixture[str]) -> None:
     """A broken controller file exits 2 with exactly one stderr line and no traceback."""
     _write(tmp_path / "broken.py", text)
-    res = _cli("run", "wall", "--controller", "broken.py:MyPD", "--duration", "0.2", "--out",
-               "x.h5", "--quiet", cwd=tmp_path)
-    assert res.returncode == 2
-    lines = res.stderr.splitlines()
-    assert len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
+    res = cli(capfd, "run", "wall", "--controller", "broken.py:MyPD", "--duration", "0.2",
+              "--out", "x.h5", "--quiet", cwd=tmp_path)
+    assert res.code == 2
+    lines = res.err.splitlines()
+    assert len(lines) == 1 and "Traceback" not in res.err, res.err
     assert lines[0].startswith("planar-ctrl: error: invalid controller='broken.py:MyPD'")
     assert re.search(match, lines[0])
     assert not (tmp_path / "x.h5").exists()

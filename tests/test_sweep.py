@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -30,17 +29,7 @@ SHORT = {"scenario.t_approach": 0.3, "scenario.t_wall": 0.3}
 NOWHERE = "tcp://127.0.0.1:9"  # nothing listens: a sweep that got this far would fail
 
 
-@pytest.fixture(scope="module")
-def scheduler() -> Iterator[str]:
-    """A 2-worker local cluster shared by this module's sweeps."""
-    from distributed import LocalCluster
-
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           dashboard_address=None, host="127.0.0.1")
-    try:
-        yield cluster.scheduler_address
-    finally:
-        cluster.close()
+# scheduler: the session's 2-worker local cluster (tests/conftest.py).
 
 
 def test_split_values_keeps_bracketed_tuples() -> None:

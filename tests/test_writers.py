@@ -8,10 +8,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+from helpers import cli
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _cli(cwd: Path, *args: str) -> subprocess.Popen[str]:
+def _process(cwd: Path, *args: str) -> subprocess.Popen[str]:
+    """`python -m planar_ctrl ARGS` started in its own process (for concurrent runs)."""
     # The caller's PYTHONPATH kept after tests/: the checkout under test, not whatever
     # planar_ctrl is installed.
     paths = [str(ROOT / "tests"), *filter(None, [os.environ.get("PYTHONPATH")])]
@@ -22,8 +26,8 @@ def _cli(cwd: Path, *args: str) -> subprocess.Popen[str]:
 
 def test_two_runs_started_together_get_two_default_names(tmp_path: Path) -> None:
     """Two `run` with the default output, started at once, both succeed with their own file."""
-    procs = [_cli(tmp_path, "run", "free", "--controller", "pd", "--duration", "0.3", "--quiet")
-             for _ in range(2)]
+    procs = [_process(tmp_path, "run", "free", "--controller", "pd", "--duration", "0.3",
+                      "--quiet") for _ in range(2)]
     for p in procs:
         _, err = p.communicate(timeout=120)
         assert p.returncode == 0, err
@@ -32,33 +36,37 @@ def test_two_runs_started_together_get_two_default_names(tmp_path: Path) -> None
     assert all((tmp_path / "runs" / f).stat().st_size > 1000 for f in files)
 
 
-def test_a_failed_run_leaves_no_reservation(tmp_path: Path) -> None:
+def test_a_failed_run_leaves_no_reservation(tmp_path: Path,
+                                            capfd: pytest.CaptureFixture[str]) -> None:
     """A run whose controller fails removes the empty file that reserved its default name."""
-    p = _cli(tmp_path, "run", "free", "--controller", "helpers:Raises", "--duration", "0.3",
-             "--quiet")
-    _, err = p.communicate(timeout=120)
-    assert p.returncode == 2 and "raised KeyError" in err
+    res = cli(capfd, "run", "free", "--controller", "helpers:Raises", "--duration", "0.3",
+              "--quiet", cwd=tmp_path)
+    assert res.code == 2 and "raised KeyError" in res.err
     assert list(tmp_path.iterdir()) == []  # nor the runs/ folder it made
 
 
-def test_recordings_follow_the_umask(tmp_path: Path) -> None:
+@pytest.mark.parametrize("umask", [0o022, 0o077, 0o002])
+def test_recordings_follow_the_umask(tmp_path: Path, capfd: pytest.CaptureFixture[str],
+                                     umask: int) -> None:
     """A recording gets 0666 & ~umask, like any file the user writes (not mkstemp's 0600)."""
     out = tmp_path / "r.h5"
-    p = _cli(tmp_path, "run", "free", "--controller", "pd", "--duration", "0.1", "--quiet",
-             "--out", str(out))
-    p.communicate(timeout=120)
-    umask = os.umask(0)
-    os.umask(umask)
+    previous = os.umask(umask)
+    try:
+        res = cli(capfd, "run", "free", "--controller", "pd", "--duration", "0.1", "--quiet",
+                  "--out", out, cwd=tmp_path)
+    finally:
+        os.umask(previous)
+    assert res.code == 0, res.err
     assert stat.S_IMODE(out.stat().st_mode) == 0o666 & ~umask
 
 
-def test_a_name_too_long_is_refused_before_the_run(tmp_path: Path) -> None:
+def test_a_name_too_long_is_refused_before_the_run(tmp_path: Path,
+                                                   capfd: pytest.CaptureFixture[str]) -> None:
     """A name whose temporary twin would not fit is refused up front: exit 2, nothing run."""
     out = tmp_path / ("a" * 250 + ".h5")
-    p = _cli(tmp_path, "run", "wall", "--controller", "pd", "--quiet", "--out", str(out))
-    _, err = p.communicate(timeout=120)
-    assert p.returncode == 2 and "the name is too long" in err
-    assert len(err.strip().splitlines()) == 1 and not any(tmp_path.iterdir())
+    res = cli(capfd, "run", "wall", "--controller", "pd", "--quiet", "--out", out, cwd=tmp_path)
+    assert res.code == 2 and "the name is too long" in res.err
+    assert len(res.err.strip().splitlines()) == 1 and not any(tmp_path.iterdir())
 
 
 def test_a_write_that_fails_after_the_run_keeps_the_result(tmp_path: Path,
@@ -103,18 +111,19 @@ def test_runs_that_cannot_fit_are_refused_before_any_work() -> None:
         run(RunSpec("wall", "pd", duration=1e8))
 
 
-def test_negative_seeds_are_refused_at_the_cli(tmp_path: Path) -> None:
+def test_negative_seeds_are_refused_at_the_cli(tmp_path: Path,
+                                               capfd: pytest.CaptureFixture[str]) -> None:
     """`sweep --seed -1` and `jacobian-check --seed -1` exit 2 before any work."""
     for args in (["jacobian-check", "--seed", "-1"],
                  ["sweep", "wall", "--grid", "sim.duration=0.1", "--seed", "-1", "--out",
                   str(tmp_path / "s.csv")]):
-        p = _cli(tmp_path, *args)
-        _, err = p.communicate(timeout=120)
-        assert p.returncode == 2 and "-1" in err, err
-    assert not (tmp_path / "s.csv").exists()
+        res = cli(capfd, *args, cwd=tmp_path)
+        assert res.code == 2 and "-1" in res.err, res.err
+    assert list(tmp_path.iterdir()) == []
 
 
-def test_a_write_killed_midway_is_cleaned_by_the_next(tmp_path: Path) -> None:
+def test_a_write_killed_midway_is_cleaned_by_the_next(tmp_path: Path,
+                                                       capfd: pytest.CaptureFixture[str]) -> None:
     """A SIGKILL during the HDF5 write leaves a temp; the next write there removes it."""
     import signal
     import time
@@ -132,24 +141,23 @@ def test_a_write_killed_midway_is_cleaned_by_the_next(tmp_path: Path) -> None:
     stale = list(tmp_path.glob(".r.h5.*.tmp"))
     assert len(stale) == 1 and not out.exists()
     time.sleep(0.1)
-    p = _cli(tmp_path, "run", "free", "--controller", "pd", "--duration", "0.1", "--quiet",
-             "--out", str(out))
-    p.communicate(timeout=120)
-    assert p.returncode == 0 and out.exists()
+    res = cli(capfd, "run", "free", "--controller", "pd", "--duration", "0.1", "--quiet",
+              "--out", out, cwd=tmp_path)
+    assert res.code == 0 and out.exists(), res.err
     assert list(tmp_path.glob(".r.h5.*.tmp")) == []
 
 
-def test_save_runs_never_overwrites_an_earlier_sweeps_recordings(tmp_path: Path) -> None:
+def test_save_runs_never_overwrites_an_earlier_sweeps_recordings(
+        tmp_path: Path, scheduler: str, capfd: pytest.CaptureFixture[str]) -> None:
     """A second `sweep --save-runs DIR` over the same runs is refused without --force/--resume."""
     args = ["sweep", "free", "--controller", "pd", "--grid", "sim.duration=0.05",
-            "--workers", "1", "--quiet", "--save-runs", str(tmp_path / "runs")]
-    first = _cli(tmp_path, *args, "--out", str(tmp_path / "a.csv"))
-    _, err = first.communicate(timeout=300)
-    assert first.returncode == 0, err
+            "--scheduler", scheduler, "--quiet", "--save-runs", str(tmp_path / "runs")]
+    first = cli(capfd, *args, "--out", tmp_path / "a.csv", cwd=tmp_path)
+    assert first.code == 0, first.err
     saved = {f: f.stat().st_mtime_ns for f in (tmp_path / "runs").iterdir()}
-    second = _cli(tmp_path, *args, "--out", str(tmp_path / "b.csv"))
-    _, err = second.communicate(timeout=300)
-    assert second.returncode == 2 and "already holds the recordings" in err
+    assert len(saved) == 1
+    second = cli(capfd, *args, "--out", tmp_path / "b.csv", cwd=tmp_path)
+    assert second.code == 2 and "already holds the recordings" in second.err
     assert {f: f.stat().st_mtime_ns for f in (tmp_path / "runs").iterdir()} == saved
     assert not (tmp_path / "b.csv").exists()
 
