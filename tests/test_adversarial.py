@@ -177,14 +177,15 @@ def test_a_table_write_that_fails_keeps_the_rows(tmp_path: Path) -> None:
 
 
 def test_figures_to_an_unwritable_folder_fail_in_one_line(
-        tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+        tmp_path: Path, scheduler: str, capfd: pytest.CaptureFixture[str]) -> None:
     """report and sweep-report: one line naming the figure, exit 2, no traceback."""
     folder = _pseudo_folder()
     rec, table = tmp_path / "r.h5", tmp_path / "s.csv"
     assert cli(capfd, "run", "free", "--controller", "pd", "--duration", "0.05",
                "--out", str(rec), "--quiet", cwd=tmp_path).code == 0
+    # The session's cluster: this test is about the figures, not about starting one.
     assert cli(capfd, "sweep", "free", "--controller", "pd", "--grid",
-               "sim.duration=0.02,0.03", "--out", str(table), "--workers", "1",
+               "sim.duration=0.02,0.03", "--out", str(table), "--scheduler", scheduler,
                "--quiet", cwd=tmp_path).code == 0
     for args in (["report", str(rec), "--figures", str(folder)],
                  ["sweep-report", str(table), "--figures", str(folder)]):

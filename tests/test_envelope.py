@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from helpers import script
 from numpy.testing import assert_allclose
 
 from planar_ctrl.controllers.nn_pid import NNPIDConfig
@@ -122,12 +122,11 @@ def test_sweep_design_points_run_as_given() -> None:
         ParameterSpace("wall", ("pd",), design=((("env.k_e", 1),), (("env.x_e", 1),)))
 
 
-def test_envelope_script_runs_quick(tmp_path: Path) -> None:
+def test_envelope_script_runs_quick(tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
     """sims/envelope.py --quick writes its figures, summary and Markdown block."""
-    proc = subprocess.run([sys.executable, str(ROOT / "sims" / "envelope.py"), "--quick",
-                           "--quiet", "--samples", "4", "--workers", "1", "--out", str(tmp_path)],
-                          capture_output=True, text=True, timeout=600, check=False)
-    assert proc.returncode == 0, proc.stderr
+    res = script(capfd, ROOT / "sims" / "envelope.py", "--quick", "--quiet", "--samples", "4",
+                 "--workers", "1", "--out", tmp_path)
+    assert res.code == 0, res.err
     docs = tmp_path / "docs"
     for name in ("parallel.png", "scatter.png", "sensitivity.png", "envelope.md"):
         assert (docs / name).stat().st_size > 0, name
@@ -137,9 +136,8 @@ def test_envelope_script_runs_quick(tmp_path: Path) -> None:
     assert "all three at once" in (docs / "envelope.md").read_text()
 
 
-def test_circle_gravity_script_runs_quick() -> None:
+def test_circle_gravity_script_runs_quick(capfd: pytest.CaptureFixture[str]) -> None:
     """sims/circle_gravity.py --quick prints a row per variant, radial and tangential parts."""
-    proc = subprocess.run([sys.executable, str(ROOT / "sims" / "circle_gravity.py"), "--quick"],
-                          capture_output=True, text=True, timeout=300, check=False)
-    assert proc.returncode == 0, proc.stderr
-    assert "RMS tan" in proc.stdout and "gravity off" in proc.stdout
+    res = script(capfd, ROOT / "sims" / "circle_gravity.py", "--quick")
+    assert res.code == 0, res.err
+    assert "RMS tan" in res.out and "gravity off" in res.out

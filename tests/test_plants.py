@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import functools
 import os
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import script
 from numpy.testing import assert_allclose, assert_array_equal
 
 from planar_ctrl import native
@@ -348,9 +347,8 @@ def test_late_circle_difference_is_within_round_off_sensitivity() -> None:
     assert d_backend < 10 * d_moved
 
 
-def test_sensitivity_script_runs_quick() -> None:
+def test_sensitivity_script_runs_quick(capfd: pytest.CaptureFixture[str]) -> None:
     """sims/sensitivity.py --quick prints the spread table and the other plant's column."""
-    proc = subprocess.run([sys.executable, str(ROOT / "sims" / "sensitivity.py"), "--quick"],
-                          capture_output=True, text=True, timeout=300, check=False)
-    assert proc.returncode == 0, proc.stderr
-    assert "max_abs_joint_error[0]" in proc.stdout and "spread %" in proc.stdout
+    res = script(capfd, ROOT / "sims" / "sensitivity.py", "--quick")
+    assert res.code == 0, res.err
+    assert "max_abs_joint_error[0]" in res.out and "spread %" in res.out

@@ -225,13 +225,11 @@ def test_report_rejects_unknown_columns(tmp_path: Path) -> None:
     assert report(out, figures=tmp_path / "f").metrics == ("max_tip_error",)
 
 
-def test_sweep_on_a_robot_by_name(tmp_path: Path) -> None:
+def test_sweep_on_a_robot_by_name(tmp_path: Path, scheduler: str) -> None:
     """`sweep --robot double_pendulum` runs on the robot, placed and with auto gains."""
-    from planar_ctrl.cli import main
-
     out = tmp_path / "s.csv"
     assert main(["sweep", "free", "--controller", "pd-gravity", "--robot", "double_pendulum",
-                 "--grid", "sim.duration=0.1", "--workers", "1", "--out", str(out),
+                 "--grid", "sim.duration=0.1", "--scheduler", scheduler, "--out", str(out),
                  "--quiet"]) == 0
     rows = pd.read_csv(out)
     assert list(rows["status"]) == ["completed"] and list(rows["gains"]) == ["auto"]

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from helpers import cli
 
 from planar_ctrl.sweep import read_results, sweep
 
@@ -60,14 +61,16 @@ def test_killed_worker_without_retries_is_a_failed_row(tmp_path: Path) -> None:
     assert set(df2["status"]) == {"completed"} and len(read_results(out)) == 8
 
 
-def test_ctrl_c_keeps_finished_rows_and_resume_completes(tmp_path: Path) -> None:
+def test_ctrl_c_keeps_finished_rows_and_resume_completes(
+        tmp_path: Path, scheduler: str, capfd: pytest.CaptureFixture[str]) -> None:
     """Ctrl-C of `planar-ctrl sweep` leaves a readable table; --resume adds the rest."""
     out = tmp_path / "r.parquet"
-    args = [sys.executable, "-m", "planar_ctrl", "sweep", "wall", "--controller", "pd", "--grid",
+    args = ["sweep", "wall", "--controller", "pd", "--grid",
             "env.k_e=" + ",".join(str(100 * i) for i in range(1, 17)), "--grid",
-            "duration=1.5", "--out", str(out), "--workers", "2", "--quiet"]
+            "duration=1.5", "--out", str(out), "--quiet"]
     # Its own process group, signalled as a terminal's Ctrl-C is: driver and workers.
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    proc = subprocess.Popen([sys.executable, "-m", "planar_ctrl", *args, "--workers", "2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
         deadline = time.monotonic() + 120
@@ -80,9 +83,10 @@ def test_ctrl_c_keeps_finished_rows_and_resume_completes(tmp_path: Path) -> None
     assert proc.returncode == 130, err
     first = read_results(out)
     assert 0 < len(first) < 16 and first["run_id"].is_unique
-    res = subprocess.run([*args, "--resume"], capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0, res.stderr
-    assert f"{len(first)} already done, {16 - len(first)} run" in res.stdout
+    # The resume needs no new process, nor a cluster of its own: the session's.
+    res = cli(capfd, *args, "--resume", "--scheduler", scheduler)
+    assert res.code == 0, res.err
+    assert f"{len(first)} already done, {16 - len(first)} run" in res.out
     final = read_results(out)
     assert len(final) == 16 and final["run_id"].is_unique
     assert set(first["run_id"]) <= set(final["run_id"])
