@@ -52,6 +52,7 @@ def paper_text() -> str:
 import importlib  # noqa: E402
 import os  # noqa: E402
 import time  # noqa: E402
+import warnings  # noqa: E402
 from collections.abc import Iterator  # noqa: E402
 
 #: A test not marked ``slow`` that takes longer than this (call phase, seconds) gets a
@@ -93,9 +94,13 @@ def scheduler() -> Iterator[str]:
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_call(item: pytest.Item) -> Iterator[None]:
     """Warn when a test not marked ``slow`` runs longer than SLOW_BUDGET seconds."""
+    show = warnings.showwarning
     start = time.perf_counter()
     yield
     seconds = time.perf_counter() - start
+    # planar_ctrl.cli.main replaces showwarning (one line per warning, for the terminal):
+    # pytest's own is put back, so that this warning, and later ones, reach pytest.
+    warnings.showwarning = show
     if SLOW_BUDGET and seconds > SLOW_BUDGET and item.get_closest_marker("slow") is None:
         item.warn(pytest.PytestWarning(
             f"took {seconds:.1f} s (> {SLOW_BUDGET:g} s) without @pytest.mark.slow: mark it, "

@@ -94,6 +94,7 @@ def test_page_has_files_code_and_commands() -> None:
     assert sum(w[0] == "planar-ctrl" for w in commands) >= 3
 
 
+@pytest.mark.slow
 def test_python_blocks_run(tmp_path: Path) -> None:
     """Every Python block of the page runs, in order, beside the files it defines."""
     _write_files(tmp_path)

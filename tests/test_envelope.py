@@ -122,6 +122,7 @@ def test_sweep_design_points_run_as_given() -> None:
         ParameterSpace("wall", ("pd",), design=((("env.k_e", 1),), (("env.x_e", 1),)))
 
 
+@pytest.mark.slow
 def test_envelope_script_runs_quick(tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
     """sims/envelope.py --quick writes its figures, summary and Markdown block."""
     res = script(capfd, ROOT / "sims" / "envelope.py", "--quick", "--quiet", "--samples", "4",

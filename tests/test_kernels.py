@@ -264,7 +264,7 @@ def test_sum_kernel_exists_only_when_every_part_has_one(arm: ArmModel) -> None:
     assert mixed.native_kernel() is None
 
 
-@pytest.mark.parametrize("backend", ["native", "python"])
+@pytest.mark.parametrize("backend", ["native", pytest.param("python", marks=pytest.mark.slow)])
 def test_sum_kernel_run_equals_the_python_sum(arm: ArmModel, backend: str) -> None:
     """A composed controller's whole run (signals included) is the same on its kernel."""
     entry = SCENARIOS["wall"]

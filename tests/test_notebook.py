@@ -164,23 +164,27 @@ def test_committed_notebook_has_no_outputs() -> None:
     assert "PLANAR_CTRL_NB_DURATION" in code[0].source and "DURATION" in code[0].source
 
 
+@pytest.mark.slow
 def test_runs_without_cell_errors(executed: dict[str, Any]) -> None:
     """Every cell runs without an error, with the short duration from the environment."""
     assert not _errors(executed["outputs"]), "\n\n".join(_errors(executed["outputs"]))
     assert f"DURATION = {float(DURATION)} s" in executed["text"]
 
 
+@pytest.mark.slow
 def test_makes_no_network_access(executed: dict[str, Any]) -> None:
     """The kernel opened no non-loopback socket and looked up no remote name."""
     assert "network attempts: 0 []" in executed["text"], executed["text"][-2000:]
 
 
+@pytest.mark.slow
 def test_writes_nothing_into_the_repository(executed: dict[str, Any]) -> None:
     """docs/examples is unchanged; the recordings went to PLANAR_CTRL_NB_OUT."""
     assert executed["after"] == executed["before"]
     assert sorted(p.name for p in executed["out"].glob("*.h5")) == ["run0.h5", "run1.h5"]
 
 
+@pytest.mark.slow
 def test_plots_are_inline_png(executed: dict[str, Any]) -> None:
     """The joint-error and force figures come out as inline PNG images."""
     pngs = [o.data["image/png"] for o in executed["outputs"]
@@ -189,6 +193,7 @@ def test_plots_are_inline_png(executed: dict[str, Any]) -> None:
     assert all(base64.b64decode(p)[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
 
 
+@pytest.mark.slow
 def test_both_runs_print_their_status(executed: dict[str, Any]) -> None:
     """Both runs print their status; with the override cell both complete and touch the wall."""
     statuses = dict(re.findall(r"^run '(.+)': status=(.+)$", executed["text"], re.M))
@@ -197,6 +202,7 @@ def test_both_runs_print_their_status(executed: dict[str, Any]) -> None:
     assert executed["text"].count("contact reached: True (first at") == len(RUNS)
 
 
+@pytest.mark.slow
 def test_replay_is_inline_and_offline(executed: dict[str, Any]) -> None:
     """One inline replay page: Meshcat's scene data inside, no remote script or link source."""
     pages = _replay_pages(executed["outputs"])

@@ -38,6 +38,11 @@ needs_native = pytest.mark.skipif(
 ROOT = Path(__file__).resolve().parents[1]
 BUILTIN = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid", "fuzzy-pid",
            "proposed")
+# A whole run on the Python plant (the oracle) costs seconds: the quick set (-m "not slow")
+# compares the plants on the simplest and the paper's controller, the full run on all.
+QUICK = ("pd", "proposed")
+BUILTIN_QUICK_FIRST = [c if c in QUICK else pytest.param(c, marks=pytest.mark.slow)
+                       for c in BUILTIN]
 
 
 def test_extension_is_built() -> None:
@@ -116,6 +121,7 @@ _FULL = {"nn-pid": 14.0}
 
 @needs_native
 @pytest.mark.parametrize("controller", BUILTIN)
+@pytest.mark.slow
 def test_kernel_runs_equal_the_python_plant(controller: str) -> None:
     """Each built-in kernel on the compiled plant gives the Python plant's whole wall run."""
     spec = RunSpec("wall", controller, duration=_FULL.get(controller))
@@ -126,7 +132,7 @@ def test_kernel_runs_equal_the_python_plant(controller: str) -> None:
 
 
 @needs_native
-@pytest.mark.parametrize("controller", BUILTIN)
+@pytest.mark.parametrize("controller", BUILTIN_QUICK_FIRST)
 def test_compiled_plant_with_python_compute_equals_the_python_plant(controller: str) -> None:
     """The same Python controller on either plant: every logged array agrees."""
     spec = RunSpec("wall", controller, duration=8.0, kernels=False)
@@ -137,9 +143,10 @@ def test_compiled_plant_with_python_compute_equals_the_python_plant(controller: 
 
 @needs_native
 @pytest.mark.parametrize("scenario,controller,duration", [
-    ("circle", "proposed", 14.0), ("circle", "nn-pid", 12.0), ("free", "nn-pid", 3.0),
-    ("circle", "impedance", 8.0), ("circle", "hybrid", 8.0), ("free", "computed-torque", 3.0),
-    ("circle", "fuzzy-pid", 0.5)])
+    pytest.param("circle", "proposed", 14.0, marks=pytest.mark.slow),
+    pytest.param("circle", "nn-pid", 12.0, marks=pytest.mark.slow), ("free", "nn-pid", 3.0),
+    ("circle", "impedance", 8.0), pytest.param("circle", "hybrid", 8.0, marks=pytest.mark.slow),
+    ("free", "computed-torque", 3.0), ("circle", "fuzzy-pid", 0.5)])
 def test_environments_agree(scenario: str, controller: str, duration: float) -> None:
     """Controllers on the bore and free space give the same run on both plants."""
     nat, py = _runs(RunSpec(scenario, controller, duration=duration),

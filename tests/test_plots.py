@@ -31,6 +31,7 @@ def recordings(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 @pytest.mark.parametrize("controller", ["proposed", "pd"])
+@pytest.mark.slow
 def test_report_writes_every_figure(recordings: dict[str, Path], controller: str,
                                     capsys: pytest.CaptureFixture[str]) -> None:
     """report --json writes one PNG per figure key into RUN_figures/ and lists them."""
@@ -54,6 +55,7 @@ def test_report_writes_every_figure(recordings: dict[str, Path], controller: str
         assert not any(notes.values())
 
 
+@pytest.mark.slow
 def test_report_markdown_and_figures_option(recordings: dict[str, Path], tmp_path: Path,
                                             capsys: pytest.CaptureFixture[str]) -> None:
     """Without --json: Markdown tables with the paper's Table 3; --figures picks the folder."""

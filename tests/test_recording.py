@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -88,15 +89,33 @@ def test_failed_write_leaves_no_file(short_run: Path, tmp_path: Path,
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_killed_run_leaves_no_file_under_the_target_name(tmp_path: Path) -> None:
     """A run killed mid-way (SIGKILL) leaves nothing under the target name."""
     target = tmp_path / "killed.h5"
+    # Killed once its progress line shows (the run has started), not after a fixed sleep
+    # that a slow import outlasts, or a quick one overshoots: on the Python plant the
+    # 60 s task is still running then.
     proc = subprocess.Popen([sys.executable, "-m", "planar_ctrl", "run", "wall", "--controller",
-                             "pd", "--duration", "60", "--out", str(target), "--quiet"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    time.sleep(2.0)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+                             "pd", "--backend", "python", "--duration", "60", "--out",
+                             str(target)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    assert proc.stderr is not None
+    seen = b""
+    try:
+        deadline = time.monotonic() + 120
+        while b"%" not in seen and time.monotonic() < deadline:
+            if select.select([proc.stderr], [], [], 1.0)[0]:
+                chunk = os.read(proc.stderr.fileno(), 4096)
+                if not chunk:
+                    break
+                seen += chunk
+        assert b"%" in seen and proc.poll() is None, seen  # started, and still running
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=60)
+    finally:
+        proc.kill()
+        proc.stderr.close()
+    assert proc.returncode == -signal.SIGKILL
     assert not target.exists()
 
 

@@ -243,6 +243,7 @@ def test_cli_runs_a_file_by_absolute_path_from_any_cwd(tmp_path: Path,
     assert out.is_file() and list(elsewhere.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_console_script_imports_a_package_from_the_cwd(tmp_path: Path) -> None:
     """The `planar-ctrl` script (cwd not on its sys.path) loads `package.module:Class`."""
     script = Path(sys.executable).with_name("planar-ctrl")

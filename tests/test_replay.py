@@ -518,6 +518,7 @@ def test_pack_is_float32() -> None:
     assert b"\xca" in data and b"\xcb" not in data  # msgpack float32 / float64 markers
 
 
+@pytest.mark.slow
 def test_cli_serves_until_ctrl_c(runs: dict[str, Path]) -> None:
     """`planar-ctrl replay` prints the URL, serves until SIGINT, exits 0, frees the port."""
     proc = subprocess.Popen([sys.executable, "-m", "planar_ctrl", "replay", str(runs["free"]),

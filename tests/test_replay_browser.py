@@ -213,6 +213,7 @@ def test_request_guard_catches_network_access(browser: Any, tmp_path: Path) -> N
     assert sorted(blocked) == ["http://192.0.2.1/x.png", "https://192.0.2.1/x.js"]
 
 
+@pytest.mark.slow
 def test_offline_page_from_disk_makes_no_request(browser: Any, wall: Recording,
                                                  tmp_path: Path) -> None:
     """The exported page, opened from file:// with the network cut, shows the whole replay."""
@@ -234,6 +235,7 @@ def test_offline_page_from_disk_makes_no_request(browser: Any, wall: Recording,
         Path(target).write_bytes(png)
 
 
+@pytest.mark.slow
 def test_served_page_shows_the_replay(browser: Any, wall: Recording) -> None:
     """The loopback server's page gets the scene over its websocket; nothing else is fetched."""
     with replay(wall, fps=FPS, port=0) as viewer:

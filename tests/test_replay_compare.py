@@ -246,6 +246,7 @@ def test_on_chunk_sees_final_rows(kernels: bool) -> None:
 
 
 
+@pytest.mark.slow
 def test_live_ctrl_c_during_the_run_stops_everything(tmp_path: Path) -> None:
     """SIGINT while a --live run goes: exit 130 in one line, no recording, the port free."""
     import signal

@@ -119,6 +119,7 @@ def _check_compare(page: Any, paths: list[Path]) -> None:
     np.testing.assert_allclose(held[0], held[1], atol=1e-7)
 
 
+@pytest.mark.slow
 def test_offline_compare_page(browser: Any, compared: list[Path],  # noqa: F811
                               tmp_path: Path) -> None:
     """Four runs in one offline page: every arm, legend entry and plot line; no request."""
@@ -142,6 +143,7 @@ def test_offline_compare_page(browser: Any, compared: list[Path],  # noqa: F811
         Path(target).write_bytes(png)
 
 
+@pytest.mark.slow
 def test_served_compare_page(browser: Any, compared: list[Path]) -> None:  # noqa: F811
     """The served compare page gets scene and panel over its websocket; nothing else."""
     with replay(compared, port=0) as viewer:
@@ -158,6 +160,7 @@ def test_served_compare_page(browser: Any, compared: list[Path]) -> None:  # noq
             page.close()
 
 
+@pytest.mark.slow
 def test_live_stream_then_replay(browser: Any, tmp_path: Path) -> None:  # noqa: F811
     """run --live: poses reach the page while the run goes; then the recording replays there."""
     out = tmp_path / "live.h5"

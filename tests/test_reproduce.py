@@ -28,6 +28,7 @@ def quick(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int]:
     return out, code
 
 
+@pytest.mark.slow
 def test_quick_runs_and_writes_tables(quick: tuple[Path, int]) -> None:
     """--quick exits 0 and writes tables.md/tables.json with the fixed keys."""
     out, code = quick
@@ -43,6 +44,7 @@ def test_quick_runs_and_writes_tables(quick: tuple[Path, int]) -> None:
         assert heading in md
 
 
+@pytest.mark.slow
 def test_quick_covers_every_controller(quick: tuple[Path, int]) -> None:
     """Every registry controller ran on both tasks and has its recording and table row."""
     out, _ = quick
@@ -59,6 +61,7 @@ def test_quick_covers_every_controller(quick: tuple[Path, int]) -> None:
 
 
 @pytest.mark.parametrize("sub", ["wall-proposed", "circle-proposed", "wall-nn-pid", "compare"])
+@pytest.mark.slow
 def test_quick_writes_figures(quick: tuple[Path, int], sub: str) -> None:
     """The paper's three runs get their figure sets, plus the cross-run comparisons."""
     out, _ = quick
@@ -66,6 +69,7 @@ def test_quick_writes_figures(quick: tuple[Path, int], sub: str) -> None:
     assert len(pngs) >= (5 if sub == "compare" else 11)
 
 
+@pytest.mark.slow
 def test_existing_recordings_need_force(quick: tuple[Path, int],
                                         capsys: pytest.CaptureFixture[str]) -> None:
     """A second run into the same folder without --force fails before running (exit 2)."""

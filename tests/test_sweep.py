@@ -190,6 +190,7 @@ def test_resume_after_interrupt_runs_exactly_the_missing(scheduler: str, tmp_pat
     assert set(stored["run_id"]) == set(df["run_id"])
 
 
+@pytest.mark.slow
 def test_cli_csv_local_cluster_save_runs(tmp_path: Path,
                                          capsys: pytest.CaptureFixture[str]) -> None:
     """The CLI on its own 1-worker cluster writes CSV and recordings; --resume is a no-op."""

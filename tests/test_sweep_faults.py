@@ -31,6 +31,7 @@ def _killer(after: int) -> tuple[list[dict[str, Any]], Any]:
     return rows, on_row
 
 
+@pytest.mark.slow
 def test_killed_worker_loses_and_duplicates_no_row(tmp_path: Path) -> None:
     """A worker killed mid-sweep: its runs go to another worker; every row once."""
     out = tmp_path / "r.parquet"
@@ -46,6 +47,7 @@ def test_killed_worker_loses_and_duplicates_no_row(tmp_path: Path) -> None:
         os.kill(int(victim.rsplit(":", 1)[1]), 0)
 
 
+@pytest.mark.slow
 def test_killed_worker_without_retries_is_a_failed_row(tmp_path: Path) -> None:
     """With retries=0 a run whose worker dies is a `failed` row; resume runs it again."""
     out = tmp_path / "r.parquet"
@@ -61,6 +63,7 @@ def test_killed_worker_without_retries_is_a_failed_row(tmp_path: Path) -> None:
     assert set(df2["status"]) == {"completed"} and len(read_results(out)) == 8
 
 
+@pytest.mark.slow
 def test_ctrl_c_keeps_finished_rows_and_resume_completes(
         tmp_path: Path, scheduler: str, capfd: pytest.CaptureFixture[str]) -> None:
     """Ctrl-C of `planar-ctrl sweep` leaves a readable table; --resume adds the rest."""

@@ -24,6 +24,7 @@ def _process(cwd: Path, *args: str) -> subprocess.Popen[str]:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+@pytest.mark.slow
 def test_two_runs_started_together_get_two_default_names(tmp_path: Path) -> None:
     """Two `run` with the default output, started at once, both succeed with their own file."""
     procs = [_process(tmp_path, "run", "free", "--controller", "pd", "--duration", "0.3",

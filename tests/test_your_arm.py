@@ -26,6 +26,10 @@ ARMS: dict[str, dict[str, Any]] = {
 }
 BUILTIN = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid", "fuzzy-pid",
            "proposed")
+# The arms whose tasks take the numeric IK (a redundant 4R, a 2R in x-z) cost seconds a
+# run at today's per-sample IK: their cases are `slow`, the others stay in the quick set.
+ARM_PARAMS = [pytest.param(name, marks=pytest.mark.slow) if name in ("4R", "2R x-z") else name
+              for name in sorted(ARMS)]
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +38,7 @@ def four_r() -> ArmModel:
     return ArmModel.from_urdf(DATA / "planar_4r.urdf")
 
 
-@pytest.mark.parametrize("arm_name", sorted(ARMS))
+@pytest.mark.parametrize("arm_name", ARM_PARAMS)
 @pytest.mark.parametrize("scenario", ["wall", "circle"])
 def test_every_builtin_runs_on_the_arm_with_no_keys(arm_name: str, scenario: str) -> None:
     """Every built-in controller starts and runs 3 s on each arm with no --set."""
@@ -82,7 +86,7 @@ def test_user_scenario_keys_turn_placement_off() -> None:
     assert out.metrics["task_scale"] == 1.0
 
 
-@pytest.mark.parametrize("arm_name", sorted(ARMS))
+@pytest.mark.parametrize("arm_name", ARM_PARAMS)
 def test_auto_gains_keep_the_stated_margin(arm_name: str) -> None:
     """Along the task, the largest eigenvalue of dt M^-1 K_D of the auto gains is <= 0.5."""
     keys = ARMS[arm_name]
@@ -134,6 +138,7 @@ def test_numeric_ik_meets_forward_kinematics(four_r: ArmModel) -> None:
         assert abs(np.remainder(pose[2] - target[2] + np.pi, 2 * np.pi) - np.pi) < 1e-9
 
 
+@pytest.mark.slow
 def test_numeric_ik_along_a_path_moves_continuously(four_r: ArmModel) -> None:
     """Seeded by the previous sample, the joint reference has no jumps along the wall task."""
     entry = SCENARIOS["wall"]
@@ -170,6 +175,7 @@ def test_no_hint_when_the_bound_is_not_the_cause() -> None:
     assert out.error is not None and "likely cause" not in str(out.error)
 
 
+@pytest.mark.slow
 def test_fuzzy_pid_alone_holds_the_4r_arm_with_gravity() -> None:
     """fuzzy-pid alone with G(q) (auto's choice) completes the 4R wall and ends at F^d."""
     out = run(RunSpec("wall", "fuzzy-pid", overrides={"fuzzy-pid.gravity": "true"},
@@ -180,6 +186,7 @@ def test_fuzzy_pid_alone_holds_the_4r_arm_with_gravity() -> None:
     assert_allclose(out.result.f_n[-1], out.result.reference.f_n[-1], rtol=0.1)
 
 
+@pytest.mark.slow
 def test_fuzzy_pid_alone_loses_the_4r_wall_without_gravity() -> None:
     """Without G(q) the force loop alone cannot hold the 4R arm: its force error over the
     run exceeds the desired force itself (a bound; whether the flailing also crosses the
