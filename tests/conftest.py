@@ -55,9 +55,12 @@ import time  # noqa: E402
 import warnings  # noqa: E402
 from collections.abc import Iterator  # noqa: E402
 
-#: A test not marked ``slow`` that takes longer than this (call phase, seconds) gets a
-#: warning: mark it, or make it quicker (PLANAR_CTRL_SLOW_BUDGET overrides; 0 turns it off).
-SLOW_BUDGET = float(os.environ.get("PLANAR_CTRL_SLOW_BUDGET", "3"))
+#: A test not marked ``slow`` that takes longer than this (call phase, seconds, on one
+#: core) gets a warning: mark it, or make it quicker (PLANAR_CTRL_SLOW_BUDGET overrides; 0
+#: turns it off).  Under pytest-xdist the workers share the cores: the budget grows with
+#: their number.
+SLOW_BUDGET = float(os.environ.get("PLANAR_CTRL_SLOW_BUDGET", "3")) * max(
+    1, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")))
 
 
 def pytest_configure(config: pytest.Config) -> None:

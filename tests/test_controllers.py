@@ -170,6 +170,7 @@ def test_fuzzy_pid_pushes_into_the_surface_when_force_is_short(arm: ArmModel,
     assert_allclose(tau, np.array([45.0, 35.0, 20.0]) * inp.J[0] * sig["U"], rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_nn_pid_margin_default_o_max_is_stable_along_the_paths(arm: ArmModel) -> None:
     """dt M^-1 diag(o_max) K_D stays below 2 on the wall and circle references."""
     from planar_ctrl.audit import sampled_damping_margin

@@ -22,6 +22,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 from helpers import cli
@@ -107,8 +108,14 @@ def test_python_blocks_run(tmp_path: Path) -> None:
     assert (tmp_path / "my.h5").is_file() and (tmp_path / "my_pd_py.h5").is_file()
 
 
-@pytest.mark.parametrize(("line", "code"), _blocks("bash"),
-                         ids=[f"line{line + 1}" for line, _ in _blocks("bash")])
+def _bash_params() -> list[Any]:
+    """The bash blocks; a sweep's (a Dask cluster of its own: seconds) is ``slow``."""
+    return [pytest.param(line, code, id=f"line{line + 1}",
+                         marks=[pytest.mark.slow] if "planar-ctrl sweep" in code else [])
+            for line, code in _blocks("bash")]
+
+
+@pytest.mark.parametrize(("line", "code"), _bash_params())
 def test_bash_commands_exit_0(line: int, code: str, tmp_path: Path,
                              capfd: pytest.CaptureFixture[str]) -> None:
     """Each command of a bash block exits 0, run in order beside the page's files."""

@@ -137,6 +137,7 @@ def test_envelope_script_runs_quick(tmp_path: Path, capfd: pytest.CaptureFixture
     assert "all three at once" in (docs / "envelope.md").read_text()
 
 
+@pytest.mark.slow
 def test_circle_gravity_script_runs_quick(capfd: pytest.CaptureFixture[str]) -> None:
     """sims/circle_gravity.py --quick prints a row per variant, radial and tangential parts."""
     res = script(capfd, ROOT / "sims" / "circle_gravity.py", "--quick")

@@ -38,9 +38,10 @@ needs_native = pytest.mark.skipif(
 ROOT = Path(__file__).resolve().parents[1]
 BUILTIN = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid", "fuzzy-pid",
            "proposed")
-# A whole run on the Python plant (the oracle) costs seconds: the quick set (-m "not slow")
-# compares the plants on the simplest and the paper's controller, the full run on all.
-QUICK = ("pd", "proposed")
+# A run of seconds on the Python plant (the oracle) costs seconds: the quick set
+# (-m "not slow") compares the plants with a PD and a model-based controller, the full
+# run with every one.
+QUICK = ("pd", "computed-torque")
 BUILTIN_QUICK_FIRST = [c if c in QUICK else pytest.param(c, marks=pytest.mark.slow)
                        for c in BUILTIN]
 
