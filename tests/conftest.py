@@ -94,6 +94,19 @@ def scheduler() -> Iterator[str]:
         cluster.close()
 
 
+@pytest.fixture(scope="session")
+def quick_wall(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 3 s wall run of pd-gravity that presses on the wall (1.5 s approach, 1.5 s up it),
+    recorded once for the session: the replay tests and the browser's read it, never
+    write beside it."""
+    from planar_ctrl.run import RunSpec, run
+
+    path = tmp_path_factory.mktemp("quick-wall") / "wall.h5"
+    run(RunSpec(scenario="wall", controller="pd-gravity", duration=3.0,
+                overrides={"scenario.t_approach": 1.5, "scenario.t_wall": 1.5}), out=path)
+    return path
+
+
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_call(item: pytest.Item) -> Iterator[None]:
     """Warn when a test not marked ``slow`` runs longer than SLOW_BUDGET seconds."""

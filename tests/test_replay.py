@@ -48,26 +48,23 @@ from planar_ctrl.replay.arrow import HEAD_LENGTH
 from planar_ctrl.replay.log import SceneLog, pack
 from planar_ctrl.run import RunSpec, run
 
-QUICK_WALL = {"scenario.t_approach": 1.5, "scenario.t_wall": 1.5}
-
 
 # ---------------------------------------------------------------- fixtures
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """Short recordings: a wall run with contact, a circle run, a free run, a boxy user URDF."""
+def runs(tmp_path_factory: pytest.TempPathFactory, quick_wall: Path) -> dict[str, Path]:
+    """Short recordings: a wall run with contact (the session's, tests/conftest.py), a circle
+    run, a free run, a boxy user URDF."""
     folder = tmp_path_factory.mktemp("replay-runs")
     urdf = bundled_urdf_path().read_text().replace(
         '<cylinder radius="0.03" length="1"/>', '<box size="0.05 0.05 1"/>', 1)
     (folder / "boxy.urdf").write_text(urdf)
     specs = {
-        "wall": RunSpec(scenario="wall", controller="pd-gravity", duration=3.0,
-                        overrides=QUICK_WALL),
         "circle": RunSpec(scenario="circle", controller="pd-gravity", duration=0.5),
         "free": RunSpec(scenario="free", controller="pd-gravity", duration=0.5, payload=0.0),
         "boxy": RunSpec(scenario="free", controller="pd-gravity", duration=0.5,
                         urdf=str(folder / "boxy.urdf")),
     }
-    out = {}
+    out = {"wall": quick_wall}
     for name, spec in specs.items():
         out[name] = folder / f"{name}.h5"
         run(spec, out=out[name])

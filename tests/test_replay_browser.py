@@ -21,7 +21,6 @@ import pytest
 from planar_ctrl.recording import Recording, read_recording
 from planar_ctrl.replay import ReplayOptions, export_html, frame_rows, replay
 from planar_ctrl.replay.arrow import HEAD_LENGTH
-from planar_ctrl.run import RunSpec, run
 
 pytestmark = pytest.mark.browser
 
@@ -113,12 +112,10 @@ def browser() -> Iterator[Any]:
 
 
 @pytest.fixture(scope="module")
-def wall(tmp_path_factory: pytest.TempPathFactory) -> Recording:
-    """A 3 s wall run that presses on the wall (the paper's task, time-compressed)."""
-    path = tmp_path_factory.mktemp("replay-browser") / "wall.h5"
-    run(RunSpec(scenario="wall", controller="pd-gravity", duration=3.0,
-                overrides={"scenario.t_approach": 1.5, "scenario.t_wall": 1.5}), out=path)
-    return read_recording(path)
+def wall(quick_wall: Path) -> Recording:
+    """A 3 s wall run that presses on the wall (the paper's task, time-compressed; the
+    session's recording, tests/conftest.py)."""
+    return read_recording(quick_wall)
 
 
 def _distinct_colours(png: bytes) -> int:
