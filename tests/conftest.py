@@ -59,8 +59,7 @@ from collections.abc import Iterator  # noqa: E402
 #: core) gets a warning: mark it, or make it quicker (PLANAR_CTRL_SLOW_BUDGET overrides; 0
 #: turns it off).  Under pytest-xdist the workers share the cores: the budget grows with
 #: their number.
-SLOW_BUDGET = float(os.environ.get("PLANAR_CTRL_SLOW_BUDGET", "3")) * max(
-    1, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")))
+SLOW_BUDGET = float(os.environ.get("PLANAR_CTRL_SLOW_BUDGET", "3"))
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -117,7 +116,8 @@ def pytest_runtest_call(item: pytest.Item) -> Iterator[None]:
     # planar_ctrl.cli.main replaces showwarning (one line per warning, for the terminal):
     # pytest's own is put back, so that this warning, and later ones, reach pytest.
     warnings.showwarning = show
-    if SLOW_BUDGET and seconds > SLOW_BUDGET and item.get_closest_marker("slow") is None:
+    budget = SLOW_BUDGET * max(1, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")))
+    if budget and seconds > budget and item.get_closest_marker("slow") is None:
         item.warn(pytest.PytestWarning(
-            f"took {seconds:.1f} s (> {SLOW_BUDGET:g} s) without @pytest.mark.slow: mark it, "
+            f"took {seconds:.1f} s (> {budget:g} s) without @pytest.mark.slow: mark it, "
             "or make it quicker"))
