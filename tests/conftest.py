@@ -55,11 +55,20 @@ import time  # noqa: E402
 import warnings  # noqa: E402
 from collections.abc import Iterator  # noqa: E402
 
-#: A test not marked ``slow`` that takes longer than this (call phase, seconds, on one
-#: core) gets a warning: mark it, or make it quicker (PLANAR_CTRL_SLOW_BUDGET overrides; 0
-#: turns it off).  Under pytest-xdist the workers share the cores: the budget grows with
-#: their number.
+#: A test not marked ``slow`` that takes longer than this (call phase, seconds, on an
+#: idle machine) gets a warning: mark it, or make it quicker (PLANAR_CTRL_SLOW_BUDGET
+#: overrides; 0 turns it off).  Where the cores are shared (pytest-xdist's workers, other
+#: jobs: the load average) the budget grows in proportion.
 SLOW_BUDGET = float(os.environ.get("PLANAR_CTRL_SLOW_BUDGET", "3"))
+
+
+def _budget() -> float:
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    try:
+        load = os.getloadavg()[0] / (os.cpu_count() or 1)
+    except OSError:  # no load average here
+        load = 1.0
+    return SLOW_BUDGET * max(1.0, workers, load)
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -85,8 +94,10 @@ def scheduler() -> Iterator[str]:
     cluster itself (each LocalCluster costs its workers' start-up: seconds)."""
     from distributed import LocalCluster
 
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           dashboard_address=None, host="127.0.0.1")
+    with warnings.catch_warnings():  # as planar_ctrl.sweep does: another cluster holds 8787
+        warnings.filterwarnings("ignore", message="Port .* is already in use")
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                               dashboard_address=None, host="127.0.0.1")
     try:
         yield cluster.scheduler_address
     finally:
@@ -116,8 +127,8 @@ def pytest_runtest_call(item: pytest.Item) -> Iterator[None]:
     # planar_ctrl.cli.main replaces showwarning (one line per warning, for the terminal):
     # pytest's own is put back, so that this warning, and later ones, reach pytest.
     warnings.showwarning = show
-    budget = SLOW_BUDGET * max(1, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")))
+    budget = _budget()
     if budget and seconds > budget and item.get_closest_marker("slow") is None:
         item.warn(pytest.PytestWarning(
-            f"took {seconds:.1f} s (> {budget:g} s) without @pytest.mark.slow: mark it, "
+            f"took {seconds:.1f} s (> {budget:.1f} s) without @pytest.mark.slow: mark it, "
             "or make it quicker"))
