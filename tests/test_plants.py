@@ -146,7 +146,8 @@ def test_compiled_plant_with_python_compute_equals_the_python_plant(controller: 
 @pytest.mark.parametrize("scenario,controller,duration", [
     pytest.param("circle", "proposed", 14.0, marks=pytest.mark.slow),
     pytest.param("circle", "nn-pid", 12.0, marks=pytest.mark.slow), ("free", "nn-pid", 3.0),
-    ("circle", "impedance", 8.0), pytest.param("circle", "hybrid", 8.0, marks=pytest.mark.slow),
+    pytest.param("circle", "impedance", 8.0, marks=pytest.mark.slow),
+    pytest.param("circle", "hybrid", 8.0, marks=pytest.mark.slow),
     ("free", "computed-torque", 3.0), ("circle", "fuzzy-pid", 0.5)])
 def test_environments_agree(scenario: str, controller: str, duration: float) -> None:
     """Controllers on the bore and free space give the same run on both plants."""
@@ -162,13 +163,16 @@ _EARLY_WALL = {"env.x_e": 1.6}  # contact from about t = 2.5 s, so short runs pr
 @pytest.mark.parametrize("options", [
     {"integrator": "euler"},
     {"saturate": True},
-    {"fuzzy.structure": "gain-updating"},
-    {"fuzzy.rate_filter": 0.01, "fuzzy.feedforward": True},
-    {"pid.inputs": "desired_actual_error", "pid.delays": 2},
-    {"pid.learning": "magnitude"},
-    {"pid.learn": False, "fuzzy.gain": "30"},
-    {"fuzzy-pid.structure": "blend", "fuzzy-pid.rescale_gain": True},
-    {"nn-pid.learning": "target", "nn-pid.o_init": "2,1.5,1"},
+    # The controller's options (each reaches its kernel: test_kernels.py, in the quick set)
+    # on the Python plant take seconds each: the full run.
+    *(pytest.param(options, marks=pytest.mark.slow) for options in (
+        {"fuzzy.structure": "gain-updating"},
+        {"fuzzy.rate_filter": 0.01, "fuzzy.feedforward": True},
+        {"pid.inputs": "desired_actual_error", "pid.delays": 2},
+        {"pid.learning": "magnitude"},
+        {"pid.learn": False, "fuzzy.gain": "30"},
+        {"fuzzy-pid.structure": "blend", "fuzzy-pid.rescale_gain": True},
+        {"nn-pid.learning": "target", "nn-pid.o_init": "2,1.5,1"})),
 ])
 def test_options_agree(options: dict[str, Any]) -> None:
     """Every simulator and proposed option changes both plants the same way."""
