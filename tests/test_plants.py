@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import functools
 import os
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import script
 from numpy.testing import assert_allclose, assert_array_equal
 
 from planar_ctrl import native
@@ -39,6 +38,12 @@ needs_native = pytest.mark.skipif(
 ROOT = Path(__file__).resolve().parents[1]
 BUILTIN = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid", "fuzzy-pid",
            "proposed")
+# A run of seconds on the Python plant (the oracle) costs seconds: the quick set
+# (-m "not slow") compares the plants with a PD and a model-based controller, the full
+# run with every one.
+QUICK = ("pd", "computed-torque")
+BUILTIN_QUICK_FIRST = [c if c in QUICK else pytest.param(c, marks=pytest.mark.slow)
+                       for c in BUILTIN]
 
 
 def test_extension_is_built() -> None:
@@ -117,6 +122,7 @@ _FULL = {"nn-pid": 14.0}
 
 @needs_native
 @pytest.mark.parametrize("controller", BUILTIN)
+@pytest.mark.slow
 def test_kernel_runs_equal_the_python_plant(controller: str) -> None:
     """Each built-in kernel on the compiled plant gives the Python plant's whole wall run."""
     spec = RunSpec("wall", controller, duration=_FULL.get(controller))
@@ -127,7 +133,7 @@ def test_kernel_runs_equal_the_python_plant(controller: str) -> None:
 
 
 @needs_native
-@pytest.mark.parametrize("controller", BUILTIN)
+@pytest.mark.parametrize("controller", BUILTIN_QUICK_FIRST)
 def test_compiled_plant_with_python_compute_equals_the_python_plant(controller: str) -> None:
     """The same Python controller on either plant: every logged array agrees."""
     spec = RunSpec("wall", controller, duration=8.0, kernels=False)
@@ -138,9 +144,11 @@ def test_compiled_plant_with_python_compute_equals_the_python_plant(controller: 
 
 @needs_native
 @pytest.mark.parametrize("scenario,controller,duration", [
-    ("circle", "proposed", 14.0), ("circle", "nn-pid", 12.0), ("free", "nn-pid", 3.0),
-    ("circle", "impedance", 8.0), ("circle", "hybrid", 8.0), ("free", "computed-torque", 3.0),
-    ("circle", "fuzzy-pid", 0.5)])
+    pytest.param("circle", "proposed", 14.0, marks=pytest.mark.slow),
+    pytest.param("circle", "nn-pid", 12.0, marks=pytest.mark.slow), ("free", "nn-pid", 3.0),
+    pytest.param("circle", "impedance", 8.0, marks=pytest.mark.slow),
+    pytest.param("circle", "hybrid", 8.0, marks=pytest.mark.slow),
+    ("free", "computed-torque", 3.0), ("circle", "fuzzy-pid", 0.5)])
 def test_environments_agree(scenario: str, controller: str, duration: float) -> None:
     """Controllers on the bore and free space give the same run on both plants."""
     nat, py = _runs(RunSpec(scenario, controller, duration=duration),
@@ -155,13 +163,16 @@ _EARLY_WALL = {"env.x_e": 1.6}  # contact from about t = 2.5 s, so short runs pr
 @pytest.mark.parametrize("options", [
     {"integrator": "euler"},
     {"saturate": True},
-    {"fuzzy.structure": "gain-updating"},
-    {"fuzzy.rate_filter": 0.01, "fuzzy.feedforward": True},
-    {"pid.inputs": "desired_actual_error", "pid.delays": 2},
-    {"pid.learning": "magnitude"},
-    {"pid.learn": False, "fuzzy.gain": "30"},
-    {"fuzzy-pid.structure": "blend", "fuzzy-pid.rescale_gain": True},
-    {"nn-pid.learning": "target", "nn-pid.o_init": "2,1.5,1"},
+    # The controller's options (each reaches its kernel: test_kernels.py, in the quick set)
+    # on the Python plant take seconds each: the full run.
+    *(pytest.param(options, marks=pytest.mark.slow) for options in (
+        {"fuzzy.structure": "gain-updating"},
+        {"fuzzy.rate_filter": 0.01, "fuzzy.feedforward": True},
+        {"pid.inputs": "desired_actual_error", "pid.delays": 2},
+        {"pid.learning": "magnitude"},
+        {"pid.learn": False, "fuzzy.gain": "30"},
+        {"fuzzy-pid.structure": "blend", "fuzzy-pid.rescale_gain": True},
+        {"nn-pid.learning": "target", "nn-pid.o_init": "2,1.5,1"})),
 ])
 def test_options_agree(options: dict[str, Any]) -> None:
     """Every simulator and proposed option changes both plants the same way."""
@@ -348,9 +359,8 @@ def test_late_circle_difference_is_within_round_off_sensitivity() -> None:
     assert d_backend < 10 * d_moved
 
 
-def test_sensitivity_script_runs_quick() -> None:
+def test_sensitivity_script_runs_quick(capfd: pytest.CaptureFixture[str]) -> None:
     """sims/sensitivity.py --quick prints the spread table and the other plant's column."""
-    proc = subprocess.run([sys.executable, str(ROOT / "sims" / "sensitivity.py"), "--quick"],
-                          capture_output=True, text=True, timeout=300, check=False)
-    assert proc.returncode == 0, proc.stderr
-    assert "max_abs_joint_error[0]" in proc.stdout and "spread %" in proc.stdout
+    res = script(capfd, ROOT / "sims" / "sensitivity.py", "--quick")
+    assert res.code == 0, res.err
+    assert "max_abs_joint_error[0]" in res.out and "spread %" in res.out

@@ -21,7 +21,6 @@ import pytest
 from planar_ctrl.recording import Recording, read_recording
 from planar_ctrl.replay import ReplayOptions, export_html, frame_rows, replay
 from planar_ctrl.replay.arrow import HEAD_LENGTH
-from planar_ctrl.run import RunSpec, run
 
 pytestmark = pytest.mark.browser
 
@@ -113,12 +112,10 @@ def browser() -> Iterator[Any]:
 
 
 @pytest.fixture(scope="module")
-def wall(tmp_path_factory: pytest.TempPathFactory) -> Recording:
-    """A 3 s wall run that presses on the wall (the paper's task, time-compressed)."""
-    path = tmp_path_factory.mktemp("replay-browser") / "wall.h5"
-    run(RunSpec(scenario="wall", controller="pd-gravity", duration=3.0,
-                overrides={"scenario.t_approach": 1.5, "scenario.t_wall": 1.5}), out=path)
-    return read_recording(path)
+def wall(quick_wall: Path) -> Recording:
+    """A 3 s wall run that presses on the wall (the paper's task, time-compressed; the
+    session's recording, tests/conftest.py)."""
+    return read_recording(quick_wall)
 
 
 def _distinct_colours(png: bytes) -> int:
@@ -213,6 +210,7 @@ def test_request_guard_catches_network_access(browser: Any, tmp_path: Path) -> N
     assert sorted(blocked) == ["http://192.0.2.1/x.png", "https://192.0.2.1/x.js"]
 
 
+@pytest.mark.slow
 def test_offline_page_from_disk_makes_no_request(browser: Any, wall: Recording,
                                                  tmp_path: Path) -> None:
     """The exported page, opened from file:// with the network cut, shows the whole replay."""
@@ -234,6 +232,7 @@ def test_offline_page_from_disk_makes_no_request(browser: Any, wall: Recording,
         Path(target).write_bytes(png)
 
 
+@pytest.mark.slow
 def test_served_page_shows_the_replay(browser: Any, wall: Recording) -> None:
     """The loopback server's page gets the scene over its websocket; nothing else is fetched."""
     with replay(wall, fps=FPS, port=0) as viewer:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -30,17 +29,7 @@ SHORT = {"scenario.t_approach": 0.3, "scenario.t_wall": 0.3}
 NOWHERE = "tcp://127.0.0.1:9"  # nothing listens: a sweep that got this far would fail
 
 
-@pytest.fixture(scope="module")
-def scheduler() -> Iterator[str]:
-    """A 2-worker local cluster shared by this module's sweeps."""
-    from distributed import LocalCluster
-
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           dashboard_address=None, host="127.0.0.1")
-    try:
-        yield cluster.scheduler_address
-    finally:
-        cluster.close()
+# scheduler: the session's 2-worker local cluster (tests/conftest.py).
 
 
 def test_split_values_keeps_bracketed_tuples() -> None:
@@ -201,6 +190,7 @@ def test_resume_after_interrupt_runs_exactly_the_missing(scheduler: str, tmp_pat
     assert set(stored["run_id"]) == set(df["run_id"])
 
 
+@pytest.mark.slow
 def test_cli_csv_local_cluster_save_runs(tmp_path: Path,
                                          capsys: pytest.CaptureFixture[str]) -> None:
     """The CLI on its own 1-worker cluster writes CSV and recordings; --resume is a no-op."""
@@ -236,13 +226,11 @@ def test_report_rejects_unknown_columns(tmp_path: Path) -> None:
     assert report(out, figures=tmp_path / "f").metrics == ("max_tip_error",)
 
 
-def test_sweep_on_a_robot_by_name(tmp_path: Path) -> None:
+def test_sweep_on_a_robot_by_name(tmp_path: Path, scheduler: str) -> None:
     """`sweep --robot double_pendulum` runs on the robot, placed and with auto gains."""
-    from planar_ctrl.cli import main
-
     out = tmp_path / "s.csv"
     assert main(["sweep", "free", "--controller", "pd-gravity", "--robot", "double_pendulum",
-                 "--grid", "sim.duration=0.1", "--workers", "1", "--out", str(out),
+                 "--grid", "sim.duration=0.1", "--scheduler", scheduler, "--out", str(out),
                  "--quiet"]) == 0
     rows = pd.read_csv(out)
     assert list(rows["status"]) == ["completed"] and list(rows["gains"]) == ["auto"]
