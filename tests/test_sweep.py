@@ -16,6 +16,7 @@ from planar_ctrl.sweep import (
     ParameterSpace,
     ResultsTable,
     flatten_metrics,
+    local_cluster,
     parse_grid,
     parse_random,
     read_results,
@@ -234,3 +235,22 @@ def test_sweep_on_a_robot_by_name(tmp_path: Path, scheduler: str) -> None:
                  "--quiet"]) == 0
     rows = pd.read_csv(out)
     assert list(rows["status"]) == ["completed"] and list(rows["gains"]) == ["auto"]
+
+
+@pytest.mark.slow
+def test_sweeps_on_one_local_cluster_share_its_workers() -> None:
+    """Two sweeps given one local_cluster's address run on the same worker processes."""
+    with local_cluster(2) as cluster:
+        a = sweep("wall", "pd", grid={"env.k_e": [500, 1000, 2000], **SHORT},
+                  scheduler=cluster.scheduler_address)
+        b = sweep("wall", "pd-gravity", grid={"env.k_e": [500, 1000, 2000], **SHORT},
+                  scheduler=cluster.scheduler_address)
+    assert set(a["status"]) == set(b["status"]) == {"completed"}
+    # Worker names are host:pid: the second sweep started no process of its own.
+    assert len(set(a["worker"]) | set(b["worker"])) <= 2
+
+
+def test_local_cluster_rejects_a_bad_worker_count() -> None:
+    """local_cluster names a worker count that is not a positive integer."""
+    with pytest.raises(SweepError, match="workers must be an integer >= 1"), local_cluster(-1):
+        pass
