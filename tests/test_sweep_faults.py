@@ -68,9 +68,11 @@ def test_ctrl_c_keeps_finished_rows_and_resume_completes(
         tmp_path: Path, scheduler: str, capfd: pytest.CaptureFixture[str]) -> None:
     """Ctrl-C of `planar-ctrl sweep` leaves a readable table; --resume adds the rest."""
     out = tmp_path / "r.parquet"
+    # 32 whole wall tasks: seconds of work left when the first row lands, however fast
+    # a run is (a short task let the sweep end before the signal arrived).
     args = ["sweep", "wall", "--controller", "pd", "--grid",
-            "env.k_e=" + ",".join(str(100 * i) for i in range(1, 17)), "--grid",
-            "duration=1.5", "--out", str(out), "--quiet"]
+            "env.k_e=" + ",".join(str(100 * i) for i in range(1, 33)), "--out", str(out),
+            "--quiet"]
     # Its own process group, signalled as a terminal's Ctrl-C is: driver and workers.
     proc = subprocess.Popen([sys.executable, "-m", "planar_ctrl", *args, "--workers", "2"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -85,11 +87,11 @@ def test_ctrl_c_keeps_finished_rows_and_resume_completes(
         proc.kill()
     assert proc.returncode == 130, err
     first = read_results(out)
-    assert 0 < len(first) < 16 and first["run_id"].is_unique
+    assert 0 < len(first) < 32 and first["run_id"].is_unique
     # The resume needs no new process, nor a cluster of its own: the session's.
     res = cli(capfd, *args, "--resume", "--scheduler", scheduler)
     assert res.code == 0, res.err
-    assert f"{len(first)} already done, {16 - len(first)} run" in res.out
+    assert f"{len(first)} already done, {32 - len(first)} run" in res.out
     final = read_results(out)
-    assert len(final) == 16 and final["run_id"].is_unique
+    assert len(final) == 32 and final["run_id"].is_unique
     assert set(first["run_id"]) <= set(final["run_id"])
