@@ -9,6 +9,7 @@ and an existing recording is never replaced without ``force``.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 from collections.abc import Mapping
@@ -41,19 +42,25 @@ FORMAT_VERSION = 1
 DATASETS: tuple[str, ...] = ("t", "q", "v", "tau", "tau_ext", "q_ref", "v_ref", "a_ref", "x",
                              "xd", "x_ref", "xd_ref", "force", "force_ref", "f_n", "f_n_ref")
 #: How every dataset is stored (``bench/bench_recording.py`` measures the alternatives).
-DATASET_OPTIONS: dict[str, object] = {}
+DATASET_OPTIONS: dict[str, Any] = {}  # contiguous, unfiltered
 _PACKAGES = ("planar-ctrl", "pin", "numpy", "h5py", "meshcat", "yourdfpy")
 
 
 def package_versions() -> dict[str, str]:
     """Installed versions of the packages a run depends on."""
+    return dict(_package_versions())
+
+
+@functools.lru_cache(maxsize=1)
+def _package_versions() -> tuple[tuple[str, str], ...]:
+    # Read once per process: the metadata lookups cost ~10 ms, a sweep pays them per run.
     out = {}
     for name in _PACKAGES:
         try:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             out[name] = "not installed"
-    return out
+    return tuple(out.items())
 
 
 @dataclass
@@ -174,10 +181,12 @@ def write_recording(rec: Recording, path: str | Path, *, force: bool = False) ->
     def write(tmp: Path) -> None:
         with h5py.File(tmp, "w") as h5:
             for name in DATASETS:
-                h5.create_dataset(name, data=np.asarray(rec.data[name], dtype=np.float64))
+                h5.create_dataset(name, data=np.asarray(rec.data[name], dtype=np.float64),
+                                  **DATASET_OPTIONS)
             group = h5.create_group("controller")
             for name, arr in rec.signals.items():
-                group.create_dataset(name, data=np.asarray(arr, dtype=np.float64))
+                group.create_dataset(name, data=np.asarray(arr, dtype=np.float64),
+                                     **DATASET_OPTIONS)
             attrs = h5.attrs
             attrs["format"] = FORMAT
             attrs["format_version"] = FORMAT_VERSION

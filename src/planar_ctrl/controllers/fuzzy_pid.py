@@ -23,6 +23,7 @@ surface (not in the paper, where the PID of ``nn-pid`` holds the arm).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -30,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ConfigError, NonFiniteForceError
-from ..fuzzy import table1_system, table2_system
+from ..fuzzy import FuzzySystem, table1_system, table2_system
 from ..fuzzy.cells import flat_cells
 from ..model import ArmModel
 from ._params import check_gains, check_scalar, gain_vector
@@ -97,6 +98,14 @@ class FuzzyPIDConfig:
             raise ConfigError("structure", self.structure, f"one of {list(STRUCTURES)}")
 
 
+@functools.lru_cache(maxsize=16)
+def _systems(universe: float) -> tuple[FuzzySystem, FuzzySystem]:
+    """Tables 1 and 2 on [-universe, universe], built once per process: a system and its
+    compiled tables are never mutated, so every controller (and sweep point) shares them."""
+    w = (-universe, universe)
+    return table1_system(e_range=w, de_range=w), table2_system(e_range=w, de_range=w)
+
+
 class FuzzyPID(Controller):
     """The paper's impedance-force controller: fuzzy PID on F^d - f, mapped by Gain J^T.
 
@@ -114,9 +123,7 @@ class FuzzyPID(Controller):
     def reset(self, arm: ArmModel, dt: float) -> None:
         super().reset(arm, dt)
         c = self.config
-        w = (-c.universe, c.universe)
-        self._fis1 = table1_system(e_range=w, de_range=w)
-        self._fis2 = table2_system(e_range=w, de_range=w)
+        self._fis1, self._fis2 = _systems(float(c.universe))
         self._eval1 = self._fis1.evaluate
         self._eval2 = self._fis2.evaluate
         self._gain = gain_vector(self.name, "gain", c.gain, arm.nv)
