@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import stat
 import subprocess
 import sys
@@ -173,13 +174,22 @@ def test_ctrl_c_during_an_import_that_swallows_it_still_stops(tmp_path: Path,
 
     (tmp_path / "yourdfpy.py").write_text(
         "import os, signal, time\n"
+        "FAKE = True\n"
         "try:  # as trimesh guards its optional imports\n"
         "    os.kill(os.getpid(), signal.SIGINT)\n"
-        "    time.sleep(0.05)\n"
+        "    for _ in range(100):  # time for the handler to run, however late it is delivered\n"
+        "        time.sleep(0.01)\n"
         "except BaseException:\n"
         "    pass\n")
     monkeypatch.syspath_prepend(str(tmp_path))  # type: ignore[attr-defined]
     monkeypatch.delitem(sys.modules, "yourdfpy", raising=False)  # type: ignore[attr-defined]
-    with pytest.raises(KeyboardInterrupt):
-        urdf_check._import_yourdfpy()
-    sys.modules.pop("yourdfpy", None)  # the fake; monkeypatch restores the real one
+    # A Ctrl-C at a terminal reaches Python's default handler; an earlier test in this
+    # process must not decide that.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            urdf_check._import_yourdfpy()
+        assert getattr(sys.modules.get("yourdfpy"), "FAKE", False), "the fake was not imported"
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        sys.modules.pop("yourdfpy", None)  # the fake; monkeypatch restores the real one
