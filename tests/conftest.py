@@ -103,16 +103,10 @@ def pytest_configure(config: pytest.Config) -> None:
 def scheduler() -> Iterator[str]:
     """A 2-worker local Dask cluster shared by the session's sweeps that do not test the
     cluster itself (each LocalCluster costs its workers' start-up: seconds)."""
-    from distributed import LocalCluster
+    from planar_ctrl.sweep import local_cluster
 
-    with warnings.catch_warnings():  # as planar_ctrl.sweep does: another cluster holds 8787
-        warnings.filterwarnings("ignore", message="Port .* is already in use")
-        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                               dashboard_address=None, host="127.0.0.1")
-    try:
+    with local_cluster(2) as cluster:
         yield cluster.scheduler_address
-    finally:
-        cluster.close()
 
 
 @pytest.fixture(scope="session")
