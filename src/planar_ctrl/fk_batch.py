@@ -11,6 +11,7 @@ loop calls those methods per configuration.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -55,14 +56,7 @@ def tip_poses(arm: ArmModel, q: np.ndarray, spec: dict[str, Any] | None = None) 
     Args:
         spec: :func:`native_spec` of ``arm`` if the caller has it (else looked up).
     """
-    qs = _configs(arm, q)
-    spec = native_spec(arm) if spec is None else spec
-    if spec is not None:
-        return np.asarray(native.load().tip_poses(spec, qs))
-    out = np.empty((qs.shape[0], 3))
-    for k, qk in enumerate(qs):
-        out[k] = arm.tip_pose(qk)
-    return out
+    return _each(arm, q, spec, "tip_poses", arm.tip_pose, (3,))
 
 
 def tip_jacobians(arm: ArmModel, q: np.ndarray, spec: dict[str, Any] | None = None
@@ -73,11 +67,17 @@ def tip_jacobians(arm: ArmModel, q: np.ndarray, spec: dict[str, Any] | None = No
     Args:
         spec: :func:`native_spec` of ``arm`` if the caller has it (else looked up).
     """
+    return _each(arm, q, spec, "tip_jacobians", arm.tip_jacobian, (3, arm.nv))
+
+
+def _each(arm: ArmModel, q: np.ndarray, spec: dict[str, Any] | None, compiled: str,
+          one: Callable[[np.ndarray], np.ndarray], shape: tuple[int, ...]) -> np.ndarray:
+    """``compiled`` of the extension on every row of ``q``, else ``one`` row by row."""
     qs = _configs(arm, q)
     spec = native_spec(arm) if spec is None else spec
     if spec is not None:
-        return np.asarray(native.load().tip_jacobians(spec, qs))
-    out = np.empty((qs.shape[0], 3, arm.nv))
+        return np.asarray(getattr(native.load(), compiled)(spec, qs))
+    out = np.empty((qs.shape[0], *shape))
     for k, qk in enumerate(qs):
-        out[k] = arm.tip_jacobian(qk)
+        out[k] = one(qk)
     return out
