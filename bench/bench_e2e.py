@@ -122,6 +122,29 @@ def _sweep(workers: int) -> dict[str, float]:
             "loop": float(statistics.median(done["wall_seconds"]))}
 
 
+def _envelope_full(workers: int) -> None:
+    import pandas as pd
+
+    with tempfile.TemporaryDirectory() as tmp:
+        tables = Path(tmp) / "tables"
+        seconds, _ = _fresh([sys.executable, str(ROOT / "sims" / "envelope.py"), "--fresh",
+                             "--quiet", "--workers", str(workers), "--out", str(tables),
+                             "--docs", str(Path(tmp) / "docs"),
+                             "--doc", str(_doc_copy(Path(tmp)))], 1)
+        df = pd.concat([pd.read_parquet(p) for p in sorted(tables.glob("*.parquet"))])
+    loop = float(df["wall_seconds"].sum())
+    _row(f"python sims/envelope.py --fresh ({len(df)} runs, {workers} workers)", seconds)
+    _row("  its floor: the runs' loop time / workers", loop / workers,
+         f"(median in-worker {df['worker_seconds'].median():.3f} s per run against "
+         f"{df['wall_seconds'].median():.3f} s of loop)")
+
+
+def _doc_copy(folder: Path) -> Path:
+    doc = folder / "reproduction.md"  # the envelope rewrites its block here, not in docs/
+    doc.write_text((ROOT / "docs" / "reproduction.md").read_text())
+    return doc
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print every row and the targets."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -129,6 +152,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2, help="sweep workers (default 2)")
     parser.add_argument("--skip-sweep", action="store_true")
     parser.add_argument("--skip-envelope", action="store_true")
+    parser.add_argument("--envelope-full", action="store_true",
+                        help="also time the full envelope (1424 runs; minutes) and its floor: "
+                        "the runs' own loop time over the workers")
     args = parser.parse_args(argv)
     r = args.repeat
     print(f"python {sys.version.split()[0]}, {os.cpu_count()} cores, load "
@@ -176,6 +202,8 @@ def main(argv: list[str] | None = None) -> int:
                                "--docs", str(Path(tmp) / "docs")], 1)
         print("envelope")
         _row("python sims/envelope.py --quick (fresh process)", env_s)
+    if args.envelope_full:
+        _envelope_full(args.workers)
 
     targets: list[tuple[str, float, float]] = [
         ("run wall / (floor + loop)", cli["total"] / (floor + cli["loop_steps"]), 2.0),
