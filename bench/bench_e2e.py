@@ -122,7 +122,7 @@ def _sweep(workers: int) -> dict[str, float]:
             "loop": float(statistics.median(done["wall_seconds"]))}
 
 
-def _envelope_full(workers: int) -> None:
+def _envelope_full(workers: int) -> float:
     import pandas as pd
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -137,6 +137,7 @@ def _envelope_full(workers: int) -> None:
     _row("  its floor: the runs' loop time / workers", loop / workers,
          f"(median in-worker {df['worker_seconds'].median():.3f} s per run against "
          f"{df['wall_seconds'].median():.3f} s of loop)")
+    return seconds
 
 
 def _doc_copy(folder: Path) -> Path:
@@ -202,8 +203,7 @@ def main(argv: list[str] | None = None) -> int:
                                "--docs", str(Path(tmp) / "docs")], 1)
         print("envelope")
         _row("python sims/envelope.py --quick (fresh process)", env_s)
-    if args.envelope_full:
-        _envelope_full(args.workers)
+    env_full = _envelope_full(args.workers) if args.envelope_full else None
 
     targets: list[tuple[str, float, float]] = [
         ("run wall / (floor + loop)", cli["total"] / (floor + cli["loop_steps"]), 2.0),
@@ -214,6 +214,8 @@ def main(argv: list[str] | None = None) -> int:
     ]
     if sw is not None:
         targets.append(("sweep point in-worker / loop", sw["worker"] / sw["loop"], 1.5))
+    if env_full is not None:
+        targets.append(("full envelope [s]", env_full, 90.0))
     print("targets (issue 18)")
     for label, value, limit in targets:
         print(f"  {label:<40} {value:>7.2f}  (at most {limit:g})  "
