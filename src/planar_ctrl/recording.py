@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -42,7 +43,7 @@ FORMAT_VERSION = 1
 DATASETS: tuple[str, ...] = ("t", "q", "v", "tau", "tau_ext", "q_ref", "v_ref", "a_ref", "x",
                              "xd", "x_ref", "xd_ref", "force", "force_ref", "f_n", "f_n_ref")
 #: How every dataset is stored (``bench/bench_recording.py`` measures the alternatives).
-DATASET_OPTIONS: dict[str, Any] = {}  # contiguous, unfiltered
+DATASET_OPTIONS: Mapping[str, Any] = MappingProxyType({})  # contiguous, unfiltered; read-only
 _PACKAGES = ("planar-ctrl", "pin", "numpy", "h5py", "meshcat", "yourdfpy")
 
 
