@@ -10,7 +10,7 @@ One recording (the ``proposed`` wall run) is written with each candidate layout
 filter; LZF), every write through the same atomic path as a real one (temporary
 twin, fsync, link), then read back with h5py.  Each row is the median of
 ``--repeat`` writes and reads, so the columns compare one machine at one moment.
-What ``planar_ctrl.recording`` uses is the row marked ``<- used``.
+What ``planar_ctrl.results.recording`` uses is the row marked ``<- used``.
 """
 
 from __future__ import annotations
@@ -32,9 +32,9 @@ except ImportError:
 
 import h5py
 
-from planar_ctrl import recording
 from planar_ctrl.files import write_new
-from planar_ctrl.run import RunSpec, run
+from planar_ctrl.results import recording
+from planar_ctrl.runs.run import RunSpec, run
 
 LAYOUTS: dict[str, dict[str, Any]] = {
     "contiguous": {},

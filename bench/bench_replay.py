@@ -46,7 +46,7 @@ from planar_ctrl.replay import export_html
 from planar_ctrl.replay.live import LiveView
 from planar_ctrl.replay.server import FRAME_SHOWN
 from planar_ctrl.replay.viewer import ReplayViewer, ServerWindow
-from planar_ctrl.run import RunSpec, run
+from planar_ctrl.runs.run import RunSpec, run
 
 CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader",

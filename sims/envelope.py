@@ -4,7 +4,7 @@
     python sims/envelope.py --quick   # 12 points on 2 s tasks (CI), written under out/
 
 Every point of a Latin hypercube over the parameters the paper does not give
-(planar_ctrl.envelope.PARAMETERS: beta, alpha, the fuzzy input scalings, the fuzzy
+(planar_ctrl.paper.envelope.PARAMETERS: beta, alpha, the fuzzy input scalings, the fuzzy
 structure, the K_I reading, o_max, the ADALINE's training signal, the home pose, the
 wall segment's duration) runs the wall task with ``proposed`` and with ``nn-pid``
 alone (the Fig. 5 ablation), on the compiled plant, as Dask sweeps.  The first
@@ -35,7 +35,9 @@ import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from planar_ctrl.envelope import (
+from planar_ctrl.errors import PlanarCtrlError
+from planar_ctrl.figures.tables import fmt, md_table
+from planar_ctrl.paper.envelope import (
     ENTRIES3,
     ENTRIES4,
     PAPER_RATIO,
@@ -46,9 +48,7 @@ from planar_ctrl.envelope import (
     paper_value,
     sensitivity,
 )
-from planar_ctrl.errors import PlanarCtrlError
-from planar_ctrl.figures.tables import fmt, md_table
-from planar_ctrl.reproduce import update_doc
+from planar_ctrl.paper.reproduce import update_doc
 from planar_ctrl.sweep import local_cluster, sweep
 
 ROOT = Path(__file__).resolve().parents[1]

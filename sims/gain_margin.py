@@ -3,7 +3,7 @@
 For each joint j, the paper's PID gains of that joint are scaled by m (the
 others kept) and the wall task is run with the multiplier frozen; bisection
 finds the largest m that completes without divergence.  Beside it, the
-linearised estimate of planar_ctrl.audit.sampled_damping_margin.  The NN-PID's
+linearised estimate of planar_ctrl.paper.audit.sampled_damping_margin.  The NN-PID's
 ``o_max`` default must sit below these numbers (docs/paper-notes.md).
 
     python sims/gain_margin.py [--quick] [--urdf PATH | --robot NAME] [--tip-frame NAME]
@@ -16,11 +16,11 @@ import sys
 
 import numpy as np
 
-from planar_ctrl.audit import sampled_damping_margin
 from planar_ctrl.controllers.nn_pid import NNPIDConfig
 from planar_ctrl.errors import PlanarCtrlError
-from planar_ctrl.run import RunSpec, load_arm, run
-from planar_ctrl.scenarios import build_task
+from planar_ctrl.paper.audit import sampled_damping_margin
+from planar_ctrl.runs.run import RunSpec, load_arm, run
+from planar_ctrl.task.scenarios import build_task
 
 
 def survives(j: int, m: float, arm_keys: dict[str, str | None], duration: float | None) -> bool:

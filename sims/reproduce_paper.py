@@ -6,7 +6,7 @@ Usage::
     python sims/reproduce_paper.py --quick            # shortened tasks (CI)
     python sims/reproduce_paper.py --out docs/reproduction --force   # regenerate the doc
 
-The same code as ``planar-ctrl reproduce`` (:mod:`planar_ctrl.reproduce`).
+The same code as ``planar-ctrl reproduce`` (:mod:`planar_ctrl.paper.reproduce`).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import sys
 
 from planar_ctrl.cli.reproduce import add_arguments, config_from_args
 from planar_ctrl.errors import PlanarCtrlError
-from planar_ctrl.reproduce import reproduce
+from planar_ctrl.paper.reproduce import reproduce
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from planar_ctrl.run import RunSpec, load_arm, run
-from planar_ctrl.scenarios import build_task
+from planar_ctrl.runs.run import RunSpec, load_arm, run
+from planar_ctrl.task.scenarios import build_task
 
 
 def flat(metrics: Mapping[str, Any]) -> Iterator[tuple[str, float]]:

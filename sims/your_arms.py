@@ -4,8 +4,8 @@ The arms: the bundled paper arm, example-robot-data's ``double_pendulum`` (by
 ``--robot``), a 4R arm, a 3R arm with other lengths, masses and offsets, and a 2R
 arm moving in the world's x-z plane (the last three under ``tests/data/``).  On
 each arm but the bundled one, the task is placed by the arm's reach
-(:mod:`planar_ctrl.placement`) and the gains are ``gains=auto``
-(:mod:`planar_ctrl.gains`).  Each line: the status, whether contact was reached,
+(:mod:`planar_ctrl.task.placement`) and the gains are ``gains=auto``
+(:mod:`planar_ctrl.controllers.gains`).  Each line: the status, whether contact was reached,
 the peak normal force, the largest force error, the force error at the end and the
 task scale.
 
@@ -18,9 +18,9 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from planar_ctrl.config import parse_assignments
 from planar_ctrl.errors import PlanarCtrlError
-from planar_ctrl.run import RunSpec, run
+from planar_ctrl.overrides import parse_assignments
+from planar_ctrl.runs.run import RunSpec, run
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
 ARMS: dict[str, dict[str, Any]] = {

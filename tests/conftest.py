@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-# --- i18-imports: the URDF validation cache (planar_ctrl.validation_cache) of a test session
+# --- i18-imports: the URDF validation cache (planar_ctrl.arm.validation_cache) of a test session
 # is a temporary folder of its own, never the user's cache; subprocesses inherit it.
 _SESSION_CACHE = os.path.join(tempfile.gettempdir(), f"planar-ctrl-test-cache-{os.getpid()}")
 if os.environ.setdefault("PLANAR_CTRL_CACHE_DIR", _SESSION_CACHE) == _SESSION_CACHE:
@@ -18,7 +18,7 @@ if os.environ.setdefault("PLANAR_CTRL_CACHE_DIR", _SESSION_CACHE) == _SESSION_CA
 # --- end i18-imports
 
 try:  # after the cache folder is set
-    from planar_ctrl.model import ArmModel
+    from planar_ctrl.arm.model import ArmModel
 except ModuleNotFoundError as err:  # not installed: pytest_configure (below) says so
     if err.name != "planar_ctrl":
         raise
@@ -114,7 +114,7 @@ def quick_wall(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A 3 s wall run of pd-gravity that presses on the wall (1.5 s approach, 1.5 s up it),
     recorded once for the session: the replay tests and the browser's read it, never
     write beside it."""
-    from planar_ctrl.run import RunSpec, run
+    from planar_ctrl.runs.run import RunSpec, run
 
     path = tmp_path_factory.mktemp("quick-wall") / "wall.h5"
     run(RunSpec(scenario="wall", controller="pd-gravity", duration=3.0,

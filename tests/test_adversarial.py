@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 from helpers import Result, cli
 
+from planar_ctrl.arm.model import bundled_urdf_path
+from planar_ctrl.arm.model_check import _compare_frame_names
 from planar_ctrl.errors import SweepError, URDFError
-from planar_ctrl.model import bundled_urdf_path
-from planar_ctrl.model_check import _compare_frame_names
 from planar_ctrl.sweep.axes import GridAxis
 from planar_ctrl.sweep.grid import ParameterSpace
 from planar_ctrl.sweep.quiet import NOISE, install

@@ -7,15 +7,18 @@ from planar_ctrl import choices
 
 def test_scenario_names_are_the_scenarios() -> None:
     """SCENARIO_NAMES is sorted(scenarios.SCENARIOS) (the drift guard of the second copy)."""
-    from planar_ctrl.scenarios import SCENARIOS
+    from planar_ctrl.task.scenarios import SCENARIOS
 
     assert choices.SCENARIO_NAMES == tuple(sorted(SCENARIOS))
 
 
 def test_owners_reexport_the_light_constants() -> None:
     """The heavy modules use the very objects of choices, not copies."""
-    from planar_ctrl import kinematics, reproduce, run, simulator
+    from planar_ctrl import sim as simulator
+    from planar_ctrl.arm import kinematics
+    from planar_ctrl.paper import reproduce
     from planar_ctrl.replay import runs as replay_runs
+    from planar_ctrl.runs import run
     from planar_ctrl.sweep import grid
 
     assert simulator.BACKENDS is choices.BACKENDS

@@ -10,7 +10,7 @@ import pytest
 from helpers import cli
 
 from planar_ctrl.cli import build_parser, main
-from planar_ctrl.recording import DATASETS
+from planar_ctrl.results.recording import DATASETS
 
 DATA = Path(__file__).resolve().parent / "data"
 

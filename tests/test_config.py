@@ -1,4 +1,4 @@
-"""Tests of planar_ctrl.config: dotted keys over nested frozen dataclasses."""
+"""Tests of planar_ctrl.overrides: dotted keys over nested frozen dataclasses."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ from typing import Any, Literal
 import numpy as np
 import pytest
 
-from planar_ctrl.config import apply_overrides, flatten, parse_assignments, parse_value
 from planar_ctrl.controllers.proposed import ProposedConfig
 from planar_ctrl.controllers.registry import controller_names
 from planar_ctrl.errors import ConfigError
-from planar_ctrl.run import RunSpec, valid_keys
+from planar_ctrl.overrides import apply_overrides, flatten, parse_assignments, parse_value
+from planar_ctrl.runs.run import RunSpec, valid_keys
 
 
 def test_flatten_lists_nested_keys() -> None:

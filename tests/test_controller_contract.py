@@ -11,6 +11,7 @@ from helpers import Raises, Zero, cli
 from numpy.testing import assert_allclose
 
 from planar_ctrl import native
+from planar_ctrl.arm.model import ArmModel
 from planar_ctrl.controllers.base import ControlInput, Controller
 from planar_ctrl.errors import (
     ControllerDivergedError,
@@ -18,9 +19,8 @@ from planar_ctrl.errors import (
     ControllerOutputError,
     DivergenceError,
 )
-from planar_ctrl.model import ArmModel
-from planar_ctrl.scenarios import SCENARIOS, Task, build_task
-from planar_ctrl.simulator import SimConfig, simulate
+from planar_ctrl.sim.simulator import SimConfig, simulate
+from planar_ctrl.task.scenarios import SCENARIOS, Task, build_task
 
 BACKENDS = ["python", pytest.param("native", marks=pytest.mark.skipif(
     not native.available(), reason="compiled plant not built"))]

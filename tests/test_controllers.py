@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from planar_ctrl.arm.model import ArmModel
 from planar_ctrl.controllers import PD, PDGravity, Sum, controller_names, make_controller
 from planar_ctrl.controllers.base import ControlInput, Controller
 from planar_ctrl.controllers.fuzzy_pid import FuzzyPID, FuzzyPIDConfig
@@ -15,8 +16,7 @@ from planar_ctrl.controllers.nn_pid import NNPID, NNPIDConfig
 from planar_ctrl.controllers.proposed import Proposed
 from planar_ctrl.controllers.registry import controller_class
 from planar_ctrl.errors import ConfigError, ControllerError, PlanarCtrlWarning
-from planar_ctrl.model import ArmModel
-from planar_ctrl.run import RunSpec, run
+from planar_ctrl.runs.run import RunSpec, run
 
 PAPER_NAMES = {"pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid",
                "fuzzy-pid", "proposed"}
@@ -173,8 +173,8 @@ def test_fuzzy_pid_pushes_into_the_surface_when_force_is_short(arm: ArmModel,
 @pytest.mark.slow
 def test_nn_pid_margin_default_o_max_is_stable_along_the_paths(arm: ArmModel) -> None:
     """dt M^-1 diag(o_max) K_D stays below 2 on the wall and circle references."""
-    from planar_ctrl.audit import sampled_damping_margin
-    from planar_ctrl.scenarios import build_task
+    from planar_ctrl.paper.audit import sampled_damping_margin
+    from planar_ctrl.task.scenarios import build_task
 
     cfg = NNPIDConfig()
     kd = np.array(cfg.kd) * np.array(cfg.o_max)
@@ -208,7 +208,7 @@ def test_nn_pid_bound_occupancy_per_reading(overrides: dict[str, str],
                                             at_upper: list[float]) -> None:
     """Frozen at o_max sits at the bound all run; the target rule never reaches it; the
     recording gives back the same occupancy."""
-    from planar_ctrl.metrics import recording_metrics
+    from planar_ctrl.results.metrics import recording_metrics
 
     out = run(RunSpec(controller="nn-pid", duration=2.0, overrides=overrides))
     occ = out.metrics["nn_pid"]
@@ -221,7 +221,7 @@ def test_nn_pid_bound_occupancy_per_reading(overrides: dict[str, str],
 
 def test_gravity_scale_zero_removes_gravity_and_keeps_the_plane() -> None:
     """sim.gravity_scale=0: no gravity torque, same plane; a non-finite factor is refused."""
-    from planar_ctrl.run import load_arm, valid_keys
+    from planar_ctrl.runs.run import load_arm, valid_keys
 
     arm, free = load_arm(None), load_arm(None, gravity_scale=0.0)
     q = np.array([0.3, -0.5, 0.2])

@@ -13,7 +13,7 @@ from planar_ctrl.controllers.hybrid import HybridConfig
 from planar_ctrl.controllers.impedance import ImpedanceConfig
 from planar_ctrl.controllers.registry import controller_class, controller_names
 from planar_ctrl.errors import ConfigError
-from planar_ctrl.run import RunOutcome, RunSpec, load_arm, run
+from planar_ctrl.runs.run import RunOutcome, RunSpec, load_arm, run
 from tests.helpers import Zero
 
 NAMES = ("computed-torque", "impedance", "hybrid")

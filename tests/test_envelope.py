@@ -1,4 +1,4 @@
-"""Tests of planar_ctrl.envelope (design, keys, scores, sensitivity) and sims/envelope.py."""
+"""Tests of planar_ctrl.paper.envelope (design, keys, scores, sensitivity) and sims/envelope.py."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ from helpers import script
 from numpy.testing import assert_allclose
 
 from planar_ctrl.controllers.nn_pid import NNPIDConfig
-from planar_ctrl.envelope import (
+from planar_ctrl.errors import ConfigError, MissingDependencyError, SweepError
+from planar_ctrl.paper.envelope import (
     ENTRIES3,
     PAPER_RATIO,
     PARAMETERS,
@@ -24,8 +25,7 @@ from planar_ctrl.envelope import (
     paper_checks,
     paper_value,
 )
-from planar_ctrl.errors import ConfigError, MissingDependencyError, SweepError
-from planar_ctrl.run import valid_keys
+from planar_ctrl.runs.run import valid_keys
 from planar_ctrl.sweep import ParameterSpace
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,4 +1,4 @@
-"""Tests of planar_ctrl.environments: the wall (eq. 10, 11, 15), the bore, free space."""
+"""Tests of planar_ctrl.task.environments: the wall (eq. 10, 11, 15), the bore, free space."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from planar_ctrl.environments import Bore, BoreConfig, FreeSpace, Wall, WallConfig
 from planar_ctrl.errors import ConfigError
+from planar_ctrl.task.environments import Bore, BoreConfig, FreeSpace, Wall, WallConfig
 
 
 @pytest.mark.parametrize(("x", "expected"), [(1.93, 0.0), (1.94, 0.0), (1.95, 10.0),

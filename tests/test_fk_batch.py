@@ -1,4 +1,4 @@
-"""Tests of planar_ctrl.fk_batch: many tip poses and Jacobians at once, against ArmModel."""
+"""Tests of planar_ctrl.arm.fk_batch: many tip poses and Jacobians at once, against ArmModel."""
 
 from __future__ import annotations
 
@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from planar_ctrl import fk_batch, native
+from planar_ctrl import native
+from planar_ctrl.arm import fk_batch
+from planar_ctrl.arm.fk_batch import native_spec, tip_jacobians, tip_poses
+from planar_ctrl.arm.model import ArmModel
 from planar_ctrl.errors import ConfigError
-from planar_ctrl.fk_batch import native_spec, tip_jacobians, tip_poses
-from planar_ctrl.model import ArmModel
 
 DATA = Path(__file__).resolve().parent / "data"
 URDFS = [(Path(__file__).resolve().parents[1] / "urdf" / "planar_3dof.urdf", "tip"),

@@ -1,4 +1,4 @@
-"""Tests of planar_ctrl.ik_path: the batch IK of a path against the per-sample oracle.
+"""Tests of planar_ctrl.arm.ik_path: the batch IK of a path against the per-sample oracle.
 
 Tolerances: the batch and the per-sample path perform the same operations, the
 closed form in numpy instead of ``math`` and the damped least squares in C++
@@ -21,24 +21,24 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
-from planar_ctrl import ik_path as ik_path_module
 from planar_ctrl import native
-from planar_ctrl.errors import ConfigError, UnreachableError
-from planar_ctrl.fk_batch import native_spec
-from planar_ctrl.ik_numeric import solve_seeded, task_rows
-from planar_ctrl.ik_path import (
+from planar_ctrl.arm import ik_path as ik_path_module
+from planar_ctrl.arm.fk_batch import native_spec
+from planar_ctrl.arm.ik_numeric import solve_seeded, task_rows
+from planar_ctrl.arm.ik_path import (
     closed_form_batch,
     ik_path,
     ik_path_per_sample,
     ik_point,
     wrap_angles,
 )
-from planar_ctrl.kinematics import inverse_kinematics
-from planar_ctrl.model import ArmModel
-from planar_ctrl.placement import fit_to_arm
-from planar_ctrl.run import load_arm
-from planar_ctrl.scenarios import SCENARIOS
-from planar_ctrl.trajectory import CartesianPath, Segment, joint_reference
+from planar_ctrl.arm.kinematics import inverse_kinematics
+from planar_ctrl.arm.model import ArmModel
+from planar_ctrl.errors import ConfigError, UnreachableError
+from planar_ctrl.runs.run import load_arm
+from planar_ctrl.task.placement import fit_to_arm
+from planar_ctrl.task.scenarios import SCENARIOS
+from planar_ctrl.task.trajectory import CartesianPath, Segment, joint_reference
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"

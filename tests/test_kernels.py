@@ -12,18 +12,18 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from planar_ctrl import native
-from planar_ctrl.config import flatten
+from planar_ctrl.arm.model import ArmModel
+from planar_ctrl.arm.native_spec import model_spec
 from planar_ctrl.controllers import PD
 from planar_ctrl.controllers.base import ControlInput, Controller
 from planar_ctrl.controllers.fuzzy_pid import STRUCTURES, FuzzyPID, FuzzyPIDConfig
 from planar_ctrl.controllers.kernel import KernelSpec
 from planar_ctrl.controllers.nn_pid import LEARNING_RULES
 from planar_ctrl.controllers.registry import controller_class, make_controller
-from planar_ctrl.model import ArmModel
-from planar_ctrl.scenarios import SCENARIOS, build_task
-from planar_ctrl.sim.compiled import model_spec
+from planar_ctrl.overrides import flatten
 from planar_ctrl.sim.signals import SignalLog
-from planar_ctrl.simulator import SimConfig, simulate
+from planar_ctrl.sim.simulator import SimConfig, simulate
+from planar_ctrl.task.scenarios import SCENARIOS, build_task
 
 pytestmark = pytest.mark.skipif(
     not native.available(), reason=f"compiled kernels not built: {native.unavailable_reason()}")
@@ -163,7 +163,7 @@ def _field_cases() -> list[tuple[str, str]]:
 def _with(name: str, values: dict[str, Any]) -> Controller:
     cls = controller_class(name)
     assert cls.Config is not None
-    from planar_ctrl.config import apply_overrides
+    from planar_ctrl.overrides import apply_overrides
 
     return cls(apply_overrides(cls.Config(), values))
 

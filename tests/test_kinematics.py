@@ -1,4 +1,4 @@
-"""Tests of planar_ctrl.kinematics: eq. 1-5 IK and eq. 7 J^T against Pinocchio."""
+"""Tests of planar_ctrl.arm.kinematics: eq. 1-5 IK and eq. 7 J^T against Pinocchio."""
 
 from __future__ import annotations
 
@@ -11,14 +11,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from planar_ctrl.errors import ConfigError, UnreachableError
-from planar_ctrl.kinematics import (
+from planar_ctrl.arm.kinematics import (
     ik_geometric,
     inverse_kinematics,
     jacobian_transpose_corrected,
     jacobian_transpose_printed,
 )
-from planar_ctrl.model import ArmModel
+from planar_ctrl.arm.model import ArmModel
+from planar_ctrl.errors import ConfigError, UnreachableError
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -119,8 +119,8 @@ def test_huge_orientation_is_wrapped(arm: ArmModel) -> None:
 
 def test_ik_cli_refuses_angles_beyond_the_urdf_limits(tmp_path: Path) -> None:
     """`ik` on an arm whose joint 1 is limited to +-0.1 rad refuses, naming the joint."""
+    from planar_ctrl.arm.model import bundled_urdf_path
     from planar_ctrl.cli import main
-    from planar_ctrl.model import bundled_urdf_path
 
     text = bundled_urdf_path().read_text().replace(
         'lower="-6.283185307179586" upper="6.283185307179586" effort="200"',

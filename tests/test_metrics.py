@@ -1,4 +1,4 @@
-"""Run metrics on hand-built data with known answers (planar_ctrl.metrics, figures.tables)."""
+"""Run metrics on hand-built data with known answers (results.metrics, figures.tables)."""
 
 from __future__ import annotations
 
@@ -6,13 +6,19 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from planar_ctrl.arm.kinematics import inverse_kinematics
+from planar_ctrl.arm.model import ArmModel
 from planar_ctrl.figures.consistency import paper_consistency
 from planar_ctrl.figures.tables import PAPER_TABLE3, ablation_stats, max_force_error_last
-from planar_ctrl.kinematics import inverse_kinematics
-from planar_ctrl.metrics import impedance_torque, recording_metrics, row_at, run_metrics, table4
-from planar_ctrl.model import ArmModel
-from planar_ctrl.recording import Recording
-from planar_ctrl.run import load_arm
+from planar_ctrl.results.metrics import (
+    impedance_torque,
+    recording_metrics,
+    row_at,
+    run_metrics,
+    table4,
+)
+from planar_ctrl.results.recording import Recording
+from planar_ctrl.runs.run import load_arm
 
 DT = 0.01
 N = 2001  # 20 s at DT
@@ -208,7 +214,7 @@ def test_paper_table4_implied_stiffness() -> None:
     ("nn-pid/O", {"pid": {"o_min": [0.5, 0.5, 0.5], "o_max": [3.0, 2.5, 1.05]}})])
 def test_gain_bounds_counts_the_steps_at_each_bound(key: str, config: dict) -> None:
     """O_j at o_max / o_min: fractions of the run and of the approach, first time, mean."""
-    from planar_ctrl.metrics import gain_bounds
+    from planar_ctrl.results.metrics import gain_bounds
 
     t = np.arange(N) * DT
     gains = np.ones((N, 3))
@@ -226,7 +232,7 @@ def test_gain_bounds_counts_the_steps_at_each_bound(key: str, config: dict) -> N
 
 def test_stop_off_the_step_grid_still_gets_table3() -> None:
     """A wall segment of 1.0004 s ends on the row 0.4 ms before its stop: Table 3 is there."""
-    from planar_ctrl.run import RunSpec, run
+    from planar_ctrl.runs.run import RunSpec, run
 
     out = run(RunSpec(controller="pd", overrides={"scenario.t_approach": "1",
                                                   "scenario.t_wall": "1.0004"}))
@@ -236,7 +242,7 @@ def test_stop_off_the_step_grid_still_gets_table3() -> None:
 
 def test_a_gravity_free_recording_gives_back_its_table3() -> None:
     """sim.gravity_scale=0: report's metrics from the file equal the run's (same plane)."""
-    from planar_ctrl.run import RunSpec, run
+    from planar_ctrl.runs.run import RunSpec, run
 
     out = run(RunSpec(controller="proposed", overrides={
         "scenario.t_approach": "1", "scenario.t_wall": "1", "sim.gravity_scale": "0"}))

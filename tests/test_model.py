@@ -1,4 +1,4 @@
-"""Tests of planar_ctrl.model: loading, payload, Pinocchio quantities."""
+"""Tests of planar_ctrl.arm.model: loading, payload, Pinocchio quantities."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
+from planar_ctrl.arm.model import ArmModel, bundled_urdf_path
 from planar_ctrl.errors import ConfigError, URDFError
-from planar_ctrl.model import ArmModel, bundled_urdf_path
 
 angles = st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3).map(np.array)
 

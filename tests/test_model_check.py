@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 from helpers import cli
 
+from planar_ctrl.arm.model import ArmModel, bundled_urdf_path
 from planar_ctrl.errors import URDFError
-from planar_ctrl.model import ArmModel, bundled_urdf_path
 
 GOOD = bundled_urdf_path().read_text()
 
@@ -101,7 +101,7 @@ def test_devices_and_huge_files_are_not_read_without_bound(tmp_path: Path) -> No
     """/dev/zero is not a regular file; a file over the cap is refused before parsing."""
     with pytest.raises(URDFError, match=r"/dev/zero: is not a regular file"):
         ArmModel.from_urdf("/dev/zero")
-    from planar_ctrl.model import MAX_URDF_BYTES
+    from planar_ctrl.arm.model import MAX_URDF_BYTES
 
     big = tmp_path / "big.urdf"
     with big.open("wb") as f:

@@ -10,10 +10,10 @@ import pinocchio as pin
 import pytest
 from numpy.testing import assert_allclose
 
+from planar_ctrl.arm.model import ArmModel, bundled_urdf_path
+from planar_ctrl.arm.robots import robot_urdf
 from planar_ctrl.errors import URDFError
-from planar_ctrl.model import ArmModel, bundled_urdf_path
-from planar_ctrl.robots import robot_urdf
-from planar_ctrl.run import RunSpec, run
+from planar_ctrl.runs.run import RunSpec, run
 
 GOOD = bundled_urdf_path().read_text()
 # Arm axes -> world: arm x -> world y, arm y -> world z (up), arm z -> world x.

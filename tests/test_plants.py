@@ -14,18 +14,18 @@ from helpers import script
 from numpy.testing import assert_allclose, assert_array_equal
 
 from planar_ctrl import native
+from planar_ctrl.arm.model import ArmModel
+from planar_ctrl.arm.native_spec import model_spec
 from planar_ctrl.controllers.base import ControlInput, Controller
 from planar_ctrl.controllers.registry import make_controller
-from planar_ctrl.environments.wall import Wall, WallConfig
 from planar_ctrl.errors import ConfigError, ControllerFailedError, DivergenceError
 from planar_ctrl.fuzzy import table1_system, table2_system
 from planar_ctrl.fuzzy.cells import flat_cells
-from planar_ctrl.model import ArmModel
-from planar_ctrl.run import RunSpec, run
-from planar_ctrl.scenarios import SCENARIOS, Task, build_task
-from planar_ctrl.sim import CompiledPlant, PythonPlant
-from planar_ctrl.sim.compiled import model_spec
-from planar_ctrl.simulator import Reference, SimConfig, SimResult, simulate
+from planar_ctrl.runs.run import RunSpec, run
+from planar_ctrl.sim import CompiledPlant, PythonPlant, SimConfig, SimResult, simulate
+from planar_ctrl.task.environments.wall import Wall, WallConfig
+from planar_ctrl.task.reference import Reference
+from planar_ctrl.task.scenarios import SCENARIOS, Task, build_task
 
 # Without the compiled module every test that needs it skips, and one test fails and
 # says why. On a machine without a C++ compiler the package runs every simulation on

@@ -13,7 +13,7 @@ from planar_ctrl.cli import main
 from planar_ctrl.cli.report import default_figures_dir
 from planar_ctrl.figures import PaperRef, figure_keys, paper_reference
 from planar_ctrl.figures._common import thin
-from planar_ctrl.run import RunSpec, run
+from planar_ctrl.runs.run import RunSpec, run
 
 SHORT_WALL = {"scenario.t_approach": 1.0, "scenario.t_wall": 1.0}
 

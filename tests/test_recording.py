@@ -1,4 +1,4 @@
-"""Tests of planar_ctrl.recording: round trip, atomicity, typed errors."""
+"""Tests of planar_ctrl.results.recording: round trip, atomicity, typed errors."""
 
 from __future__ import annotations
 
@@ -17,8 +17,8 @@ import pytest
 from numpy.testing import assert_allclose
 
 from planar_ctrl.errors import RecordingError, RecordingExistsError, RecordingNotFoundError
-from planar_ctrl.recording import DATASETS, read_recording, write_recording
-from planar_ctrl.run import RunSpec, run
+from planar_ctrl.results.recording import DATASETS, read_recording, write_recording
+from planar_ctrl.runs.run import RunSpec, run
 
 ATTRS = ("scenario", "urdf", "tip_frame", "payload_mass", "gravity", "dt", "integrator",
          "package_versions", "status")

@@ -14,8 +14,8 @@ import pytest
 from helpers import cli
 
 from planar_ctrl.errors import RecordingError
-from planar_ctrl.recording import read_recording
-from planar_ctrl.run import RunSpec, run
+from planar_ctrl.results.recording import read_recording
+from planar_ctrl.runs.run import RunSpec, run
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Tests of planar_ctrl.reference_cache: a sweep point reuses the joint reference."""
+"""Tests of planar_ctrl.task.reference_cache: a sweep point reuses the joint reference."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from planar_ctrl import reference_cache, trajectory
-from planar_ctrl.environments import WallConfig
-from planar_ctrl.model import ArmModel
-from planar_ctrl.reference_cache import (
+from planar_ctrl.arm.model import ArmModel
+from planar_ctrl.task import reference_cache, trajectory
+from planar_ctrl.task.environments import WallConfig
+from planar_ctrl.task.reference_cache import (
     MAX_ENTRIES,
     cache_clear,
     cache_get,
@@ -21,7 +21,7 @@ from planar_ctrl.reference_cache import (
     cache_put,
     kinematics_key,
 )
-from planar_ctrl.scenarios import WallTaskConfig, build_task
+from planar_ctrl.task.scenarios import WallTaskConfig, build_task
 
 URDF = Path(__file__).resolve().parents[1] / "urdf" / "planar_3dof.urdf"
 # A short wall task: the cache's behaviour does not depend on the length.

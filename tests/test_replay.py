@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 import umsgpack
 
+from planar_ctrl.arm.model import bundled_urdf_path
 from planar_ctrl.cli import main
 from planar_ctrl.errors import (
     ConfigError,
@@ -29,8 +30,6 @@ from planar_ctrl.errors import (
     RecordingNotFoundError,
     ReplayError,
 )
-from planar_ctrl.model import bundled_urdf_path
-from planar_ctrl.recording import Recording, read_recording
 from planar_ctrl.replay import (
     MAX_FRAMES,
     ReplayOptions,
@@ -46,7 +45,8 @@ from planar_ctrl.replay._meshcat import meshcat
 from planar_ctrl.replay.animation import CompactAnimation, Track, prune_constant
 from planar_ctrl.replay.arrow import HEAD_LENGTH
 from planar_ctrl.replay.log import SceneLog, pack
-from planar_ctrl.run import RunSpec, run
+from planar_ctrl.results.recording import Recording, read_recording
+from planar_ctrl.runs.run import RunSpec, run
 
 
 # ---------------------------------------------------------------- fixtures

@@ -18,9 +18,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from planar_ctrl.recording import Recording, read_recording
 from planar_ctrl.replay import ReplayOptions, export_html, frame_rows, replay
 from planar_ctrl.replay.arrow import HEAD_LENGTH
+from planar_ctrl.results.recording import Recording, read_recording
 
 pytestmark = pytest.mark.browser
 

@@ -13,11 +13,11 @@ import pytest
 
 from planar_ctrl.cli import main
 from planar_ctrl.errors import ConfigError, PlaneMismatchError, ReplayError
-from planar_ctrl.recording import Recording, read_recording, write_recording
 from planar_ctrl.replay import build_page, build_scene, export_html, write_clip
 from planar_ctrl.replay.animation import CompactAnimation
 from planar_ctrl.replay.runs import MAX_RUNS, PALETTE, check_planes
-from planar_ctrl.run import RunSpec, run
+from planar_ctrl.results.recording import Recording, read_recording, write_recording
+from planar_ctrl.runs.run import RunSpec, run
 from planar_ctrl.sim.loop import CHUNK
 
 QUICK_WALL = {"scenario.t_approach": 0.6, "scenario.t_wall": 0.6}

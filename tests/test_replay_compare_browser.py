@@ -19,9 +19,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from planar_ctrl.recording import read_recording, write_recording
 from planar_ctrl.replay import export_html, replay
-from planar_ctrl.run import RunSpec, run
+from planar_ctrl.results.recording import read_recording, write_recording
+from planar_ctrl.runs.run import RunSpec, run
 from tests.test_replay_browser import (  # noqa: F401
     _distinct_colours,
     _guard_file_only,

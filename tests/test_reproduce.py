@@ -14,8 +14,8 @@ from planar_ctrl.cli import main
 from planar_ctrl.controllers.registry import controller_names
 from planar_ctrl.errors import ConfigError
 from planar_ctrl.figures.summary import TABLE_KEYS, TASKS
-from planar_ctrl.reproduce import ABLATION_VARIANTS, default_doc, plan, update_doc
-from planar_ctrl.run import RunSpec, run
+from planar_ctrl.paper.reproduce import ABLATION_VARIANTS, default_doc, plan, update_doc
+from planar_ctrl.runs.run import RunSpec, run
 
 ROOT = Path(__file__).resolve().parents[1]
 

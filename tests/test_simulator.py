@@ -1,4 +1,4 @@
-"""Tests of planar_ctrl.simulator: integrators, contact, divergence."""
+"""Tests of planar_ctrl.sim.simulator: integrators, contact, divergence."""
 
 from __future__ import annotations
 
@@ -6,14 +6,15 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from planar_ctrl.arm.kinematics import inverse_kinematics
+from planar_ctrl.arm.model import ArmModel
 from planar_ctrl.controllers.base import ControlInput, Controller
 from planar_ctrl.controllers.pd import PD, PDGravity
-from planar_ctrl.environments import FreeSpace, Wall
 from planar_ctrl.errors import ConfigError, DivergenceError
-from planar_ctrl.kinematics import inverse_kinematics
-from planar_ctrl.model import ArmModel
-from planar_ctrl.scenarios import build_task
-from planar_ctrl.simulator import Reference, SimConfig, simulate
+from planar_ctrl.sim import SimConfig, simulate
+from planar_ctrl.task.environments import FreeSpace, Wall
+from planar_ctrl.task.reference import Reference
+from planar_ctrl.task.scenarios import build_task
 from tests.helpers import Zero
 
 

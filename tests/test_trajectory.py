@@ -1,4 +1,4 @@
-"""Tests of planar_ctrl.trajectory: quintics (eq. 6), segments, circle, joint references."""
+"""Tests of planar_ctrl.task.trajectory: quintics (eq. 6), segments, circle, joint references."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
+from planar_ctrl.arm.model import ArmModel
 from planar_ctrl.errors import ConfigError
-from planar_ctrl.model import ArmModel
-from planar_ctrl.trajectory import (
+from planar_ctrl.task.trajectory import (
     CartesianPath,
     CircleSegment,
     Segment,

@@ -1,12 +1,12 @@
-"""Tests of planar_ctrl.urdf_check: what a user URDF must satisfy."""
+"""Tests of planar_ctrl.arm.urdf_check: what a user URDF must satisfy."""
 
 from __future__ import annotations
 
 import pytest
 
+from planar_ctrl.arm.model import ArmModel, bundled_urdf_path
+from planar_ctrl.arm.urdf_check import validate_urdf
 from planar_ctrl.errors import URDFError
-from planar_ctrl.model import ArmModel, bundled_urdf_path
-from planar_ctrl.urdf_check import validate_urdf
 
 GOOD = bundled_urdf_path().read_text()
 

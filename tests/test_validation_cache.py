@@ -1,4 +1,4 @@
-"""Tests of planar_ctrl.validation_cache and model_check.checked_model: validated once, reused."""
+"""Tests of arm.validation_cache and model_check.checked_model: validated once, reused."""
 
 from __future__ import annotations
 
@@ -13,10 +13,9 @@ from typing import Any
 import pytest
 
 import planar_ctrl
-from planar_ctrl import model_check, validation_cache
-from planar_ctrl.errors import URDFError
-from planar_ctrl.model import ArmModel, bundled_urdf_path
-from planar_ctrl.validation_cache import (
+from planar_ctrl.arm import model_check, validation_cache
+from planar_ctrl.arm.model import ArmModel, bundled_urdf_path
+from planar_ctrl.arm.validation_cache import (
     ENV_VAR,
     FORMAT,
     CachedValidation,
@@ -25,6 +24,7 @@ from planar_ctrl.validation_cache import (
     store_validation,
     validation_key,
 )
+from planar_ctrl.errors import URDFError
 
 GOOD = bundled_urdf_path().read_text()
 SRC = str(Path(planar_ctrl.__file__).resolve().parents[1])
@@ -80,8 +80,8 @@ def test_hit_gives_the_identical_arm(cache: Path, validations: list[str]) -> Non
 
 _PROBE = """
 import hashlib, json, sys
-from planar_ctrl.model import ArmModel
-from planar_ctrl.model_check import model_digest
+from planar_ctrl.arm.model import ArmModel
+from planar_ctrl.arm.model_check import model_digest
 arm = ArmModel.from_urdf()
 print(json.dumps({"digest": model_digest(arm.model), "geometry": repr(arm.geometry),
                   "modules": sorted(m for m in sys.modules
@@ -227,7 +227,7 @@ def test_versions_are_in_the_key(monkeypatch: pytest.MonkeyPatch) -> None:
 
 _WRITER = """
 import sys, time
-from planar_ctrl.validation_cache import CachedValidation, load_validation, store_validation
+from planar_ctrl.arm.validation_cache import CachedValidation, load_validation, store_validation
 key, start, n = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
 entry = CachedValidation("r", ("j1", "j2"), ("a", "b", "c"), "d" * 64)
 while time.time() < start:

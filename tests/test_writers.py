@@ -76,10 +76,10 @@ def test_a_write_that_fails_after_the_run_keeps_the_result(tmp_path: Path,
     """If writing fails after the simulation, the recording is kept in the temp folder, named."""
     import pytest
 
-    from planar_ctrl import recording
-    from planar_ctrl import run as run_mod
     from planar_ctrl.errors import RecordingError
-    from planar_ctrl.recording import read_recording
+    from planar_ctrl.results import recording
+    from planar_ctrl.results.recording import read_recording
+    from planar_ctrl.runs import run as run_mod
 
     real = recording.write_recording
     target = tmp_path / "r.h5"
@@ -104,7 +104,7 @@ def test_runs_that_cannot_fit_are_refused_before_any_work() -> None:
     import pytest
 
     from planar_ctrl.errors import ConfigError
-    from planar_ctrl.run import RunSpec, run
+    from planar_ctrl.runs.run import RunSpec, run
 
     with pytest.raises(ConfigError, match=r"sim.dt=100.0.*gives 1 sample"):
         run(RunSpec("wall", "pd", dt=100.0))
@@ -135,7 +135,7 @@ def test_a_write_killed_midway_is_cleaned_by_the_next(tmp_path: Path,
     script = ("import os, signal\nimport h5py\n"
               "def die(self):\n    os.kill(os.getpid(), signal.SIGKILL)\n"
               "h5py.File.flush = die\n"
-              "from planar_ctrl.run import RunSpec, run\n"
+              "from planar_ctrl.runs.run import RunSpec, run\n"
               f"run(RunSpec('free', 'pd', duration=0.1), out={str(out)!r})\n")
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                           timeout=120, check=False)
@@ -170,7 +170,7 @@ def test_ctrl_c_during_an_import_that_swallows_it_still_stops(tmp_path: Path,
     is raised once the import is done, not lost."""
     import pytest
 
-    from planar_ctrl import urdf_check
+    from planar_ctrl.arm import urdf_check
 
     (tmp_path / "yourdfpy.py").write_text(
         "import os, signal, time\n"

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from planar_ctrl.gains import MARGIN, auto_gains
-from planar_ctrl.ik_numeric import ik_numeric
-from planar_ctrl.kinematics import inverse_kinematics
-from planar_ctrl.model import ArmModel
-from planar_ctrl.placement import PAPER_REACH, fit_to_arm
-from planar_ctrl.run import RunSpec, run
-from planar_ctrl.scenarios import SCENARIOS, build_task
+from planar_ctrl.arm.ik_numeric import ik_numeric
+from planar_ctrl.arm.kinematics import inverse_kinematics
+from planar_ctrl.arm.model import ArmModel
+from planar_ctrl.controllers.gains import MARGIN, auto_gains
+from planar_ctrl.runs.run import RunSpec, run
+from planar_ctrl.task.placement import PAPER_REACH, fit_to_arm
+from planar_ctrl.task.scenarios import SCENARIOS, build_task
 
 DATA = Path(__file__).resolve().parent / "data"
 ARMS: dict[str, dict[str, Any]] = {
@@ -92,7 +92,7 @@ def test_auto_gains_keep_the_stated_margin(arm_name: str) -> None:
     keys = ARMS[arm_name]
     out = run(RunSpec("wall", "pd", duration=0.05, **keys))
     kd = np.asarray(out.recording.scenario["controller_config"]["kd"])
-    from planar_ctrl.run import load_arm
+    from planar_ctrl.runs.run import load_arm
 
     arm = load_arm(keys.get("urdf"), keys.get("tip_frame", "tip"), robot=keys.get("robot"))
     entry = SCENARIOS["wall"]

@@ -7,7 +7,7 @@ seconds before argparse prints a line; so they live here, with nothing but the
 standard library, and the owners import them from this module (one definition).
 
 The exception is :data:`SCENARIO_NAMES`: the scenarios themselves are built in
-:mod:`planar_ctrl.scenarios` (a dict of specs that needs numpy and the tasks), so
+:mod:`planar_ctrl.task.scenarios` (a dict of specs that needs numpy and the tasks), so
 the names are written here a second time and ``tests/test_choices.py`` checks
 that both lists agree.
 """
@@ -25,15 +25,15 @@ __all__ = [
     "SWEEP_MAX_RUNS",
 ]
 
-#: ``sorted(planar_ctrl.scenarios.SCENARIOS)`` (a drift guard in the tests keeps it so).
+#: ``sorted(planar_ctrl.task.scenarios.SCENARIOS)`` (a drift guard in the tests keeps it so).
 SCENARIO_NAMES: tuple[str, ...] = ("circle", "free", "wall")
-#: The controller a run uses when none is named (``planar_ctrl.run.DEFAULT_CONTROLLER``).
+#: The controller a run uses when none is named (``planar_ctrl.runs.run.DEFAULT_CONTROLLER``).
 DEFAULT_CONTROLLER = "proposed"
 #: Integrators of :class:`planar_ctrl.sim.SimConfig`.
 INTEGRATORS: tuple[str, ...] = ("rk4", "euler")
 #: ``auto``: the compiled plant where it is built and applies, else the Python plant.
 BACKENDS: tuple[str, ...] = ("auto", "python", "native")
-#: Branches of the geometric inverse kinematics (:mod:`planar_ctrl.kinematics`).
+#: Branches of the geometric inverse kinematics (:mod:`planar_ctrl.arm.kinematics`).
 ELBOWS: tuple[str, ...] = ("up", "down")
 #: ``reproduce --quick`` durations [s]: long enough for contact, short enough for CI.
 QUICK_OVERRIDES: dict[str, dict[str, float]] = {

@@ -34,7 +34,7 @@ _COMMANDS = ("run", "kin", "fuzzy", "report", "reproduce", "replay", "sweep")
 
 def build_parser() -> argparse.ArgumentParser:
     """The full argument parser (every sub-command registered)."""
-    from .. import __version__
+    from .._version import __version__
 
     parser = _Parser(
         prog="planar-ctrl",

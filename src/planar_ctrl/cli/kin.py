@@ -40,8 +40,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _ik(args: argparse.Namespace) -> int:
-    from ..kinematics import inverse_kinematics
-    from ..model import ArmModel
+    from ..arm.kinematics import inverse_kinematics
+    from ..arm.model import ArmModel
 
     arm = ArmModel.from_urdf(args.urdf, tip_frame=args.tip_frame, payload=0.0)
     q = inverse_kinematics(arm, (args.x, args.y, args.phi), elbow=args.elbow)
@@ -59,8 +59,8 @@ def _ik(args: argparse.Namespace) -> int:
 
 
 def _jacobian(args: argparse.Namespace) -> int:
-    from ..audit import jacobian_check
-    from ..model import ArmModel
+    from ..arm.model import ArmModel
+    from ..paper.audit import jacobian_check
 
     arm = ArmModel.from_urdf(args.urdf, tip_frame=args.tip_frame, payload=0.0)
     res = jacobian_check(arm, samples=args.samples, seed=args.seed)

@@ -35,8 +35,8 @@ def default_figures_dir(recording: Path) -> Path:
 def _report(args: argparse.Namespace) -> int:
     from ..figures.plots import render_figures
     from ..figures.tables import run_summary_markdown
-    from ..metrics import recording_metrics
-    from ..recording import read_recording
+    from ..results.metrics import recording_metrics
+    from ..results.recording import read_recording
 
     path = Path(args.recording)
     rec = read_recording(path)

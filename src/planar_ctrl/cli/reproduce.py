@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 from ..choices import QUICK_OVERRIDES
 
 if TYPE_CHECKING:
-    from ..reproduce import ReproduceConfig
+    from ..paper.reproduce import ReproduceConfig
 
 __all__ = ["add_arguments", "add_parser", "config_from_args"]
 
@@ -50,7 +50,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def config_from_args(args: argparse.Namespace) -> ReproduceConfig:
     """The :class:`ReproduceConfig` of parsed options."""
-    from ..reproduce import ReproduceConfig
+    from ..paper.reproduce import ReproduceConfig
 
     names = (tuple(n.strip() for n in args.controllers.split(",") if n.strip())
              if args.controllers else None)
@@ -61,7 +61,7 @@ def config_from_args(args: argparse.Namespace) -> ReproduceConfig:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from ..reproduce import reproduce
+    from ..paper.reproduce import reproduce
 
     result = reproduce(config_from_args(args))
     diverged = [r for r in result.runs

@@ -135,8 +135,8 @@ def _remove_empty(folder: Path, top: Path) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..config import parse_assignments
-    from ..run import RunSpec, run
+    from ..overrides import parse_assignments
+    from ..runs.run import RunSpec, run
 
     spec = RunSpec(scenario=args.scenario, controller=args.controller, urdf=args.urdf,
                    robot=args.robot,

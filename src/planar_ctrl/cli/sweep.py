@@ -95,7 +95,7 @@ def _sigterm_as_interrupt() -> Iterator[None]:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from ..robots import robot_urdf
+    from ..arm.robots import robot_urdf
     from ..sweep.api import prepare
     from ..sweep.axes import parse_grid, parse_random
     from ..sweep.engine import ClusterConfig, execute

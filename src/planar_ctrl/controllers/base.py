@@ -17,8 +17,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..arm.model import ArmModel
 from ..errors import ControllerError
-from ..model import ArmModel
 from .kernel import KernelSpec, kernel_applies, sum_kernel
 
 __all__ = ["ControlInput", "Controller", "Sum", "wrong_joint_keys"]
@@ -100,7 +100,7 @@ class Controller(ABC):
     #: against the arm's nv before a run, all at once (:func:`wrong_joint_keys`).
     JOINT_KEYS: ClassVar[tuple[str, ...]] = ()
     #: Config groups that are parts with registry names of their own, (group, name):
-    #: their fields' ``--set`` keys are ``<name>.<field>`` (:mod:`planar_ctrl.keys`).
+    #: their fields' ``--set`` keys are ``<name>.<field>`` (:mod:`planar_ctrl.runs.keys`).
     KEY_PARTS: ClassVar[tuple[tuple[str, str], ...]] = ()
 
     def __init__(self, config: Any = None) -> None:

@@ -1,7 +1,8 @@
-"""Registers the built-in controllers (imported by the registry on first use)."""
+"""The built-in controllers (the registry adds them on first use)."""
 
 from __future__ import annotations
 
+from .base import Controller
 from .computed_torque import ComputedTorque
 from .fuzzy_pid import FuzzyPID
 from .hybrid import Hybrid
@@ -9,9 +10,9 @@ from .impedance import Impedance
 from .nn_pid import NNPID
 from .pd import PD, PDGravity
 from .proposed import Proposed
-from .registry import register
 
-__all__: list[str] = []
+__all__ = ["BUILTIN"]
 
-for _cls in (PD, PDGravity, NNPID, FuzzyPID, Proposed, ComputedTorque, Impedance, Hybrid):
-    register(_cls)
+#: Every built-in controller class, in the order the docs list them.
+BUILTIN: tuple[type[Controller], ...] = (PD, PDGravity, NNPID, FuzzyPID, Proposed,
+                                         ComputedTorque, Impedance, Hybrid)

@@ -30,10 +30,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ..arm.model import ArmModel
 from ..errors import ConfigError, NonFiniteForceError
 from ..fuzzy import FuzzySystem, table1_system, table2_system
 from ..fuzzy.cells import flat_cells
-from ..model import ArmModel
 from ._params import check_gains, check_scalar, gain_vector
 from .base import ControlInput, Controller
 from .kernel import KernelSignal, KernelSpec, kernel_applies

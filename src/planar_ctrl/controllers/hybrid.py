@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..model import ArmModel
+from ..arm.model import ArmModel
 from ._params import check_scalar
 from .base import ControlInput, Controller
 from .impedance import cartesian_error, check_planar_gains

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ..arm.model import ArmModel
 from ..errors import ConfigError
-from ..model import ArmModel
 from .base import ControlInput, Controller
 from .kernel import KernelSignal, KernelSpec, kernel_applies
 

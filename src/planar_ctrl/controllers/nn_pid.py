@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from ..arm.model import ArmModel
 from ..errors import ConfigError, LearningDivergedError
-from ..model import ArmModel
 from ..nn import Adaline, TappedDelayLine
 from ._params import check_gains, check_scalar, gain_vector
 from .base import ControlInput, Controller

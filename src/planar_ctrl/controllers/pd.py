@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..model import ArmModel
+from ..arm.model import ArmModel
 from ._params import check_gains, gain_vector
 from .base import ControlInput, Controller
 from .kernel import KernelSpec, kernel_applies

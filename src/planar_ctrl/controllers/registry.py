@@ -39,8 +39,8 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from ..config import apply_overrides
 from ..errors import ConfigError, ControllerError, PlanarCtrlError
+from ..overrides import apply_overrides
 from .base import Controller
 
 __all__ = ["REGISTRY", "controller_class", "controller_config", "controller_names",
@@ -52,6 +52,7 @@ REGISTRY: dict[str, type[Controller]] = {}
 #: Resolved file -> (st_mtime_ns, module) of files loaded by path.
 _FILES: dict[Path, tuple[int, ModuleType]] = {}
 _MISSING = object()
+_BUILTIN_LOADED: list[bool] = []
 
 
 def register(cls: type[Controller]) -> type[Controller]:
@@ -67,8 +68,15 @@ def controller_names() -> list[str]:
 
 
 def _load_builtin() -> None:
-    # Imported lazily so that importing the registry stays cheap and cycle-free.
-    from . import builtin  # noqa: F401
+    # Imported on first use, so importing the registry stays cheap; builtin only lists
+    # the classes (it does not import this module), so the graph has no cycle.
+    if _BUILTIN_LOADED:
+        return
+    from .builtin import BUILTIN
+
+    for cls in BUILTIN:
+        REGISTRY.setdefault(cls.name, cls)  # a user's register() of the same name wins
+    _BUILTIN_LOADED.append(True)
 
 
 def _error(name: str, detail: str = "") -> ConfigError:

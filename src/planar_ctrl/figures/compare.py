@@ -11,7 +11,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from ..errors import ConfigError
-from ..recording import Recording
+from ..results.recording import Recording
 from ._common import DESIRED, mark_events, save_figure, thin
 
 __all__ = ["COMPARE_QUANTITIES", "ablation_figure", "controllers_figure"]

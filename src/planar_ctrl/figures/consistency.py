@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from ..kinematics import ELBOWS, inverse_kinematics
-from ..model import ArmModel
+from ..arm.kinematics import ELBOWS, inverse_kinematics
+from ..arm.model import ArmModel
 from .tables import PAPER_TABLE3, PAPER_TABLE4, fmt, md_table
 
 __all__ = ["PAPER_K_E", "PAPER_POSES", "consistency_markdown", "paper_consistency"]

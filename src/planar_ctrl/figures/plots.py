@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from ..errors import RecordingError
-from ..recording import Recording
+from ..results.recording import Recording
 from ._common import ACTUAL, DESIRED, ERROR, find_signal, mark_events, save_figure, thin
 
 __all__ = ["LAST_WINDOW", "FigureFile", "PaperRef", "figure_keys", "paper_reference",

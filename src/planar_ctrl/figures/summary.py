@@ -9,8 +9,8 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from ..controllers.nn_pid import NNPIDConfig
-from ..recording import Recording, package_versions
-from ..run import load_arm
+from ..results.recording import Recording, package_versions
+from ..runs.run import load_arm
 from .consistency import consistency_markdown, paper_consistency
 from .tables import (
     PAPER_ABLATION,
@@ -38,7 +38,7 @@ TABLE_KEYS: tuple[str, ...] = ("meta", "table3", "table4", "ablation", "occupanc
 
 
 class RunLike(Protocol):
-    """What a run row needs (:class:`planar_ctrl.reproduce.RunRecord` is one)."""
+    """What a run row needs (:class:`planar_ctrl.paper.reproduce.RunRecord` is one)."""
 
     @property
     def task(self) -> str: ...
@@ -117,7 +117,7 @@ def render_markdown(tables: Mapping[str, Any], level: int = 2) -> str:
              f"{h} Table 3: wall task, `proposed`, paper vs ours", "",
              table3_markdown(tables["table3"]["ours"]), "",
              "Torque error: Jᵀ(F^d − f) at the recorded q (the paper does not define it; "
-             "see `src/planar_ctrl/metrics.py`).", "",
+             "see `src/planar_ctrl/results/metrics.py`).", "",
              f"{h} Table 4: circle task, `proposed`, paper vs ours (×10⁻³ as printed)", "",
              table4_markdown(tables["table4"]["ours"]), "",
              f"{h} Ablation (Fig. 5): `nn-pid` alone vs `proposed` on the wall", "",

@@ -1,7 +1,7 @@
 """The paper's published numbers, and Markdown tables that put ours next to them.
 
 Every error is signed *desired minus actual* like the paper's; the metrics
-themselves come from :mod:`planar_ctrl.metrics` (Tables 3 and 4 analogues) or
+themselves come from :mod:`planar_ctrl.results.metrics` (Tables 3 and 4 analogues) or
 are computed here from a recording's datasets (ablation statistics, the force
 error over the last 10 s of either task).
 """
@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..metrics import row_at
+from ..results.metrics import row_at
 
 __all__ = [
     "PAPER_ABLATION",

@@ -1,7 +1,7 @@
 """``replay`` (serve recordings to a browser) and ``export_html`` (one offline page).
 
 Each takes one recording or several (a comparison on one timeline, see
-:mod:`planar_ctrl.replay.scene`), as :class:`~planar_ctrl.recording.Recording`
+:mod:`planar_ctrl.replay.scene`), as :class:`~planar_ctrl.results.recording.Recording`
 objects or paths.
 """
 
@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ..recording import Recording, read_recording
+from ..results.recording import Recording, read_recording
 from .html import check_target, render_html, write_html
 from .log import SceneLog, pack
 from .runs import check_count, panel_data
@@ -69,7 +69,7 @@ def replay(recordings: Recordings, viewer: Any = None, *, fps: int = 30, speed: 
     """Draw and animate one recording, or several on one timeline, in a Meshcat viewer.
 
     Args:
-        recordings: A :class:`~planar_ctrl.recording.Recording` or its file, or several.
+        recordings: A :class:`~planar_ctrl.results.recording.Recording` or its file, or several.
         viewer: A ``meshcat.Visualizer`` to draw into (its server is the caller's);
             None starts a loopback server owned by the returned viewer.
         fps: Keyframes per second of playback.

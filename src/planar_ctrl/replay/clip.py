@@ -21,9 +21,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ..arm.model import ArmModel
 from ..errors import ConfigError, ReplayError
-from ..model import ArmModel
-from ..recording import Recording
+from ..results.recording import Recording
 from .arrow import ARROW_COLOR, FORCE_EPS, arrow_scale
 from .html import check_target, write_file
 from .runs import DIMMED, PALETTE, check_count, check_planes, highlight_index, label

@@ -30,10 +30,10 @@ import pinocchio as pin
 from meshcat.commands import SetObject
 from meshcat.path import Path
 
-from ..model import ArmModel
-from ..recording import DATASETS, Recording
-from ..scenarios import Task
+from ..arm.model import ArmModel
+from ..results.recording import DATASETS, Recording
 from ..sim.loop import ChunkHook
+from ..task.scenarios import Task
 from .animation import CompactAnimation
 from .api import show
 from .arrow import FORCE_EPS, HEAD_LENGTH, TINY, arrow_scale
@@ -78,7 +78,7 @@ class LiveView:
         fps: Most pose updates per second of wall-clock time, 1..240.
         label: Legend text prefix (e.g. ``"proposed on wall"``).
 
-    ``watch`` is what :func:`planar_ctrl.run.run` takes as ``watch``.
+    ``watch`` is what :func:`planar_ctrl.runs.run.run` takes as ``watch``.
     """
 
     def __init__(self, viewer: Any, fps: int = 30, label: str = "run") -> None:

@@ -11,8 +11,8 @@ import pinocchio as pin
 from meshcat.commands import SetTransform
 from meshcat.path import Path
 
-from ..model import ArmModel
-from ..recording import Recording
+from ..arm.model import ArmModel
+from ..results.recording import Recording
 from .animation import Track, continuous_quaternions
 from .arrow import ARROW_COLOR, TINY, ArrowGeometry, arrow_tracks
 from .parts import LINE_Z, line, mesh, name, put, translation

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..choices import REPLAY_MAX_RUNS
 from ..errors import ConfigError, PlaneMismatchError
-from ..recording import Recording
+from ..results.recording import Recording
 
 __all__ = ["DIMMED", "MAX_RUNS", "PALETTE", "SERIES_POINTS", "RunLabel", "check_count",
            "check_planes", "highlight_index", "label", "panel_data", "plane_of", "series"]

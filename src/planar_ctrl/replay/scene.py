@@ -34,9 +34,9 @@ import pinocchio as pin
 from meshcat.commands import Delete, SetProperty, SetTransform
 from meshcat.path import Path
 
+from ..arm.model import ArmModel
 from ..errors import ReplayError
-from ..model import ArmModel
-from ..recording import Recording
+from ..results.recording import Recording
 from .animation import CompactAnimation, Track
 from .arrow import arrow_scale
 from .environment import EnvironmentMesh, environment_mesh

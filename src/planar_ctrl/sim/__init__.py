@@ -10,7 +10,8 @@ from .config import BACKENDS, INTEGRATORS, SimConfig
 from .loop import drive
 from .plant import Plant, PlantStatus, StepCode
 from .python_plant import PythonPlant
-from .result import Reference, SimResult, build_result
+from .result import SimResult, build_result
+from .simulator import make_plant, simulate
 
 __all__ = [
     "BACKENDS",
@@ -19,10 +20,11 @@ __all__ = [
     "Plant",
     "PlantStatus",
     "PythonPlant",
-    "Reference",
     "SimConfig",
     "SimResult",
     "StepCode",
     "build_result",
     "drive",
+    "make_plant",
+    "simulate",
 ]

@@ -3,7 +3,7 @@
 The model is not parsed twice: the C++ side is given the validated
 ``pinocchio.Model``'s joint placements, inertias, armature, gravity and tip
 frame (payload included), and the environment's own numbers
-(:meth:`~planar_ctrl.environments.base.Environment.native_spec`).  Besides
+(:meth:`~planar_ctrl.task.environments.base.Environment.native_spec`).  Besides
 :meth:`~planar_ctrl.sim.plant.Plant.step`, it runs whole chunks of steps with a
 controller's kernel in C++, without the GIL (:meth:`CompiledPlant.run_kernel`).
 """
@@ -16,13 +16,14 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .. import native
-from ..environments.base import Environment
-from ..model import ArmModel
+from ..arm.model import ArmModel
+from ..arm.native_spec import model_spec
+from ..task.environments.base import Environment
+from ..task.reference import Reference
 from .config import SimConfig
 from .plant import Plant, PlantStatus
-from .result import Reference
 
-__all__ = ["CompiledPlant", "model_spec", "unsupported_reason"]
+__all__ = ["CompiledPlant", "unsupported_reason"]
 
 
 def _f64(a: np.ndarray) -> np.ndarray:
@@ -39,24 +40,6 @@ def unsupported_reason(arm: ArmModel, env: Environment) -> str | None:
         return (f"environment {type(env).__name__} has no compiled twin (native_spec() is "
                 "None); the wall, the bore and free space have one")
     return None
-
-
-def model_spec(arm: ArmModel) -> dict[str, Any]:
-    """The Pinocchio model's numbers: joints, inertias, armature, gravity, tip frame."""
-    model = arm.model
-    nj = model.njoints
-    tip = model.frames[arm.tip_id]
-    return {
-        "parents": np.array(list(model.parents), dtype=np.int32),  # (njoints,)
-        "placements": np.array([model.jointPlacements[i].homogeneous for i in range(nj)]),
-        "mass": np.array([model.inertias[i].mass for i in range(nj)]),
-        "lever": np.array([model.inertias[i].lever for i in range(nj)]),  # (njoints, 3)
-        "inertia": np.array([model.inertias[i].inertia for i in range(nj)]),  # (njoints, 3, 3)
-        "armature": np.array(model.armature, dtype=float),  # (nv,)
-        "gravity": np.array(model.gravity.linear, dtype=float),  # (3,) [m/s^2]
-        "tip_parent": int(tip.parentJoint),
-        "tip_placement": np.array(tip.placement.homogeneous),
-    }
 
 
 class CompiledPlant(Plant):

@@ -25,12 +25,13 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
+from ..arm.model import ArmModel
 from ..controllers.base import ControlInput
-from ..environments.base import Environment
 from ..errors import DivergenceError
-from ..model import ArmModel
+from ..task.environments.base import Environment
+from ..task.reference import Reference
 from .config import SimConfig
-from .result import Reference, SimResult, build_result
+from .result import SimResult, build_result
 
 __all__ = ["LOG_KEYS", "Plant", "PlantStatus", "StepCode", "read_only"]
 

@@ -1,7 +1,7 @@
 """The plant in pure Python on Pinocchio's bindings: the fallback and the oracle.
 
 It runs any arm (any joint Pinocchio loads) and any
-:class:`~planar_ctrl.environments.base.Environment`, including a user's.  The
+:class:`~planar_ctrl.task.environments.base.Environment`, including a user's.  The
 compiled plant is checked against it, array by array (``tests/test_plants.py``).
 """
 
@@ -13,11 +13,11 @@ from typing import Any, ClassVar
 import numpy as np
 import pinocchio as pin
 
-from ..environments.base import Environment
-from ..model import ArmModel
+from ..arm.model import ArmModel
+from ..task.environments.base import Environment
+from ..task.reference import Reference
 from .config import SimConfig
 from .plant import Plant, PlantStatus, StepCode, read_only
-from .result import Reference
 
 __all__ = ["PythonPlant"]
 

@@ -1,4 +1,4 @@
-"""References in, results out: what a simulation reads and what it produced."""
+"""Results out: what a simulation produced (its inputs: planar_ctrl.task.reference)."""
 
 from __future__ import annotations
 
@@ -6,32 +6,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Reference", "SimResult", "build_result"]
+from ..task.reference import Reference
 
-
-@dataclass(frozen=True)
-class Reference:
-    """Sampled references, one row per step (N rows).
-
-    Attributes:
-        t: Times [s], (N,).
-        q, v, a: Joint references [rad, rad/s, rad/s^2], (N, nq).
-        x, xd, xdd: Tip pose references and derivatives, (N, 3).
-        f_n: Desired normal force F^d [N], (N,).
-    """
-
-    t: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-    x: np.ndarray
-    xd: np.ndarray
-    xdd: np.ndarray
-    f_n: np.ndarray
-
-    def truncated(self, n: int) -> Reference:
-        """The first ``n`` rows."""
-        return Reference(*(getattr(self, f)[:n] for f in self.__dataclass_fields__))
+__all__ = ["SimResult", "build_result"]
 
 
 @dataclass

@@ -11,7 +11,7 @@ import pandas as pd
 
 from ..errors import SweepError
 from ..files import folder_refusal
-from ..run import DEFAULT_CONTROLLER
+from ..runs.run import DEFAULT_CONTROLLER
 from .axes import GridAxis, RandomAxis, parse_random, split_values
 from .engine import ClusterConfig, RowCallback, execute
 from .grid import ParameterSpace, RunPoint

@@ -179,7 +179,7 @@ def local_cluster(workers: int | None = None, retries: int = 3) -> Iterator[Any]
 
 
 def _prepare_workers(client: Any, points: Sequence[RunPoint], timeout: float) -> int:
-    from .. import __version__
+    from .._version import __version__
 
     try:
         client.wait_for_workers(1, timeout=timeout)

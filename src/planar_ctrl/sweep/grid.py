@@ -1,7 +1,7 @@
 """The parameter space of a sweep: its run points and their run ids.
 
-Keys are the dotted ``run --set`` keys (:func:`planar_ctrl.run.valid_keys`).
-Every point is validated by resolving its :class:`~planar_ctrl.run.RunSpec`
+Keys are the dotted ``run --set`` keys (:func:`planar_ctrl.runs.run.valid_keys`).
+Every point is validated by resolving its :class:`~planar_ctrl.runs.run.RunSpec`
 before anything runs, and its run id hashes the *whole* resolved
 configuration, so the same physical run gets the same id whichever way it was
 asked for (``1000`` or ``1e3``, swept or left at its default).
@@ -20,13 +20,13 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..choices import SWEEP_MAX_RUNS
-from ..config import flatten, to_jsonable
 from ..controllers.registry import controller_class
 from ..errors import ConfigError, SweepError
-from ..keys import Key
-from ..run import SIM_KEYS, RunSpec, key_table_of, valid_keys
+from ..overrides import flatten, to_jsonable
+from ..runs.keys import Key
+from ..runs.run import SIM_KEYS, RunSpec, key_table_of, valid_keys
 from .axes import GridAxis, RandomAxis, to_text
 
 __all__ = ["MAX_RUNS", "ParameterSpace", "RunPoint", "resolved_values"]

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from .grid import RunPoint
 
 __all__ = ["STATUSES", "flatten_metrics", "make_row", "run_point", "worker_info"]
@@ -68,7 +68,7 @@ def run_point(point: RunPoint, save_runs: str | None = None) -> dict[str, Any]:
     A divergence is a ``diverged`` row; any other exception from the run is a
     ``failed`` row, because it would fail the same way on every retry.
     """
-    from ..run import run  # imported here so that unpickling the task stays cheap
+    from ..runs.run import run  # imported here so that unpickling the task stays cheap
 
     start, cpu = time.perf_counter(), time.process_time()
     out = str(Path(save_runs) / f"{point.run_id}.h5") if save_runs else None
@@ -98,7 +98,7 @@ def worker_info(scenario: str, controllers: list[str], urdf: str | None,
     controller import every module a run needs and load the arm (cached per
     process), so that none of this is charged to the worker's first run.
     """
-    from ..run import RunSpec, run
+    from ..runs.run import RunSpec, run
 
     for name in controllers:
         spec = RunSpec(scenario=scenario, controller=name, urdf=urdf, tip_frame=tip_frame,

@@ -1,8 +1,8 @@
 // Inverse kinematics along a sampled path: the damped least squares of
-// planar_ctrl.ik_numeric.solve_seeded, step for step, on the Dynamics' Pinocchio model.
+// planar_ctrl.arm.ik_numeric.solve_seeded, step for step, on the Dynamics' Pinocchio model.
 //
 // Sample k is seeded by sample k-1's solution (the first by the given seed), as
-// planar_ctrl.ik_path.ik_path_per_sample does; the walk stops at the first sample
+// planar_ctrl.arm.ik_path.ik_path_per_sample does; the walk stops at the first sample
 // whose seeded solve fails, so the Python side can apply its multi-seed fallback
 // (or raise) there and resume.
 //

@@ -129,7 +129,7 @@ class Dynamics {
   Data::Matrix6x J_;
 };
 
-// The environments of planar_ctrl.environments, same formulas and branch order.
+// The environments of planar_ctrl.task.environments, same formulas and branch order.
 struct Environment {
   enum Kind { kFree = 0, kWall = 1, kBore = 2 };
   int kind = kFree;

@@ -1,0 +1,52 @@
+"""example-robot-data's robots by name, through its loaders (``--robot NAME``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+
+__all__ = ["robot_names", "robot_urdf"]
+
+
+def _loaders() -> dict[str, Any]:
+    try:
+        from example_robot_data.robots_loader import ROBOTS
+    except ImportError as err:  # a dependency, but a broken install should say so
+        raise ConfigError("robot", "", "a name, with example-robot-data installed",
+                          detail=str(err)) from err
+    return dict(ROBOTS)
+
+
+def robot_names() -> list[str]:
+    """The robots example-robot-data knows, sorted."""
+    return sorted(_loaders())
+
+
+def robot_urdf(name: str) -> Path:
+    """The URDF file of example-robot-data's robot ``name``, found by its loader.
+
+    Only the file is located here: the arm is loaded, validated and checked for
+    planarity as any URDF is (:meth:`planar_ctrl.arm.model.ArmModel.from_urdf`), so a
+    robot that is not a planar serial arm is refused naming the joint.
+
+    Raises:
+        ConfigError: An unknown name (the valid ones are listed) or a missing file.
+    """
+    loaders = _loaders()
+    if name not in loaders:
+        raise ConfigError("robot", name, "an example-robot-data robot: "
+                          + ", ".join(sorted(loaders)))
+    from example_robot_data.robots_loader import getModelPath
+
+    loader = loaders[name]
+    try:
+        root = Path(getModelPath(loader.path))
+    except (OSError, ValueError) as err:  # its own "cannot find" error is an IOError
+        raise ConfigError("robot", name, "an installed example-robot-data robot",
+                          detail=str(err)) from err
+    path = root / loader.path / getattr(loader, "urdf_subpath", "urdf") / loader.urdf_filename
+    if not path.is_file():
+        raise ConfigError("robot", name, "a robot whose URDF is installed", detail=str(path))
+    return path

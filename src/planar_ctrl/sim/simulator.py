@@ -1,0 +1,95 @@
+"""Fixed-step simulation of an arm, a controller and an environment.
+
+The controller runs once per step and its torque is held over the step (a
+digital controller with a zero-order hold).  The environment is part of the
+plant: its force is evaluated at every integrator stage and enters the
+dynamics through Pinocchio's tip Jacobian, ``M a + h = tau + J^T f``.
+
+:func:`simulate` picks the plant (:mod:`planar_ctrl.sim`: compiled or Python)
+and hands it to the one driver loop, :func:`planar_ctrl.sim.drive`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .. import native
+from ..arm.model import ArmModel
+from ..controllers.base import Controller
+from ..errors import ConfigError, ControllerFailedError, PlanarCtrlError
+from ..task.environments.base import Environment
+from ..task.reference import Reference
+from .compiled import CompiledPlant, unsupported_reason
+from .config import SimConfig
+from .loop import ChunkHook, drive
+from .plant import Plant
+from .python_plant import PythonPlant
+from .result import SimResult
+
+__all__ = ["make_plant", "simulate"]
+
+
+def make_plant(arm: ArmModel, env: Environment, ref: Reference, config: SimConfig,
+               q0: np.ndarray | None = None, v0: np.ndarray | None = None) -> Plant:
+    """The plant ``config.backend`` asks for (``auto``: compiled where it is built and applies).
+
+    Raises:
+        NativeUnavailableError: ``native`` was asked for and the extension is not built.
+        ConfigError: ``native`` was asked for and this arm or environment is not one it models.
+    """
+    if config.backend == "python":
+        return PythonPlant(arm, env, ref, config, q0, v0)
+    reason = unsupported_reason(arm, env)
+    if config.backend == "native":
+        native.load()  # NativeUnavailableError, with how to build it
+        if reason is not None:
+            raise ConfigError("backend", "native", "'python' or 'auto' for this run", reason)
+        return CompiledPlant(arm, env, ref, config, q0, v0)
+    if reason is None and native.available():
+        return CompiledPlant(arm, env, ref, config, q0, v0)
+    return PythonPlant(arm, env, ref, config, q0, v0)
+
+
+def simulate(
+    arm: ArmModel,
+    controller: Controller,
+    env: Environment,
+    ref: Reference,
+    config: SimConfig | None = None,
+    *,
+    q0: np.ndarray | None = None,
+    v0: np.ndarray | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    on_chunk: ChunkHook | None = None,
+) -> SimResult:
+    """Run ``controller`` on ``arm`` against ``env`` along ``ref``.
+
+    The controller's kernel runs inside the compiled plant when it has one and
+    ``config.kernels`` is on; otherwise its ``compute`` is called once per step.
+
+    Args:
+        q0: Initial joint positions [rad], (nq,); default ``ref.q[0]``.
+        v0: Initial joint velocities [rad/s], (nv,); default zero (at rest).
+        progress: Called as ``progress(k, N)`` every 1000 steps.
+        on_chunk: Called as ``on_chunk(done, logs)`` every 1000 steps (see
+            :func:`planar_ctrl.sim.drive`): rows ``[0, done)`` of the plant's logs are final.
+
+    Raises:
+        DivergenceError: Non-finite torque or state, a joint speed above
+            ``config.max_speed``, or a controller's own divergence; its ``result``
+            holds the rows before the failure.
+        ControllerFailedError: The controller's ``compute`` raised (the cause is chained).
+        ControllerOutputError: ``compute`` returned no real (nv,) array, or its
+            signals changed.
+    """
+    cfg = config or SimConfig()
+    plant = make_plant(arm, env, ref, cfg, q0, v0)
+    try:
+        controller.reset(arm, dt=cfg.dt)
+    except PlanarCtrlError:
+        raise
+    except Exception as err:  # a bug in a user's reset: the controller's, in one line
+        raise ControllerFailedError(controller.name, 0.0, 0, err) from err
+    return drive(plant, controller, use_kernel=cfg.kernels, progress=progress, on_chunk=on_chunk)

@@ -1,0 +1,72 @@
+"""The paper's spring wall (eq. 10, 11, 15)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import ConfigError
+from .base import Environment, native_env
+
+__all__ = ["Wall", "WallConfig"]
+
+
+@dataclass(frozen=True)
+class WallConfig:
+    """A vertical wall x = x_e, a linear spring in x (eq. 15).
+
+    Attributes:
+        k_e: Contact stiffness [N/m] (the paper: 1 kN/m).
+        x_e: Wall position [m] (the paper: 1.94 m).
+        clip_desired: Eq. 10 taken literally, ``F^d = k_e (x^d - x_e)``, is negative
+            while the reference is clear of the wall; a wall cannot pull, so by
+            default F^d is clipped at 0.  ``False`` keeps eq. 10 as printed.
+    """
+
+    k_e: float = 1000.0
+    x_e: float = 1.94
+    clip_desired: bool = True
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.k_e) and self.k_e > 0):
+            raise ConfigError("env.k_e", self.k_e, "a finite stiffness > 0 [N/m]")
+        if not math.isfinite(self.x_e):
+            raise ConfigError("env.x_e", self.x_e, "a finite position [m]")
+
+
+class Wall(Environment):
+    """``f = k_e (x - x_e)`` for ``x > x_e``, else 0; pushes the tip along -x."""
+
+    name = "wall"
+
+    def __init__(self, config: WallConfig | None = None) -> None:
+        self.config = config or WallConfig()
+        self._k = self.config.k_e
+        self._xe = self.config.x_e
+
+    def force(self, x: float, y: float) -> tuple[float, float, float]:
+        d = x - self._xe
+        if d > 0.0:
+            f = self._k * d
+            return -f, 0.0, f
+        return 0.0, 0.0, 0.0
+
+    def normal(self, x: float, y: float) -> tuple[float, float]:
+        return 1.0, 0.0
+
+    def normals(self, xy: np.ndarray) -> np.ndarray:
+        out = np.zeros((np.asarray(xy).shape[0], 2))  # (N, 2)
+        out[:, 0] = 1.0
+        return out
+
+    def desired_force(self, x_ref: np.ndarray) -> np.ndarray:
+        fd = self._k * (np.asarray(x_ref)[:, 0] - self._xe)  # eq. 10
+        return np.maximum(fd, 0.0) if self.config.clip_desired else fd
+
+    def contact_surface(self) -> dict[str, float | str]:
+        return {"kind": "wall", "x_e": self._xe}
+
+    def native_spec(self) -> dict[str, float] | None:
+        return native_env(1, k_e=self._k, x_e=self._xe) if self._exact(Wall) else None
