@@ -9,7 +9,8 @@ module does not depend on the ``pin`` version installed at run time.
 
 The extension is optional: without a compiler the install still succeeds and
 the simulator runs the pure-Python loop (``planar_ctrl.native.available()``
-says which; ``tests/test_native.py`` fails unless it is built, so CI notices).
+says which; ``tests/test_plants.py::test_extension_is_built`` fails unless it is built, so
+CI notices).
 """
 
 from __future__ import annotations

@@ -36,7 +36,6 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from planar_ctrl.errors import PlanarCtrlError
-from planar_ctrl.figures.tables import fmt, md_table
 from planar_ctrl.paper.envelope import (
     ENTRIES3,
     ENTRIES4,
@@ -49,6 +48,7 @@ from planar_ctrl.paper.envelope import (
     sensitivity,
 )
 from planar_ctrl.paper.reproduce import update_doc
+from planar_ctrl.results.tables import fmt, md_table
 from planar_ctrl.sweep import local_cluster, sweep
 
 ROOT = Path(__file__).resolve().parents[1]

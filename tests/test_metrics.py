@@ -9,7 +9,6 @@ from numpy.testing import assert_allclose
 from planar_ctrl.arm.kinematics import inverse_kinematics
 from planar_ctrl.arm.model import ArmModel
 from planar_ctrl.figures.consistency import paper_consistency
-from planar_ctrl.figures.tables import PAPER_TABLE3, ablation_stats, max_force_error_last
 from planar_ctrl.results.metrics import (
     impedance_torque,
     recording_metrics,
@@ -18,6 +17,7 @@ from planar_ctrl.results.metrics import (
     table4,
 )
 from planar_ctrl.results.recording import Recording
+from planar_ctrl.results.tables import PAPER_TABLE3, ablation_stats, max_force_error_last
 from planar_ctrl.runs.run import load_arm
 
 DT = 0.01

@@ -37,7 +37,7 @@ MOVED: dict[str, str] = {
     "gains": "controllers.gains", "simulator": "sim.simulator", "config": "overrides",
     "keys": "runs.keys", "run": "runs.run", "recording": "results.recording",
     "metrics": "results.metrics", "reproduce": "paper.reproduce", "envelope": "paper.envelope",
-    "audit": "paper.audit",
+    "audit": "paper.audit", "figures.tables": "results.tables",
 }
 
 _PREFIX = "planar_ctrl."

@@ -8,9 +8,11 @@ data as attributes, not only in its message.
 
 from __future__ import annotations
 
+import importlib.util
 from typing import Any
 
 __all__ = [
+    "EXTRAS",
     "ConfigError",
     "ControllerDivergedError",
     "ControllerError",
@@ -32,6 +34,7 @@ __all__ = [
     "SweepError",
     "URDFError",
     "UnreachableError",
+    "require_extra",
 ]
 
 
@@ -251,6 +254,27 @@ class MissingDependencyError(PlanarCtrlError, ImportError):
     def __init__(self, package: str, feature: str, install: str) -> None:
         self.package, self.feature, self.install = package, feature, install
         super().__init__(f"{feature} needs {package}, which is not installed: {install}")
+
+
+#: The optional stacks (pyproject's extras) -> the modules each installs. `pip install
+#: ".[all]"` (the README's first command) installs the three.
+EXTRAS: dict[str, tuple[str, ...]] = {
+    "replay": ("meshcat",),
+    "sweep": ("dask", "distributed", "pandas", "pyarrow"),
+    "figures": ("matplotlib",),
+}
+
+
+def require_extra(extra: str, feature: str) -> None:
+    """Raise :class:`MissingDependencyError` naming ``extra`` if one of its modules is absent.
+
+    Called where a heavy optional stack is first needed, so a minimal install (``pip
+    install planar-ctrl``) says in one line what to install instead of a traceback.
+    """
+    for module in EXTRAS[extra]:
+        if importlib.util.find_spec(module) is None:
+            raise MissingDependencyError(module, feature,
+                                         f'pip install "planar-ctrl[{extra}]"')
 
 
 class ReplayError(PlanarCtrlError, RuntimeError):

@@ -133,6 +133,9 @@ def _surface(args: argparse.Namespace) -> int:
     if args.json:
         text = json.dumps({"e": e.tolist(), "de": de.tolist(), "out": out.tolist()}) + "\n"
         return _emit(args.out, text, args.force)
+    from ..errors import require_extra
+
+    require_extra("figures", "the fuzzy surface plot")
     # Figure + Agg canvas directly: no pyplot state, no global backend switch for the caller.
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure

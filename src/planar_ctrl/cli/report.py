@@ -34,9 +34,9 @@ def default_figures_dir(recording: Path) -> Path:
 
 def _report(args: argparse.Namespace) -> int:
     from ..figures.plots import render_figures
-    from ..figures.tables import run_summary_markdown
     from ..results.metrics import recording_metrics
     from ..results.recording import read_recording
+    from ..results.tables import run_summary_markdown
 
     path = Path(args.recording)
     rec = read_recording(path)

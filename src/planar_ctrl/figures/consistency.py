@@ -21,7 +21,7 @@ import numpy as np
 
 from ..arm.kinematics import ELBOWS, inverse_kinematics
 from ..arm.model import ArmModel
-from .tables import PAPER_TABLE3, PAPER_TABLE4, fmt, md_table
+from ..results.tables import PAPER_TABLE3, PAPER_TABLE4, fmt, md_table
 
 __all__ = ["PAPER_K_E", "PAPER_POSES", "consistency_markdown", "paper_consistency"]
 

@@ -10,9 +10,7 @@ from typing import Any, Protocol
 
 from ..controllers.nn_pid import NNPIDConfig
 from ..results.recording import Recording, package_versions
-from ..runs.run import load_arm
-from .consistency import consistency_markdown, paper_consistency
-from .tables import (
+from ..results.tables import (
     PAPER_ABLATION,
     PAPER_TABLE3,
     PAPER_TABLE4,
@@ -26,6 +24,8 @@ from .tables import (
     table3_markdown,
     table4_markdown,
 )
+from ..runs.run import load_arm
+from .consistency import consistency_markdown, paper_consistency
 
 _NN = NNPIDConfig()
 

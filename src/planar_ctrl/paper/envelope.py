@@ -20,7 +20,7 @@ import numpy as np
 
 from ..controllers.nn_pid import NNPIDConfig
 from ..errors import ConfigError, MissingDependencyError
-from ..figures.tables import PAPER_ABLATION, PAPER_TABLE3, PAPER_TABLE4
+from ..results.tables import PAPER_ABLATION, PAPER_TABLE3, PAPER_TABLE4
 
 __all__ = ["ENTRIES3", "ENTRIES4", "PAPER_RATIO", "PARAMETERS", "Parameter", "design",
            "first_order", "overrides", "paper_checks", "paper_value", "sensitivity"]

@@ -13,13 +13,17 @@ The server listens on 127.0.0.1 only unless told otherwise; see
 
 from __future__ import annotations
 
-from . import _meshcat  # noqa: F401  (first: silences meshcat's import-time warning)
-from .api import build_page, export_html, load, load_all, replay
-from .clip import ClipInfo, write_clip
-from .scene import ROOT, Scene, SceneInfo, build_scene
-from .server import DEFAULT_HOST, DEFAULT_PORT, ReplayServer
-from .timing import MAX_FPS, MAX_FRAMES, ReplayOptions, frame_rows
-from .viewer import ReplayViewer, ServerWindow
+from ..errors import require_extra
+
+require_extra("replay", "the Meshcat replay")
+
+from . import _meshcat  # noqa: E402, F401  (first: silences meshcat's import-time warning)
+from .api import build_page, export_html, load, load_all, replay  # noqa: E402
+from .clip import ClipInfo, write_clip  # noqa: E402
+from .scene import ROOT, Scene, SceneInfo, build_scene  # noqa: E402
+from .server import DEFAULT_HOST, DEFAULT_PORT, ReplayServer  # noqa: E402
+from .timing import MAX_FPS, MAX_FRAMES, ReplayOptions, frame_rows  # noqa: E402
+from .viewer import ReplayViewer, ServerWindow  # noqa: E402
 
 __all__ = [
     "DEFAULT_HOST",

@@ -7,12 +7,16 @@
 
 from __future__ import annotations
 
-from .api import run_sweep, sweep
-from .axes import GridAxis, RandomAxis, parse_grid, parse_random
-from .engine import ClusterConfig, SweepStats, default_workers, local_cluster
-from .grid import ParameterSpace, RunPoint
-from .table import FORMATS, ResultsTable, read_results
-from .task import STATUSES, flatten_metrics
+from ..errors import require_extra
+
+require_extra("sweep", "sweeps")
+
+from .api import run_sweep, sweep  # noqa: E402
+from .axes import GridAxis, RandomAxis, parse_grid, parse_random  # noqa: E402
+from .engine import ClusterConfig, SweepStats, default_workers, local_cluster  # noqa: E402
+from .grid import ParameterSpace, RunPoint  # noqa: E402
+from .table import FORMATS, ResultsTable, read_results  # noqa: E402
+from .task import STATUSES, flatten_metrics  # noqa: E402
 
 __all__ = [
     "FORMATS",

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..results.metrics import row_at
+from .metrics import row_at
 
 __all__ = [
     "PAPER_ABLATION",
