@@ -90,7 +90,7 @@ def _cli_run(repeat: int, tmp: Path) -> dict[str, float]:
 
 
 def _warm(repeat: int) -> dict[str, float]:
-    from planar_ctrl.runs.run import RunSpec, run
+    from planar_ctrl import RunSpec, run
 
     spec = RunSpec("wall", "proposed")
     run(spec)  # the first call builds the arm, the reference and the kernels' tables

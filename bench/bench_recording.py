@@ -32,9 +32,9 @@ except ImportError:
 
 import h5py
 
+from planar_ctrl import RunSpec, run
 from planar_ctrl.files import write_new
 from planar_ctrl.results import recording
-from planar_ctrl.runs.run import RunSpec, run
 
 LAYOUTS: dict[str, dict[str, Any]] = {
     "contiguous": {},

@@ -42,11 +42,11 @@ try:  # the installed package; else this checkout's source
 except ImportError:
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
+from planar_ctrl import RunSpec, run
 from planar_ctrl.replay import export_html
 from planar_ctrl.replay.live import LiveView
 from planar_ctrl.replay.server import FRAME_SHOWN
 from planar_ctrl.replay.viewer import ReplayViewer, ServerWindow
-from planar_ctrl.runs.run import RunSpec, run
 
 CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader",

@@ -52,11 +52,8 @@ except ImportError:
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # user_pd, as a user's module
 
-from planar_ctrl import native
+from planar_ctrl import ControlInput, Controller, RunSpec, Task, build_task, load_arm, native, run
 from planar_ctrl.arm.native_spec import model_spec
-from planar_ctrl.controllers.base import ControlInput, Controller
-from planar_ctrl.runs.run import RunSpec, load_arm, run
-from planar_ctrl.task.scenarios import Task, build_task
 
 BUILTIN = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid", "fuzzy-pid",
            "proposed")

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 import psutil
 
-from planar_ctrl.runs.run import run
+from planar_ctrl import run
 from planar_ctrl.sweep.axes import GridAxis
 from planar_ctrl.sweep.engine import ClusterConfig, execute, open_client
 from planar_ctrl.sweep.grid import ParameterSpace, RunPoint

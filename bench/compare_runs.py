@@ -24,7 +24,7 @@ try:
 except ImportError:
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from planar_ctrl.results.recording import read_recording
+from planar_ctrl import read_recording
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -11,8 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planar_ctrl.arm.model import ArmModel
-from planar_ctrl.controllers.base import ControlInput, Controller
+from planar_ctrl import ArmModel, ControlInput, Controller
 
 __all__ = ["UserPD", "UserPDConfig"]
 

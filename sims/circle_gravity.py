@@ -21,8 +21,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from planar_ctrl import RunSpec, run
 from planar_ctrl.results.metrics import row_at
-from planar_ctrl.runs.run import RunSpec, run
 
 VARIANTS: tuple[tuple[str, dict[str, str]], ...] = (
     ("as reproduced", {}),

@@ -35,7 +35,7 @@ import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from planar_ctrl.errors import PlanarCtrlError
+from planar_ctrl import PlanarCtrlError
 from planar_ctrl.paper.envelope import (
     ENTRIES3,
     ENTRIES4,

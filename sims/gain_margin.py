@@ -16,11 +16,9 @@ import sys
 
 import numpy as np
 
+from planar_ctrl import PlanarCtrlError, RunSpec, build_task, load_arm, run
 from planar_ctrl.controllers.nn_pid import NNPIDConfig
-from planar_ctrl.errors import PlanarCtrlError
 from planar_ctrl.paper.audit import sampled_damping_margin
-from planar_ctrl.runs.run import RunSpec, load_arm, run
-from planar_ctrl.task.scenarios import build_task
 
 
 def survives(j: int, m: float, arm_keys: dict[str, str | None], duration: float | None) -> bool:

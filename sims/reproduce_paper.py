@@ -14,8 +14,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from planar_ctrl import PlanarCtrlError
 from planar_ctrl.cli.reproduce import add_arguments, config_from_args
-from planar_ctrl.errors import PlanarCtrlError
 from planar_ctrl.paper.reproduce import reproduce
 
 

@@ -22,8 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from planar_ctrl.runs.run import RunSpec, load_arm, run
-from planar_ctrl.task.scenarios import build_task
+from planar_ctrl import RunSpec, build_task, load_arm, run
 
 
 def flat(metrics: Mapping[str, Any]) -> Iterator[tuple[str, float]]:

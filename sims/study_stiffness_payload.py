@@ -28,8 +28,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from planar_ctrl.controllers.registry import controller_names
-from planar_ctrl.errors import PlanarCtrlError, PlanarCtrlWarning
+from planar_ctrl import PlanarCtrlError, PlanarCtrlWarning, controller_names
 from planar_ctrl.sweep import sweep
 from planar_ctrl.sweep.report import summary_markdown
 

@@ -18,9 +18,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from planar_ctrl.errors import PlanarCtrlError
+from planar_ctrl import PlanarCtrlError, RunSpec, run
 from planar_ctrl.overrides import parse_assignments
-from planar_ctrl.runs.run import RunSpec, run
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
 ARMS: dict[str, dict[str, Any]] = {
