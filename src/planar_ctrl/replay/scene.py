@@ -200,8 +200,24 @@ def build_scene(recordings: Recording | Sequence[Recording], options: ReplayOpti
     check_planes(recs)
     hi_index = highlight_index(highlight, len(recs))
     runs = [_prepare(rec, options) for rec in recs]
-    single = len(runs) == 1
+    envs, env_names, center, distance = _framing(runs)
+    base = Path(root)
+    cmds = _view_commands(base, center, distance)
+    cmds.extend(_environment_commands(base, envs, env_names))
+    # One scale for every run, so that equal forces are drawn equally long.
+    scale = arrow_scale(np.vstack([run.rec.data["force"] for run in runs]), options.arrow_length)
+    run_cmds, tracks, prefixes = _runs_commands(runs, base, hi_index, scale)
+    cmds.extend(run_cmds)
+    cmds.extend(first_keys(tracks))
+    if any(len(run.rows) > 1 for run in runs):
+        cmds.append(CompactAnimation(tracks))
+    info = _scene_info(runs, base, options, scale, center, hi_index, prefixes)
+    return Scene(commands=cmds, info=info)
 
+
+def _framing(runs: list[PreparedRun]
+             ) -> tuple[list[EnvironmentMesh], list[str], np.ndarray, float]:
+    """The environments to draw, their names, and the view: its centre and camera distance."""
     pts = np.vstack([np.vstack([run.poses[:, :, :2].reshape(-1, 2), run.rec.data["x"][:, :2],
                                 run.rec.data["x_ref"][:, :2]]) for run in runs])
     pts = pts[np.isfinite(pts).all(1)]
@@ -214,8 +230,11 @@ def build_scene(recordings: Recording | Sequence[Recording], options: ReplayOpti
     half = (hi - lo) / 2 + 0.15
     distance = (max(float(half[1]), float(half[0]) / _ASPECT)
                 / math.tan(math.radians(CAMERA_FOV) / 2) + LINE_Z)
+    return envs, env_names, center, distance
 
-    base = Path(root)
+
+def _view_commands(base: Path, center: np.ndarray, distance: float) -> list[Any]:
+    """Clear the scene, centre it at the orbit centre and aim the camera down at it."""
     cmds: list[Any] = [Delete(base), SetTransform(translation(-center[0], -center[1]), base)]
     for helper in ("Grid", "Axes"):  # keep meshcat's grid and axes at the arm's origin
         cmds.append(SetTransform(translation(-center[0], -center[1]), Path((helper,))))
@@ -223,13 +242,25 @@ def build_scene(recordings: Recording | Sequence[Recording], options: ReplayOpti
     # the plane of motion faces the viewer, x to the right and y up.
     cmds.append(SetProperty("fov", CAMERA_FOV, Path(_CAMERA)))
     cmds.append(SetProperty("position", [0.0, distance, 1e-3 * distance], Path(_CAMERA)))
+    return cmds
+
+
+def _environment_commands(base: Path, envs: list[EnvironmentMesh],
+                          env_names: list[str]) -> list[Any]:
+    """Each environment's mesh and placement under ``environment/<name>``."""
+    cmds: list[Any] = []
     for env, env_name in zip(envs, env_names, strict=True):
         env_path = base.append("environment").append(env_name)
         cmds.append(mesh(env.geometry, env.material(), env_path))
         cmds.append(SetTransform(env.placement, env_path))
+    return cmds
 
-    # One scale for every run, so that equal forces are drawn equally long.
-    scale = arrow_scale(np.vstack([run.rec.data["force"] for run in runs]), options.arrow_length)
+
+def _runs_commands(runs: list[PreparedRun], base: Path, hi_index: int, scale: float
+                   ) -> tuple[list[Any], list[Track], list[str]]:
+    """Every run's commands, their tracks, and each run's prefix relative to ``base``."""
+    single = len(runs) == 1
+    cmds: list[Any] = []
     tracks: list[Track] = []
     prefixes: list[str] = []
     for i, run in enumerate(runs):
@@ -238,12 +269,15 @@ def build_scene(recordings: Recording | Sequence[Recording], options: ReplayOpti
         colour = None if single else PALETTE[i % len(PALETTE)]
         cmds.extend(run_commands(run, prefix, colour, 1.0 if i == hi_index else DIMMED,
                                   scale, tracks))
-    cmds.extend(first_keys(tracks))
-    if any(len(run.rows) > 1 for run in runs):
-        cmds.append(CompactAnimation(tracks))
+    return cmds, tracks, prefixes
+
+
+def _scene_info(runs: list[PreparedRun], base: Path, options: ReplayOptions, scale: float,
+                center: np.ndarray, hi_index: int, prefixes: list[str]) -> SceneInfo:
+    """What the scene holds: the longest run's timing, the first run's nodes, the legend."""
     longest = max(runs, key=lambda run: float(run.times[-1]))
     first = runs[0]
-    info = SceneInfo(
+    return SceneInfo(
         root=base.lower(), duration=float(longest.times[-1]),
         run_duration=float(longest.times[-1] * options.speed), frames=len(longest.rows),
         fps=min(run.fps for run in runs), speed=float(options.speed), arrow_scale=scale,
@@ -253,7 +287,6 @@ def build_scene(recordings: Recording | Sequence[Recording], options: ReplayOpti
         runs=tuple(label(run.rec, i, i == hi_index) for i, run in enumerate(runs)),
         durations=tuple(float(run.rec.data["t"][-1] - run.rec.data["t"][0]) for run in runs),
         prefixes=tuple(prefixes))
-    return Scene(commands=cmds, info=info)
 
 
 def _env_kind(rec: Recording) -> str:
