@@ -49,10 +49,27 @@ def tinted(vis_material: mg.MeshPhongMaterial, colour: int | None,
 def run_commands(run: PreparedRun, prefix: Path, colour: int | None, opacity: float, scale: float,
                   tracks: list[Track]) -> list[Any]:
     """One run's arm, paths, arrow and stop marker under ``prefix``; its tracks appended."""
-    model, rec = run.arm.model, run.rec
-    cmds: list[Any] = []
     arm_path = prefix.append("arm")
-    cmds.append(SetTransform(np.eye(4), arm_path.append(run.bodies[0])))  # joints 1.. keyed
+    cmds: list[Any] = [SetTransform(np.eye(4), arm_path.append(run.bodies[0]))]  # 1.. keyed
+    cmds.extend(_visual_commands(run, arm_path, colour, opacity))
+    cmds.extend(_tip_commands(run, arm_path, colour, opacity))
+    cmds.extend(_path_commands(run.rec, prefix, colour, opacity))
+    force_path = prefix.append("force")
+    cmds.extend(_arrow_commands(force_path, colour, opacity))
+    x_act = run.rec.data["x"][:, :2]
+    tracks.extend(arrow_tracks(force_path.lower(), run.times, x_act[run.rows],
+                               run.rec.data["force"][run.rows], scale, LINE_Z))
+    tracks.extend(_joint_tracks(run, arm_path))
+    if run.rec.status != "completed":
+        cmds.extend(_stop_marker(run, prefix, colour, tracks))
+    return cmds
+
+
+def _visual_commands(run: PreparedRun, arm_path: Path, colour: int | None,
+                     opacity: float) -> list[Any]:
+    """Each URDF visual under its body's ``visuals/<link>/<k>``, tinted in ``colour``."""
+    model = run.arm.model
+    cmds: list[Any] = []
     counts: dict[str, int] = {}
     for vis in run.tree.visuals:
         fid = model.getFrameId(vis.link, pin.FrameType.BODY)
@@ -66,52 +83,73 @@ def run_commands(run: PreparedRun, prefix: Path, colour: int | None, opacity: fl
         cmds.append(mesh(vis.geometry, tinted(vis.material(), colour, opacity),
                          link_path.append(str(k))))
         cmds.append(SetTransform(vis.origin, link_path.append(str(k))))
-    tip = model.frames[run.arm.tip_id]
+    return cmds
+
+
+def _tip_commands(run: PreparedRun, arm_path: Path, colour: int | None,
+                  opacity: float) -> list[Any]:
+    """The tip frame on its body and, with a payload, a sphere sized by its mass."""
+    rec = run.rec
+    tip = run.arm.model.frames[run.arm.tip_id]
     tip_path = arm_path.append(run.bodies[tip.parentJoint]).append("tip")
-    cmds.append(SetTransform(tip.placement.homogeneous, tip_path))
+    cmds: list[Any] = [SetTransform(tip.placement.homogeneous, tip_path)]
     if rec.payload_mass > 0:
         radius = float(np.clip(0.035 * (rec.payload_mass / 0.1) ** (1 / 3), 0.015, 0.08))
         cmds.append(mesh(mg.Sphere(radius),
                          mg.MeshPhongMaterial(color=colour if colour is not None
                                               else _PAYLOAD_COLOR, opacity=opacity),
                          tip_path.append("payload")))
+    return cmds
 
+
+def _path_commands(rec: Recording, prefix: Path, colour: int | None,
+                   opacity: float) -> list[Any]:
+    """The desired and actual tip paths (a compared run's desired path faint)."""
     x_act, x_ref = rec.data["x"][:, :2], rec.data["x_ref"][:, :2]
     faint = 1.0 if colour is None else 0.35
-    cmds.append(put(line(x_ref, _DESIRED_COLOR if colour is None else colour, faint),
-                    prefix.append("paths/desired")))
-    cmds.append(put(line(x_act, _ACTUAL_COLOR if colour is None else colour,
-                         1.0 if colour is None else max(opacity, 0.7)),
-                    prefix.append("paths/actual")))
+    return [put(line(x_ref, _DESIRED_COLOR if colour is None else colour, faint),
+                prefix.append("paths/desired")),
+            put(line(x_act, _ACTUAL_COLOR if colour is None else colour,
+                     1.0 if colour is None else max(opacity, 0.7)),
+                prefix.append("paths/actual"))]
 
-    force_path = prefix.append("force")
+
+def _arrow_commands(force_path: Path, colour: int | None, opacity: float) -> list[Any]:
+    """The force arrow's shaft and head meshes (posed by its tracks)."""
     arrow = ArrowGeometry.make()
     material = (arrow.material() if colour is None
                 else mg.MeshPhongMaterial(color=colour, opacity=max(opacity, 0.7)))
-    cmds.append(mesh(arrow.shaft, material, force_path.append("shaft")))
-    cmds.append(mesh(arrow.head, (arrow.material() if colour is None else
-                                  mg.MeshPhongMaterial(color=colour, opacity=max(opacity, 0.7))),
-                     force_path.append("head")))
-    times, rows = run.times, run.rows
-    tracks.extend(arrow_tracks(force_path.lower(), times, x_act[rows], rec.data["force"][rows],
-                               scale, LINE_Z))
-    for j in range(1, model.njoints):
+    return [mesh(arrow.shaft, material, force_path.append("shaft")),
+            mesh(arrow.head, (arrow.material() if colour is None else
+                              mg.MeshPhongMaterial(color=colour, opacity=max(opacity, 0.7))),
+                 force_path.append("head"))]
+
+
+def _joint_tracks(run: PreparedRun, arm_path: Path) -> list[Track]:
+    """Position and (sign-continuous) quaternion keyframes of every moving body."""
+    tracks: list[Track] = []
+    for j in range(1, run.arm.model.njoints):
         node = arm_path.append(run.bodies[j]).lower()
-        tracks.append(Track(node, "position", times, run.poses[:, j, :3]))
-        tracks.append(Track(node, "quaternion", times,
+        tracks.append(Track(node, "position", run.times, run.poses[:, j, :3]))
+        tracks.append(Track(node, "quaternion", run.times,
                             continuous_quaternions(run.poses[:, j, 3:])))
-    if rec.status != "completed":
-        marker = prefix.append("diverged")
-        cmds.append(mesh(mg.Sphere(_MARKER_RADIUS),
-                         mg.MeshPhongMaterial(color=colour if colour is not None
-                                              else ARROW_COLOR), marker))
-        cmds.append(SetTransform(translation(float(x_act[-1, 0]), float(x_act[-1, 1]), LINE_Z),
-                                 marker))
-        end = float(times[-1])
-        if end > 0:  # hidden until the run's last recorded instant
-            key_times = np.array([0.0, max(end - 1e-3, end / 2), end])
-            tracks.append(Track(marker.lower(), "scale", key_times,
-                                np.array([[TINY] * 3, [TINY] * 3, [1.0] * 3])))
-            tracks.append(Track(marker.lower(), "position", key_times,
-                                np.tile([*x_act[-1], LINE_Z], (3, 1))))
+    return tracks
+
+
+def _stop_marker(run: PreparedRun, prefix: Path, colour: int | None,
+                 tracks: list[Track]) -> list[Any]:
+    """A sphere where a stopped run ended; its tracks (shown from its end on) appended."""
+    x_act = run.rec.data["x"][:, :2]
+    marker = prefix.append("diverged")
+    cmds: list[Any] = [
+        mesh(mg.Sphere(_MARKER_RADIUS),
+             mg.MeshPhongMaterial(color=colour if colour is not None else ARROW_COLOR), marker),
+        SetTransform(translation(float(x_act[-1, 0]), float(x_act[-1, 1]), LINE_Z), marker)]
+    end = float(run.times[-1])
+    if end > 0:  # hidden until the run's last recorded instant
+        key_times = np.array([0.0, max(end - 1e-3, end / 2), end])
+        tracks.append(Track(marker.lower(), "scale", key_times,
+                            np.array([[TINY] * 3, [TINY] * 3, [1.0] * 3])))
+        tracks.append(Track(marker.lower(), "position", key_times,
+                            np.tile([*x_act[-1], LINE_Z], (3, 1))))
     return cmds
