@@ -118,6 +118,26 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
             non-finite axis, a branching chain, or a missing tip frame.
     """
     robot = _parse(text, source).robot
+    links, children = _links_and_children(robot, source)
+    _check_no_loop(robot, source)
+    root = _root_link(robot, links, source)
+    joints = {j.name: j for j in robot.joints}
+    moving = [joint.name for joint in robot.joints if _is_moving(joint, source)]
+    for name in sorted(_moving_links(moving, children, joints)):
+        _check_inertial(source, links[name])
+    _check_chain(moving, children, joints, source)
+    if tip_frame is not None and tip_frame not in links and tip_frame not in joints:
+        raise URDFError(
+            source,
+            f"has no link or joint named {tip_frame!r} for the tip frame; links: {sorted(links)}",
+            element=tip_frame,
+        )
+    ordered = _order_chain(root, children, joints)
+    return UrdfSummary(robot.name, tuple(j for j in ordered if j in moving), tuple(links), robot)
+
+
+def _links_and_children(robot: Any, source: str) -> tuple[dict[str, Any], dict[str, list[str]]]:
+    """Links by name, and the joints leaving each link; every joint's two links must exist."""
     links = {link.name: link for link in robot.links}
     if not links:
         raise URDFError(source, "has no <link>")
@@ -127,45 +147,58 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
             if name not in links:
                 raise URDFError(source, f"{role} link {name!r} does not exist", element=joint.name)
         children.setdefault(joint.parent, []).append(joint.name)
+    return links, children
+
+
+def _check_no_loop(robot: Any, source: str) -> None:
+    """Refuse a link that is the child of two joints: it closes a loop."""
     seen_child: dict[str, str] = {}
-    for joint in robot.joints:  # a link that is the child of two joints closes a loop
+    for joint in robot.joints:
         if joint.child in seen_child:
             raise URDFError(source, f"link {joint.child!r} is the child of both "
                             f"{seen_child[joint.child]!r} and {joint.name!r}: a closed kinematic "
                             "loop; planar-ctrl needs a serial chain", element=joint.child)
         seen_child[joint.child] = joint.name
+
+
+def _root_link(robot: Any, links: dict[str, Any], source: str) -> str:
+    """The one link that is no joint's child."""
     child_links = {j.child for j in robot.joints}
     roots = [name for name in links if name not in child_links]
     if len(roots) != 1:
         raise URDFError(source, f"needs exactly one root link, found {sorted(roots)}")
+    return roots[0]
 
-    moving: list[str] = []
+
+def _is_moving(joint: Any, source: str) -> bool:
+    """False for a fixed joint; True for a revolute one with a real axis and ordered limits."""
+    if joint.type == "fixed":
+        return False
+    if joint.type not in _MOVING_TYPES:
+        raise URDFError(
+            source,
+            f"joint type {joint.type!r} is not supported: allowed 'revolute', "
+            "'continuous' or 'fixed'",
+            element=joint.name,
+        )
+    axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), float)
+    norm = float(np.linalg.norm(axis))
+    if not (np.all(np.isfinite(axis)) and norm > _AXIS_TOL):
+        raise URDFError(source, f"axis {axis.tolist()} is not a direction", element=joint.name)
+    limit = joint.limit
+    lo = getattr(limit, "lower", None) if limit is not None else None
+    hi = getattr(limit, "upper", None) if limit is not None else None
+    if lo is not None and hi is not None and (not np.isfinite([lo, hi]).all() or lo > hi):
+        raise URDFError(source, f"limit lower={lo!r} upper={hi!r}: lower must not exceed "
+                        "upper (and both be finite)", element=joint.name)
+    return True
+
+
+def _moving_links(moving: list[str], children: dict[str, list[str]],
+                  joints: dict[str, Any]) -> set[str]:
+    """Every link downstream of a moving joint (it moves, so its inertia must be physical)."""
+    # Walked with a stack, not recursion: a chain of any depth is fine.
     moving_links: set[str] = set()
-    joints = {j.name: j for j in robot.joints}
-    for joint in robot.joints:
-        if joint.type == "fixed":
-            continue
-        if joint.type not in _MOVING_TYPES:
-            raise URDFError(
-                source,
-                f"joint type {joint.type!r} is not supported: allowed 'revolute', "
-                "'continuous' or 'fixed'",
-                element=joint.name,
-            )
-        axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), float)
-        norm = float(np.linalg.norm(axis))
-        if not (np.all(np.isfinite(axis)) and norm > _AXIS_TOL):
-            raise URDFError(source, f"axis {axis.tolist()} is not a direction", element=joint.name)
-        limit = joint.limit
-        lo = getattr(limit, "lower", None) if limit is not None else None
-        hi = getattr(limit, "upper", None) if limit is not None else None
-        if lo is not None and hi is not None and (not np.isfinite([lo, hi]).all() or lo > hi):
-            raise URDFError(source, f"limit lower={lo!r} upper={hi!r}: lower must not exceed "
-                            "upper (and both be finite)", element=joint.name)
-        moving.append(joint.name)
-
-    # Every link downstream of a moving joint moves: its inertia must be physical.  Walked
-    # with a stack, not recursion: a chain of any depth is fine.
     stack = [joints[jname].child for jname in moving]
     while stack:
         link_name = stack.pop()
@@ -173,9 +206,12 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
             continue
         moving_links.add(link_name)
         stack.extend(joints[j].child for j in children.get(link_name, []))
-    for name in sorted(moving_links):
-        _check_inertial(source, links[name])
+    return moving_links
 
+
+def _check_chain(moving: list[str], children: dict[str, list[str]], joints: dict[str, Any],
+                 source: str) -> None:
+    """Refuse a branching chain, or one with no moving joint or more than MAX_JOINTS."""
     for link_name, jnames in children.items():
         if sum(1 for j in jnames if joints[j].type != "fixed") > 1:
             raise URDFError(source, "branches: planar-ctrl needs a serial chain", element=link_name)
@@ -184,14 +220,6 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
     if len(moving) > MAX_JOINTS:
         raise URDFError(source, f"has {len(moving)} moving joints: planar-ctrl simulates chains "
                         f"of at most {MAX_JOINTS}")
-    if tip_frame is not None and tip_frame not in links and tip_frame not in joints:
-        raise URDFError(
-            source,
-            f"has no link or joint named {tip_frame!r} for the tip frame; links: {sorted(links)}",
-            element=tip_frame,
-        )
-    ordered = _order_chain(roots[0], children, joints)
-    return UrdfSummary(robot.name, tuple(j for j in ordered if j in moving), tuple(links), robot)
 
 
 def _check_inertial(source: str, link) -> None:  # link: yourdfpy.Link
