@@ -51,6 +51,36 @@ def _yaw(rotation: np.ndarray) -> float:
     return math.atan2(float(rotation[1, 0]), float(rotation[0, 0]))
 
 
+def _checked_gravity(payload: float, gravity: Sequence[float] | None) -> np.ndarray | None:
+    """``gravity`` as an array (``None``: chosen by rule later), once both arguments are sound."""
+    if not (isinstance(payload, (int, float)) and math.isfinite(payload) and payload >= 0):
+        raise ConfigError("payload", payload, "a finite mass >= 0 [kg]")
+    g = None if gravity is None else np.asarray(gravity, dtype=float)
+    if g is not None and (g.shape != (3,) or not np.all(np.isfinite(g))):
+        raise ConfigError("gravity", gravity, "three finite numbers [m/s^2]")
+    return g
+
+
+def _urdf_and_source(path: str | Path | None, urdf_text: str | None) -> tuple[str, str]:
+    """The URDF text (read from ``path``, or the bundled arm, unless given) and its name."""
+    if urdf_text is None:
+        file = bundled_urdf_path() if path is None else Path(path)
+        return read_urdf(file), str(file)
+    return urdf_text, str(path) if path is not None else "<string>"
+
+
+def _add_tip_and_payload(model: pin.Model, tip_frame: str, payload: float, source: str) -> None:
+    """Add the automatic tip frame (or check the named one) and the payload at the tip."""
+    if tip_frame == AUTO_TIP:
+        add_auto_tip(model, source)
+    elif not model.existFrame(tip_frame):
+        raise URDFError(source, f"Pinocchio has no frame {tip_frame!r}", element=tip_frame)
+    tip_name = AUTO_FRAME if tip_frame == AUTO_TIP else tip_frame
+    if payload > 0.0:
+        frame = model.frames[model.getFrameId(tip_name)]
+        point = pin.Inertia(float(payload), np.zeros(3), np.zeros((3, 3)))
+        model.appendBodyToJoint(frame.parentJoint, point, frame.placement)
+
 
 class ArmModel:
     """A planar serial arm in Pinocchio, with a tip frame and an optional tip payload.
@@ -130,32 +160,15 @@ class ArmModel:
             URDFError: The file is missing, malformed, or not a planar serial arm.
             ConfigError: ``payload`` or ``gravity`` is invalid.
         """
-        if not (isinstance(payload, (int, float)) and math.isfinite(payload) and payload >= 0):
-            raise ConfigError("payload", payload, "a finite mass >= 0 [kg]")
-        g = None if gravity is None else np.asarray(gravity, dtype=float)
-        if g is not None and (g.shape != (3,) or not np.all(np.isfinite(g))):
-            raise ConfigError("gravity", gravity, "three finite numbers [m/s^2]")
-        if urdf_text is None:
-            file = bundled_urdf_path() if path is None else Path(path)
-            source = str(file)
-            urdf_text = read_urdf(file)
-        else:
-            source = str(path) if path is not None else "<string>"
+        g = _checked_gravity(payload, gravity)
+        urdf_text, source = _urdf_and_source(path, urdf_text)
         # Validated and checked against a second parse, or found so by an earlier process
         # (model_check.checked_model: the validation cache).
         _, model = checked_model(urdf_text, source,
                                  tip_frame=None if tip_frame == AUTO_TIP else tip_frame)
         model.gravity.linear = default_gravity(model) if g is None else g
         model, plane = planarize(model, source)
-        if tip_frame == AUTO_TIP:
-            add_auto_tip(model, source)
-        elif not model.existFrame(tip_frame):
-            raise URDFError(source, f"Pinocchio has no frame {tip_frame!r}", element=tip_frame)
-        tip_name = AUTO_FRAME if tip_frame == AUTO_TIP else tip_frame
-        if payload > 0.0:
-            frame = model.frames[model.getFrameId(tip_name)]
-            point = pin.Inertia(float(payload), np.zeros(3), np.zeros((3, 3)))
-            model.appendBodyToJoint(frame.parentJoint, point, frame.placement)
+        _add_tip_and_payload(model, tip_frame, payload, source)
         return cls(model, tip_frame=tip_frame, urdf_text=urdf_text, source=source,
                    payload=float(payload), plane=plane)
 
