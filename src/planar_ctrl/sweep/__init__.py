@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from .api import run_sweep, sweep
 from .axes import GridAxis, RandomAxis, parse_grid, parse_random
-from .engine import ClusterConfig, SweepStats, default_workers, local_cluster
+from .cluster import ClusterConfig, default_workers, local_cluster
+from .engine import SweepStats
 from .grid import ParameterSpace, RunPoint
 from .table import FORMATS, ResultsTable, read_results
 from .task import STATUSES, flatten_metrics
