@@ -10,9 +10,13 @@ import sys
 import threading
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..choices import REPLAY_MAX_RUNS
 from ._common import port_number, positive_float, positive_int
+
+if TYPE_CHECKING:
+    from ..results.recording import Recording
 
 __all__ = ["add_parser"]
 
@@ -60,47 +64,71 @@ def _size(n: int) -> str:
 
 def _replay(args: argparse.Namespace) -> int:
     from ..errors import PlanarCtrlWarning
-    from ..replay import export_html, load_all, replay
-    from ..replay.clip import DEFAULT_CLIP_FPS, check_clip_target, write_clip
-    from ..replay.html import check_target
-    from ..replay.runs import check_count
-    from ..replay.viewer import can_open_browser
+    from ..replay import export_html, load_all
 
     # Our own warnings (non-loopback host, undrawable geometry) must reach the user every time.
     warnings.simplefilter("always", PlanarCtrlWarning)
-    check_count(len(args.recordings))  # before any file is read
-    n = len(args.recordings)
-    if args.highlight is not None and args.highlight > n:
-        from ..errors import ConfigError
-
-        raise ConfigError("--highlight", args.highlight, f"a run number in 1..{n}")
-    highlight = None if args.highlight is None else args.highlight - 1
-    clip = args.gif or args.mp4
-    if clip:  # every check that needs no recording comes first
-        if args.gif and Path(args.gif).suffix.lower() != ".gif":
-            from ..errors import ConfigError
-
-            raise ConfigError("--gif", args.gif, "a file ending in .gif (or --mp4 OUT.mp4)")
-        if args.mp4 and Path(args.mp4).suffix.lower() != ".mp4":
-            from ..errors import ConfigError
-
-            raise ConfigError("--mp4", args.mp4, "a file ending in .mp4 (or --gif OUT.gif)")
-        check_clip_target(clip, args.force)
-    elif args.html:
-        check_target(args.html, args.force)
+    highlight = _highlight(args)
+    clip = _check_output(args)  # every check that needs no recording comes first
     recs = load_all(args.recordings)
     if clip:
-        info = write_clip(recs, clip, fps=args.fps or DEFAULT_CLIP_FPS, speed=args.speed,
-                          highlight=highlight, force=args.force)
-        print(f"wrote {info.path}: {info.frames} frames at {info.fps} fps, "
-              f"{info.size[0]}x{info.size[1]} px, {_size(info.path.stat().st_size)}")
-        return 0
+        return _write_clip(args, recs, clip, highlight)
     fps = args.fps or 30
     if args.html:
         out = export_html(recs, args.html, fps=fps, speed=args.speed, highlight=highlight,
                           force=args.force)
         print(f"wrote {out}: {_size(out.stat().st_size)}")
         return 0
+    return _serve(args, recs, fps, highlight)
+
+
+def _highlight(args: argparse.Namespace) -> int | None:
+    """The highlighted run from 0 (``None``: the default), once the run count is checked."""
+    from ..errors import ConfigError
+    from ..replay.runs import check_count
+
+    check_count(len(args.recordings))  # before any file is read
+    n = len(args.recordings)
+    if args.highlight is not None and args.highlight > n:
+        raise ConfigError("--highlight", args.highlight, f"a run number in 1..{n}")
+    return None if args.highlight is None else args.highlight - 1
+
+
+def _check_output(args: argparse.Namespace) -> str | None:
+    """The clip to write (``None``: none), once its or the page's target may be written."""
+    from ..errors import ConfigError
+    from ..replay.clip import check_clip_target
+    from ..replay.html import check_target
+
+    clip: str | None = args.gif or args.mp4
+    if clip:
+        if args.gif and Path(args.gif).suffix.lower() != ".gif":
+            raise ConfigError("--gif", args.gif, "a file ending in .gif (or --mp4 OUT.mp4)")
+        if args.mp4 and Path(args.mp4).suffix.lower() != ".mp4":
+            raise ConfigError("--mp4", args.mp4, "a file ending in .mp4 (or --gif OUT.gif)")
+        check_clip_target(clip, args.force)
+    elif args.html:
+        check_target(args.html, args.force)
+    return clip
+
+
+def _write_clip(args: argparse.Namespace, recs: list[Recording], clip: str,
+                highlight: int | None) -> int:
+    from ..replay.clip import DEFAULT_CLIP_FPS, write_clip
+
+    info = write_clip(recs, clip, fps=args.fps or DEFAULT_CLIP_FPS, speed=args.speed,
+                      highlight=highlight, force=args.force)
+    print(f"wrote {info.path}: {info.frames} frames at {info.fps} fps, "
+          f"{info.size[0]}x{info.size[1]} px, {_size(info.path.stat().st_size)}")
+    return 0
+
+
+def _serve(args: argparse.Namespace, recs: list[Recording], fps: int,
+           highlight: int | None) -> int:
+    """Serve the replay until Ctrl-C."""
+    from ..replay import replay
+    from ..replay.viewer import can_open_browser
+
     viewer = replay(recs, fps=fps, speed=args.speed, host=args.host, port=args.port,
                     open_browser=not args.no_open, highlight=highlight)
     try:
