@@ -13,7 +13,8 @@ require_extra("sweep", "sweeps")
 
 from .api import run_sweep, sweep  # noqa: E402
 from .axes import GridAxis, RandomAxis, parse_grid, parse_random  # noqa: E402
-from .engine import ClusterConfig, SweepStats, default_workers, local_cluster  # noqa: E402
+from .cluster import ClusterConfig, default_workers, local_cluster  # noqa: E402
+from .engine import SweepStats  # noqa: E402
 from .grid import ParameterSpace, RunPoint  # noqa: E402
 from .table import FORMATS, ResultsTable, read_results  # noqa: E402
 from .task import STATUSES, flatten_metrics  # noqa: E402
