@@ -37,11 +37,14 @@ from .errors import (
 )
 
 if TYPE_CHECKING:
+    from .arm.load import load_arm
     from .arm.model import ArmModel
     from .controllers import ControlInput, Controller, Sum, controller_names, make_controller
     from .controllers.registry import register
     from .results.recording import Recording, read_recording
-    from .runs.run import RunOutcome, RunSpec, load_arm, run
+    from .runs.output import Output
+    from .runs.plan import RunPlan
+    from .runs.run import RunOutcome, RunSpec, run
     from .sim import SimConfig, SimResult, simulate
     from .task.reference import Reference
     from .task.scenarios import Task, build_task
@@ -50,7 +53,7 @@ if TYPE_CHECKING:
 #: Public name -> the module that defines it (imported on first access).
 _LAZY: dict[str, str] = {
     "ArmModel": "arm.model",
-    "load_arm": "runs.run",
+    "load_arm": "arm.load",
     "Reference": "task.reference",
     "Task": "task.scenarios",
     "build_task": "task.scenarios",
@@ -65,7 +68,9 @@ _LAZY: dict[str, str] = {
     "simulate": "sim",
     "Recording": "results.recording",
     "read_recording": "results.recording",
+    "Output": "runs.output",
     "RunOutcome": "runs.run",
+    "RunPlan": "runs.plan",
     "RunSpec": "runs.run",
     "run": "runs.run",
 }
@@ -78,6 +83,7 @@ __all__ = [
     "ControllerError",
     "ControllerFailedError",
     "MissingDependencyError",
+    "Output",
     "PlanarCtrlError",
     "PlanarCtrlWarning",
     "Recording",
@@ -86,6 +92,7 @@ __all__ = [
     "RecordingNotFoundError",
     "Reference",
     "RunOutcome",
+    "RunPlan",
     "RunSpec",
     "SimConfig",
     "SimResult",

@@ -7,7 +7,7 @@ from typing import Any
 
 from ..errors import ConfigError
 
-__all__ = ["robot_names", "robot_urdf"]
+__all__ = ["robot_names", "robot_source", "robot_urdf"]
 
 
 def _loaders() -> dict[str, Any]:
@@ -50,3 +50,22 @@ def robot_urdf(name: str) -> Path:
     if not path.is_file():
         raise ConfigError("robot", name, "a robot whose URDF is installed", detail=str(path))
     return path
+
+
+def robot_source(urdf: str | None, robot: str | None, tip_frame: str = "tip"
+                 ) -> tuple[str | None, str]:
+    """The (URDF path, tip frame) an arm source names: ``robot`` is its URDF file, and its
+    default tip ``"tip"`` means ``"auto"`` (a robot's tip frame is rarely called ``tip``);
+    without a robot, ``urdf`` and ``tip_frame`` as given (``None``: the bundled arm).
+
+    Raises:
+        ConfigError: Both ``urdf`` and ``robot``, or an unknown robot.
+    """
+    if robot is None:
+        return urdf, tip_frame
+    if urdf is not None:
+        raise ConfigError("robot", robot, "a robot or a URDF, not both",
+                          detail=f"urdf={urdf!r} given too")
+    from .rules import AUTO_TIP  # here: the rules import Pinocchio, the names need not
+
+    return str(robot_urdf(robot)), (AUTO_TIP if tip_frame == "tip" else tip_frame)

@@ -8,15 +8,11 @@ by :func:`_run` when the command is dispatched.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import os
-import re
 import sys
 from pathlib import Path
 from typing import Any
 
 from ..choices import BACKENDS, DEFAULT_CONTROLLER, INTEGRATORS, SCENARIO_NAMES
-from ..errors import RecordingError
 from ._common import (
     Progress,
     nonneg_float,
@@ -87,56 +83,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def default_output(scenario: str, controller: str, folder: Path = Path("runs")) -> Path:
-    """``runs/<scenario>-<controller>.h5``, numbered so that nothing is overwritten.
+    """``runs/<scenario>-<controller>.h5``, numbered so that nothing is overwritten, and
+    reserved at once (:class:`planar_ctrl.runs.output.Output` owns the rule)."""
+    from ..runs.output import Output, default_stem
 
-    The name is reserved at once (an empty file created exclusively), so two runs started
-    together get two names; the run then replaces its own reservation.
-    """
-    folder.mkdir(parents=True, exist_ok=True)
-    # A class given by path or module is named by its class: runs/wall-MyPD.h5.
-    label = controller.rsplit(":", 1)[-1] if ":" in controller else controller
-    stem = f"{scenario}-{re.sub(r'[^A-Za-z0-9_.-]+', '_', label)}"
-    path = folder / f"{stem}.h5"
-    i = 1
-    while True:
-        try:
-            os.close(os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
-            return path
-        except FileExistsError:
-            path = folder / f"{stem}-{i}.h5"
-            i += 1
-
-
-def _missing_folder(folder: Path) -> Path | None:
-    """The top-most folder of ``folder`` that does not exist yet, or ``None``."""
-    top = None
-    for f in (folder, *folder.parents):
-        if f.exists():
-            break
-        top = f
-    return top
-
-
-def _make_folder(folder: Path) -> None:
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise RecordingError(str(folder), f"cannot create the output folder: {err.strerror}"
-                             ) from err
-
-
-def _remove_empty(folder: Path, top: Path) -> None:
-    """Remove ``folder`` and its parents up to ``top``, the folders a run made, while empty."""
-    with contextlib.suppress(OSError):  # not empty: another run's file is there
-        for f in (folder, *folder.parents):
-            f.rmdir()
-            if f == top:
-                return
+    return Output.open(stem=default_stem(scenario, controller), folder=folder).path
 
 
 def _run(args: argparse.Namespace) -> int:
     from ..overrides import parse_assignments
-    from ..runs.run import RunSpec, run
+    from ..runs.output import Output, default_stem
+    from ..runs.run import RunPlan, RunSpec, run
 
     spec = RunSpec(scenario=args.scenario, controller=args.controller, urdf=args.urdf,
                    robot=args.robot,
@@ -144,26 +101,20 @@ def _run(args: argparse.Namespace) -> int:
                    integrator=args.integrator, duration=args.duration, saturate=args.saturate,
                    backend=args.backend, kernels=args.kernels,
                    overrides=parse_assignments(args.set))
-    spec.resolved()  # reject bad keys before touching the file system
-    reserved = not args.out  # a default name is ours: reserved empty, replaced by the run
-    folder = Path(args.out).parent if args.out else Path("runs")
-    made = _missing_folder(folder)  # `--out runs/x.h5` on a fresh clone just works
-    _make_folder(folder)
-    out = Path(args.out) if args.out else default_output(args.scenario, args.controller)
+    plan = RunPlan.from_spec(spec)  # bad keys refused before touching the file system
+    output = Output.open(args.out, force=args.force,
+                         stem=default_stem(args.scenario, args.controller))
     progress = Progress(f"{args.scenario}/{args.controller}", quiet=args.quiet)
     viewer, live = None, None
     try:
         if args.live:
             viewer, live = _start_live(args)
-        outcome = run(spec, out=out, force=args.force or reserved, progress=progress,
+        outcome = run(plan, out=output, progress=progress,
                       watch=live.watch if live is not None else None)
     except BaseException:
         if viewer is not None:
             viewer.close()
-        if reserved and out.is_file() and out.stat().st_size == 0:
-            out.unlink()  # the reservation of a run that wrote nothing
-        if made is not None and not out.exists():
-            _remove_empty(folder, made)
+        output.abandon()
         raise
     finally:
         progress.close()

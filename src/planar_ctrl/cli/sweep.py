@@ -95,15 +95,13 @@ def _sigterm_as_interrupt() -> Iterator[None]:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from ..arm.robots import robot_urdf
+    from ..arm.robots import robot_source
     from ..sweep.api import prepare
     from ..sweep.axes import parse_grid, parse_random
     from ..sweep.engine import ClusterConfig, execute
     from ..sweep.grid import ParameterSpace
 
-    urdf, tip = args.urdf, args.tip_frame
-    if args.robot is not None:  # a robot is its URDF file, found by its loader
-        urdf, tip = str(robot_urdf(args.robot)), ("auto" if tip == "tip" else tip)
+    urdf, tip = robot_source(args.urdf, args.robot, args.tip_frame)
     space = ParameterSpace(
         args.scenario, (args.controller,), tuple(parse_grid(g) for g in args.grid),
         tuple(parse_random(r) for r in args.random), samples=args.samples, seed=args.seed,

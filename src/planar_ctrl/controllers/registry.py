@@ -244,15 +244,17 @@ def _pick_class(name: str, module: ModuleType, attr: str, where: str) -> type[Co
     return obj
 
 
-def controller_config(name: str, overrides: Mapping[str, Any] | None = None) -> Any:
+def controller_config(name: str, overrides: Mapping[str, Any] | None = None, *,
+                      cls: type[Controller] | None = None) -> Any:
     """A controller's default config with dotted-key ``overrides`` applied.
 
-    ``None`` for a controller without parameters.
+    ``None`` for a controller without parameters.  ``cls``: the class ``name`` names,
+    when the caller has looked it up already (a run looks it up once).
 
     Raises:
         ConfigError: Unknown key, bad value, or keys for a controller without parameters.
     """
-    cls = controller_class(name)
+    cls = cls if cls is not None else controller_class(name)
     config = cls.Config() if cls.Config is not None else None
     if overrides:
         if config is None:
@@ -264,16 +266,17 @@ def controller_config(name: str, overrides: Mapping[str, Any] | None = None) -> 
 
 
 def make_controller(name: str, overrides: Mapping[str, Any] | None = None,
-                    config: Any = None) -> Controller:
-    """Instantiate a controller by name, from ``config`` or its defaults with ``overrides``.
+                    config: Any = None, *, cls: type[Controller] | None = None) -> Controller:
+    """Instantiate a controller by name, from ``config`` or its defaults with ``overrides``;
+    ``cls`` as in :func:`controller_config`.
 
     Raises:
         ConfigError: See :func:`controller_class` and :func:`controller_config`.
         ControllerError: The class's ``__init__`` raised (the cause is chained).
     """
-    cls = controller_class(name)
+    cls = cls if cls is not None else controller_class(name)
     if config is None:
-        config = controller_config(name, overrides)
+        config = controller_config(name, overrides, cls=cls)
     try:
         return cls(config) if cls.Config is not None else cls()
     except PlanarCtrlError:

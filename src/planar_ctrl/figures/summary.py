@@ -8,9 +8,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
+from ..arm.load import load_arm
 from ..controllers.nn_pid import NNPIDConfig
 from ..results.recording import Recording, package_versions
-from ..runs.run import load_arm
 from .consistency import consistency_markdown, paper_consistency
 from .tables import (
     PAPER_ABLATION,

@@ -30,6 +30,7 @@ __all__ = [
     "FORMAT",
     "FORMAT_VERSION",
     "Recording",
+    "RecordingHeader",
     "check_writable",
     "package_versions",
     "read_recording",
@@ -116,12 +117,9 @@ class Recording:
         return max(self.samples - 1, 0)
 
     @classmethod
-    def from_result(cls, result: SimResult, *, force_ref: np.ndarray,
-                    scenario: Mapping[str, Any], urdf: str,
-                    tip_frame: str, payload_mass: float, gravity: np.ndarray,
-                    integrator: str, dt: float, metrics: Mapping[str, Any] | None = None
-                    ) -> Recording:
-        """Assemble a recording from a simulation result and the run's metadata.
+    def from_result(cls, result: SimResult, header: RecordingHeader, *,
+                    force_ref: np.ndarray) -> Recording:
+        """Assemble a recording from a simulation result and the run's ``header``.
 
         ``force_ref`` is the desired force on the tip, world frame [N], (N, 2).
         """
@@ -132,11 +130,39 @@ class Recording:
                 "force": result.force, "force_ref": force_ref, "f_n": result.f_n,
                 "f_n_ref": ref.f_n}
         return cls(data={k: np.asarray(v, dtype=float) for k, v in data.items()},
-                   signals=dict(result.signals), scenario=dict(scenario), urdf=urdf,
-                   tip_frame=tip_frame, payload_mass=float(payload_mass),
-                   gravity=np.asarray(gravity, dtype=float), dt=float(dt),
-                   integrator=integrator, status=result.status, metrics=dict(metrics or {}),
+                   signals=dict(result.signals), scenario=dict(header.scenario),
+                   urdf=header.urdf, tip_frame=header.tip_frame,
+                   payload_mass=float(header.payload_mass),
+                   gravity=np.asarray(header.gravity, dtype=float), dt=float(header.dt),
+                   integrator=header.integrator, status=result.status,
                    package_versions=package_versions())
+
+
+@dataclass(frozen=True)
+class RecordingHeader:
+    """What a recording says about its run besides the datasets (its attributes).
+
+    Attributes:
+        scenario: Every parameter of the run (the ``scenario`` attribute).
+        urdf: URDF text the run used.
+        tip_frame: Tip frame name.
+        payload_mass: Payload at the tip [kg].
+        gravity: Gravity [m/s^2], (3,).
+        dt: Step [s].
+        integrator: ``"rk4"`` or ``"euler"``.
+    """
+
+    scenario: Mapping[str, Any]
+    urdf: str
+    tip_frame: str
+    payload_mass: float
+    gravity: np.ndarray
+    dt: float
+    integrator: str
+
+    def __post_init__(self) -> None:
+        if not self.dt > 0:
+            raise RecordingError("<header>", f"dt must be > 0 [s], got {self.dt!r}")
 
 
 #: What the temporary name adds to a recording's name, besides the pid:

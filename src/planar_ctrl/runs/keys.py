@@ -82,10 +82,12 @@ class KeyTable:
         return out
 
 
-def _controller_keys(controller: str | Controller) -> tuple[dict[str, Key], dict[str, str]]:
+def _controller_keys(controller: str | Controller | type[Controller]
+                     ) -> tuple[dict[str, Key], dict[str, str]]:
     if isinstance(controller, Controller):
         return {}, {}  # an instance brings its own config
-    cls = controller_class(controller)
+    # A class: the caller looked it up already (a run does so once).
+    cls = controller if isinstance(controller, type) else controller_class(controller)
     if cls.Config is None:
         return {}, {}
     keys: dict[str, Key] = {}
@@ -99,10 +101,10 @@ def _controller_keys(controller: str | Controller) -> tuple[dict[str, Key], dict
     return keys, aliases
 
 
-def key_table(task: Any, env: Any, controller: str | Controller,
+def key_table(task: Any, env: Any, controller: str | Controller | type[Controller],
               sim: Mapping[str, Any]) -> KeyTable:
     """The keys of a run: ``sim`` (field -> default), the task and environment configs,
-    and the controller's parameters (none for an instance)."""
+    and the controller's parameters (none for an instance; a name or its class)."""
     keys = {SIM_PREFIX + k: Key("sim", k, v) for k, v in sim.items()}
     aliases = {k: SIM_PREFIX + k for k in sim}
     keys.update({f"scenario.{k}": Key("scenario", k, v) for k, v in flatten(task).items()})

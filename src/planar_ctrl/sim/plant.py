@@ -31,7 +31,7 @@ from ..errors import DivergenceError
 from ..task.environments.base import Environment
 from ..task.reference import Reference
 from .config import SimConfig
-from .result import SimResult, build_result
+from .result import LoopEnd, SimResult, build_result
 
 __all__ = ["LOG_KEYS", "Plant", "PlantStatus", "StepCode", "read_only"]
 
@@ -160,7 +160,5 @@ class Plant(ABC):
     def result(self, signals: dict[str, np.ndarray], status: str, wall: float,
                controller_path: str) -> SimResult:
         """The :class:`SimResult` of the rows logged so far."""
-        L = self.logs
-        return build_result(self.ref, L["q"], L["v"], L["tau"], L["ext"], L["x"], L["xd"],
-                            L["f"], L["fn"], signals, self.status().done, status, wall,
-                            backend=self.name, controller_path=controller_path)
+        return build_result(self.ref, self.logs, signals, self.status().done,
+                            LoopEnd(status, wall, self.name, controller_path))

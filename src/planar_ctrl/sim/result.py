@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from ..task.reference import Reference
 
-__all__ = ["SimResult", "build_result"]
+__all__ = ["LoopEnd", "SimResult", "build_result"]
 
 
 @dataclass
@@ -62,13 +64,25 @@ class SimResult:
         return sim / self.wall_seconds if self.wall_seconds > 0 else float("inf")
 
 
-def build_result(ref: Reference, q: np.ndarray, v: np.ndarray, tau: np.ndarray, ext: np.ndarray,
-                 x: np.ndarray, xd: np.ndarray, f: np.ndarray, fn: np.ndarray,
-                 sig: dict[str, np.ndarray], n: int, status: str, wall: float, *,
-                 backend: str = "python", controller_path: str = "python") -> SimResult:
-    """A :class:`SimResult` of the first ``n`` logged rows."""
-    return SimResult(reference=ref.truncated(n), t=ref.t[:n].copy(), q=q[:n], v=v[:n],
-                     tau=tau[:n], tau_ext=ext[:n], x=x[:n], xd=xd[:n], force=f[:n], f_n=fn[:n],
-                     signals={key: arr[:n] for key, arr in sig.items()}, status=status,
-                     wall_seconds=wall, backend=backend,
-                     controller_path=controller_path)
+class LoopEnd(NamedTuple):
+    """How a loop ended: its status (``"completed"`` or the error's message), its wall
+    time [s], the plant that ran (``"python"``, ``"native"``) and the controller's path
+    (``"python"``, ``"kernel"``)."""
+
+    status: str
+    wall: float
+    backend: str = "python"
+    controller_path: str = "python"
+
+
+def build_result(ref: Reference, logs: Mapping[str, np.ndarray],
+                 signals: Mapping[str, np.ndarray], n: int, end: LoopEnd) -> SimResult:
+    """A :class:`SimResult` of the first ``n`` rows of a plant's ``logs``
+    (:data:`planar_ctrl.sim.plant.LOG_KEYS`) and of the controller's ``signals``."""
+    cut = {k: arr[:n] for k, arr in logs.items()}
+    return SimResult(reference=ref.truncated(n), t=ref.t[:n].copy(), q=cut["q"], v=cut["v"],
+                     tau=cut["tau"], tau_ext=cut["ext"], x=cut["x"], xd=cut["xd"],
+                     force=cut["f"], f_n=cut["fn"],
+                     signals={key: arr[:n] for key, arr in signals.items()}, status=end.status,
+                     wall_seconds=end.wall, backend=end.backend,
+                     controller_path=end.controller_path)

@@ -24,9 +24,10 @@ from .._version import __version__
 from ..choices import SWEEP_MAX_RUNS
 from ..controllers.registry import controller_class
 from ..errors import ConfigError, SweepError
-from ..overrides import flatten, to_jsonable
+from ..overrides import to_jsonable
 from ..runs.keys import Key
-from ..runs.run import SIM_KEYS, RunSpec, key_table_of, valid_keys
+from ..runs.plan import RunPlan
+from ..runs.spec import RunSpec, valid_keys
 from .axes import GridAxis, RandomAxis, to_text
 
 __all__ = ["MAX_RUNS", "ParameterSpace", "RunPoint", "resolved_values"]
@@ -34,12 +35,7 @@ __all__ = ["MAX_RUNS", "ParameterSpace", "RunPoint", "resolved_values"]
 
 def resolved_values(spec: RunSpec) -> dict[str, Any]:
     """Every key of ``spec`` with its resolved, typed value (validates the spec)."""
-    spec_r, task_cfg, env_cfg, ctrl_cfg = spec.resolved()
-    values: dict[str, Any] = {k: getattr(spec_r, k) for k in SIM_KEYS}
-    values.update(flatten(task_cfg, "scenario."))
-    values.update(flatten(env_cfg, "env."))
-    values.update(flatten(ctrl_cfg))
-    return values
+    return RunPlan.from_spec(spec).values()
 
 
 def _value_key(_name: str, key: Key) -> str:
@@ -230,17 +226,19 @@ class ParameterSpace:
 
     def _point(self, controller: str, overrides: dict[str, str], urdf: str | None,
                digest: str | None) -> RunPoint:
-        spec = RunSpec(scenario=self.scenario, controller=controller, urdf=urdf,
-                       tip_frame=self.tip_frame, overrides=overrides)
-        values = resolved_values(spec)
+        # One plan per point: its values make the run id, its key table the columns.
+        plan = RunPlan.from_spec(RunSpec(scenario=self.scenario, controller=controller,
+                                         urdf=urdf, tip_frame=self.tip_frame,
+                                         overrides=overrides))
+        values = plan.values()
         canonical = json.dumps(
             {"scenario": self.scenario, "controller": controller, "urdf_sha1": digest,
              "tip_frame": self.tip_frame, "version": __version__,
              "params": to_jsonable(values)},
             sort_keys=True, separators=(",", ":"), default=str)
         run_id = hashlib.sha1(canonical.encode()).hexdigest()[:16]
-        table = key_table_of(self.scenario, controller)
-        field = {k: _value_key(*table.lookup(k)) for k in overrides}
+        assert plan.keys is not None  # a plan from a spec always has its table
+        field = {k: _value_key(*plan.keys.lookup(k)) for k in overrides}
         params = tuple((k, _column_value(values[field[k]])) for k in overrides)
         # The canonical text (not the user's spelling) is what the worker re-parses.
         canon = tuple((k, to_text(values[field[k]])) for k in overrides)
