@@ -254,3 +254,20 @@ def test_local_cluster_rejects_a_bad_worker_count() -> None:
     """local_cluster names a worker count that is not a positive integer."""
     with pytest.raises(SweepError, match="workers must be an integer >= 1"), local_cluster(-1):
         pass
+
+
+def test_sweep_options_are_a_frozen_config_and_keywords_still_work() -> None:
+    """sweep()'s settings are a SweepConfig; its fields pass as keywords, others are refused."""
+    import dataclasses
+
+    from planar_ctrl.sweep.api import SweepConfig
+
+    cfg = SweepConfig(workers=2, robot="double_pendulum")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cfg.workers = 3  # type: ignore[misc]
+    space = cfg.space("free", "pd", {"env.k_e": [1, 2]}, None)
+    assert space.tip_frame == "auto" and space.urdf is not None and space.urdf.endswith(".urdf")
+    with pytest.raises(TypeError, match="bogus"):
+        sweep("wall", "pd", bogus=1)
+    with pytest.raises(SweepError, match="one arm, not both"):
+        SweepConfig(urdf="a.urdf", robot="double_pendulum")

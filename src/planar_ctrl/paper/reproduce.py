@@ -33,11 +33,12 @@ from tqdm import tqdm
 from ..choices import QUICK_OVERRIDES  # there for the CLI's parser (no heavy import)
 from ..controllers.nn_pid import NNPIDConfig
 from ..controllers.registry import controller_class, controller_names
-from ..errors import ConfigError, RecordingError, RecordingExistsError
+from ..errors import ConfigError, RecordingExistsError
 from ..figures.compare import ablation_figure, controllers_figure
 from ..figures.plots import render_figures
 from ..figures.summary import TASKS, build_tables, render_markdown
 from ..results.recording import Recording
+from ..runs.output import make_folder
 from ..runs.run import RunSpec, run
 
 __all__ = [
@@ -267,11 +268,8 @@ def reproduce(cfg: ReproduceConfig) -> ReproduceResult:
         if taken:
             raise RecordingExistsError(f"{taken[0]} (and {len(taken) - 1} more)" if
                                        len(taken) > 1 else taken[0])
-    try:
-        runs_dir.mkdir(parents=True, exist_ok=True)
-        cfg.out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise RecordingError(str(cfg.out), f"cannot create the output folders: {err}") from err
+    make_folder(runs_dir)  # the one folder rule of every writer (runs.output)
+    make_folder(cfg.out)
     runs: list[RunRecord] = []
     recs: dict[tuple[str, str], Recording] = {}
     start = time.perf_counter()

@@ -189,7 +189,8 @@ class RunPlan:
                 "env": to_jsonable(self.env),
                 "controller_config": to_jsonable(self.controller_config),
                 "given": dict(self.given), "task_scale": self.task_scale,
-                "auto_gains": to_jsonable(dict(self.auto_gains))}
+                "auto_gains": to_jsonable(dict(self.auto_gains)),
+                "instance": self.instance is not None}
 
     def to_json(self) -> str:
         """:meth:`to_dict` as JSON text."""
@@ -206,6 +207,10 @@ class RunPlan:
             ConfigError: A plan of a controller instance (its config is Python, not data),
                 or keys that no longer resolve.
         """
+        if data.get("instance"):
+            raise ConfigError("controller", data.get("controller"), "a controller by name or "
+                              "class path", detail="the plan ran an instance, whose config is "
+                              "Python, not data")
         try:
             spec = RunSpec(scenario=data["scenario"], controller=data["controller"],
                            duration=data["duration"], gains=data["gains"],

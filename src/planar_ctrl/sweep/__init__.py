@@ -7,7 +7,7 @@
 
 from __future__ import annotations
 
-from .api import run_sweep, sweep
+from .api import SweepConfig, run_sweep, sweep
 from .axes import GridAxis, RandomAxis, parse_grid, parse_random
 from .engine import ClusterConfig, SweepStats, default_workers, local_cluster
 from .grid import ParameterSpace, RunPoint
@@ -23,6 +23,7 @@ __all__ = [
     "RandomAxis",
     "ResultsTable",
     "RunPoint",
+    "SweepConfig",
     "SweepStats",
     "default_workers",
     "flatten_metrics",

@@ -2,22 +2,25 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from ..errors import SweepError
-from ..files import folder_refusal
-from ..runs.run import DEFAULT_CONTROLLER
+from ..arm.robots import robot_source
+from ..errors import RecordingError, SweepError
+from ..runs.output import make_folder
+from ..runs.spec import DEFAULT_CONTROLLER
 from .axes import GridAxis, RandomAxis, parse_random, split_values
 from .engine import ClusterConfig, RowCallback, execute
 from .grid import ParameterSpace, RunPoint
 from .table import ResultsTable
 
-__all__ = ["run_sweep", "sweep"]
+__all__ = ["SweepConfig", "run_sweep", "sweep"]
 
 
 def space_from_mappings(scenario: str, controllers: str | Sequence[str],
@@ -67,12 +70,9 @@ def prepare(space: ParameterSpace, *, out: str | Path | None = None, resume: boo
         return points, table, None
     folder = Path(save_runs).resolve()
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise SweepError(f"cannot create the recordings folder {folder}: {err}") from err
-    refusal = folder_refusal(folder)
-    if refusal is not None:
-        raise SweepError(f"the recordings folder: {refusal}")
+        make_folder(folder)  # the one folder rule of every writer (runs.output)
+    except RecordingError as err:
+        raise SweepError(f"the recordings folder: {err}") from err
     if not (resume or force):  # a recording already there is a run of an earlier sweep
         taken = sorted(p.run_id for p in points if (folder / f"{p.run_id}.h5").exists())
         if taken:
@@ -93,14 +93,60 @@ def run_sweep(space: ParameterSpace, *, out: str | Path | None = None,
     return table.frame(p.run_id for p in points)
 
 
+@dataclass(frozen=True)
+class SweepConfig:
+    """How :func:`sweep` runs, besides what it sweeps.
+
+    Attributes:
+        samples: Random draws (needed with ``random``), seeded by ``seed``.
+        seed: Seed of the random draws, >= 0 (checked by the draws).
+        design: Explicit sample points instead of ``random`` (e.g. a Latin hypercube),
+            each ``{key: value}`` with the same keys; crossed with ``grid`` and
+            ``controllers`` like random samples.
+        workers: Local worker processes (default: one per core).
+        scheduler: ``tcp://host:port`` of an existing cluster instead of a local one.
+        retries: Extra attempts of a run whose worker died.
+        resume: Skip runs whose id is in ``out`` as completed or diverged.
+        force: Overwrite an existing ``out``.
+        save_runs: Folder for each run's recording ``<run_id>.h5`` (created).
+        urdf: URDF of the arm (default: the bundled one).
+        robot: An example-robot-data robot by name, instead of ``urdf``.
+        tip_frame: Tip frame of the arm.
+        quiet: No progress bar.
+    """
+
+    samples: int | None = None
+    seed: int = 0
+    design: Sequence[Mapping[str, Any]] | None = None
+    workers: int | None = None
+    scheduler: str | None = None
+    retries: int = 3
+    resume: bool = False
+    force: bool = False
+    save_runs: str | Path | None = None
+    urdf: str | None = None
+    robot: str | None = None
+    tip_frame: str = "tip"
+    quiet: bool = True
+
+    def __post_init__(self) -> None:
+        if self.robot is not None and self.urdf is not None:
+            raise SweepError(f"robot={self.robot!r} and urdf={self.urdf!r}: one arm, not both")
+
+    def space(self, scenario: str, controllers: str | Sequence[str],
+              grid: Mapping[str, Any] | None, random: Mapping[str, Any] | None
+              ) -> ParameterSpace:
+        """The :class:`ParameterSpace` of a sweep with these settings."""
+        urdf, tip = robot_source(self.urdf, self.robot, self.tip_frame)
+        return space_from_mappings(scenario, controllers, grid, random, samples=self.samples,
+                                   seed=self.seed, urdf=urdf, tip_frame=tip,
+                                   design=tuple(tuple(p.items()) for p in self.design or ()))
+
+
 def sweep(scenario: str, controllers: str | Sequence[str] = DEFAULT_CONTROLLER, *,
           grid: Mapping[str, Any] | None = None, random: Mapping[str, Any] | None = None,
-          samples: int | None = None, seed: int = 0, out: str | Path | None = None,
-          workers: int | None = None, scheduler: str | None = None, resume: bool = False,
-          force: bool = False, retries: int = 3, save_runs: str | Path | None = None,
-          urdf: str | None = None, tip_frame: str = "tip", quiet: bool = True,
-          on_row: RowCallback | None = None,
-          design: Sequence[Mapping[str, Any]] | None = None) -> pd.DataFrame:
+          out: str | Path | None = None, config: SweepConfig | None = None,
+          on_row: RowCallback | None = None, **options: Any) -> pd.DataFrame:
     """Run a parameter sweep on Dask and return one row per run.
 
     Args:
@@ -109,30 +155,20 @@ def sweep(scenario: str, controllers: str | Sequence[str] = DEFAULT_CONTROLLER, 
         grid: ``{key: [values]}``, e.g. ``{"env.k_e": [500, 1000], "pd.kp": [(31, 45, 15)]}``;
             a string value is parsed like ``--grid`` (``"500,1000"``).
         random: ``{key: (lo, hi)}`` or ``(lo, hi, "log")``, or ``"LO:HI[:log]"``.
-        samples: Random draws (needed with ``random``), seeded by ``seed``.
         out: ``.parquet``/``.pq``/``.csv`` results file; ``None`` keeps rows in memory.
-        workers: Local worker processes (default: one per core).
-        scheduler: ``tcp://host:port`` of an existing cluster instead of a local one.
-        resume: Skip runs whose id is in ``out`` as completed or diverged.
-        force: Overwrite an existing ``out``.
-        retries: Extra attempts of a run whose worker died.
-        save_runs: Folder for each run's recording ``<run_id>.h5``.
-        urdf: URDF of the arm (default: the bundled one).
-        tip_frame: Tip frame of the arm.
-        quiet: No progress bar.
+        config: How it runs (:class:`SweepConfig`); default its defaults.
         on_row: Called in the driver with each row as it is added.
-        design: Explicit sample points instead of ``random`` (e.g. a Latin hypercube),
-            each ``{key: value}`` with the same keys; crossed with ``grid`` and
-            ``controllers`` like random samples.
+        options: Any :class:`SweepConfig` field by keyword (``workers=2``,
+            ``resume=True``, ...), over ``config``'s.
 
     Raises:
+        TypeError: A keyword that is not a :class:`SweepConfig` field.
         ConfigError: An unknown key (the message lists the valid ones) or a bad
             value, before anything runs.
         SweepError: A malformed sweep, an existing ``out``, or an unusable cluster.
     """
-    space = space_from_mappings(scenario, controllers, grid, random, samples=samples,
-                                seed=seed, urdf=urdf, tip_frame=tip_frame,
-                                design=tuple(tuple(p.items()) for p in design or ()))
-    return run_sweep(space, out=out, cluster=ClusterConfig(workers, scheduler, retries),
-                     resume=resume, force=force, save_runs=save_runs, quiet=quiet,
-                     on_row=on_row)
+    cfg = dataclasses.replace(config or SweepConfig(), **options)
+    return run_sweep(cfg.space(scenario, controllers, grid, random), out=out,
+                     cluster=ClusterConfig(cfg.workers, cfg.scheduler, cfg.retries),
+                     resume=cfg.resume, force=cfg.force, save_runs=cfg.save_runs,
+                     quiet=cfg.quiet, on_row=on_row)
