@@ -14,15 +14,9 @@ MAX_FUNCTION_LINES = 60
 MAX_MODULE_LINES = 400
 
 #: Functions allowed to be longer, each with the reason; none may be added lightly.
-LONG_FUNCTIONS: dict[str, str] = {
-    # Being rewritten elsewhere (issue 19: one RunPlan per run); split there, not here.
-    "planar_ctrl.runs.run.run": "rewritten in another branch (issue 19, RunPlan)",
-}
+LONG_FUNCTIONS: dict[str, str] = {}
 #: Modules allowed to be longer, each with the reason.
-LONG_MODULES: dict[str, str] = {
-    # Its run() is being rewritten elsewhere (issue 19); not split under that work.
-    "planar_ctrl.runs.run": "run() rewritten in another branch (issue 19, RunPlan)",
-}
+LONG_MODULES: dict[str, str] = {}
 
 
 def _module_name(path: Path) -> str:

@@ -8,6 +8,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
+from ..arm.load import load_arm
 from ..controllers.nn_pid import NNPIDConfig
 from ..results.recording import Recording, package_versions
 from ..results.tables import (
@@ -24,7 +25,6 @@ from ..results.tables import (
     table3_markdown,
     table4_markdown,
 )
-from ..runs.run import load_arm
 from .consistency import consistency_markdown, paper_consistency
 
 _NN = NNPIDConfig()

@@ -11,7 +11,7 @@ from ..errors import require_extra
 
 require_extra("sweep", "sweeps")
 
-from .api import run_sweep, sweep  # noqa: E402
+from .api import SweepConfig, run_sweep, sweep  # noqa: E402
 from .axes import GridAxis, RandomAxis, parse_grid, parse_random  # noqa: E402
 from .cluster import ClusterConfig, default_workers, local_cluster  # noqa: E402
 from .engine import SweepStats  # noqa: E402
@@ -28,6 +28,7 @@ __all__ = [
     "RandomAxis",
     "ResultsTable",
     "RunPoint",
+    "SweepConfig",
     "SweepStats",
     "default_workers",
     "flatten_metrics",
