@@ -49,7 +49,8 @@ if not _INCLUDE:
 ext_modules = [
     Pybind11Extension(
         "planar_ctrl.native._core",
-        [str(_SRC / "core.cpp")],
+        # Each kernel in a file of its own registers itself (native/src/kernel_base.hpp).
+        [str(_SRC / "core.cpp"), *(str(p) for p in sorted((_SRC / "kernels").glob("*.cpp")))],
         depends=[str(p) for p in sorted(_SRC.glob("*.hpp"))],
         include_dirs=[str(_SRC), *_INCLUDE],
         define_macros=[

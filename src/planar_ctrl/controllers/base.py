@@ -11,15 +11,19 @@ HDF5 file.  A controller with a compiled twin says so in
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from ..arm.model import ArmModel
 from ..errors import ControllerError
-from .kernel import KernelSpec, kernel_applies, sum_kernel
+from .declare import GainBounds, Signal, joint_fields
+from .kernel import KernelSignal, KernelSpec, kernel_applies, sum_kernel
+
+if TYPE_CHECKING:
+    from ._gain_rules import GainContext
 
 __all__ = ["ControlInput", "Controller", "Sum", "wrong_joint_keys"]
 
@@ -94,14 +98,22 @@ class Controller(ABC):
 
     #: Registry name.
     name: ClassVar[str] = "controller"
-    #: Frozen dataclass of parameters, or ``None``.
+    #: Frozen dataclass of parameters, or ``None``; fields typed ``PerJoint``
+    #: (:mod:`~planar_ctrl.controllers.declare`) hold one value per joint.
     Config: ClassVar[type | None] = None
-    #: Dotted config keys that hold one value per joint (or one for all): checked
-    #: against the arm's nv before a run, all at once (:func:`wrong_joint_keys`).
+    #: Signals ``compute`` publishes, in order (:meth:`emit`); ``()`` with none declared.
+    SIGNALS: ClassVar[tuple[Signal, ...]] = ()
+    #: Extra per-joint keys besides the ``PerJoint`` fields (:meth:`joint_keys`).
     JOINT_KEYS: ClassVar[tuple[str, ...]] = ()
     #: Config groups that are parts with registry names of their own, (group, name):
     #: their fields' ``--set`` keys are ``<name>.<field>`` (:mod:`planar_ctrl.runs.keys`).
     KEY_PARTS: ClassVar[tuple[tuple[str, str], ...]] = ()
+    _signal_names: ClassVar[tuple[str, ...]] = ()
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        # emit() zips values with these names at every step: built once per class.
+        cls._signal_names = tuple(s.name for s in cls.SIGNALS)
 
     def __init__(self, config: Any = None) -> None:
         cfg_type = type(self).Config
@@ -116,6 +128,61 @@ class Controller(ABC):
         self.arm: ArmModel | None = None
         self.dt = 0.0
         self.signals: dict[str, Any] = {}
+
+    @classmethod
+    def joint_keys(cls) -> tuple[str, ...]:
+        """Dotted config keys that hold one value per joint (or one for all): the
+        ``PerJoint`` fields of ``Config`` (nested configs too) and :attr:`JOINT_KEYS`."""
+        derived = joint_fields(cls.Config) if cls.Config is not None else ()
+        return tuple(dict.fromkeys((*derived, *cls.JOINT_KEYS)))
+
+    @classmethod
+    def key_parts(cls) -> tuple[tuple[str, str], ...]:
+        """(config group, registry name) of the parts whose keys are ``<name>.<field>``."""
+        return cls.KEY_PARTS
+
+    @classmethod
+    def auto_gains(cls, ctx: GainContext, *, alone: bool = True) -> dict[str, Any]:
+        """Config keys for ``sim.gains=auto`` on ``ctx``'s arm and task (none by default:
+        gains that fit any arm); ``alone`` is false for a part of a composition."""
+        return {}
+
+    @classmethod
+    def damping(cls) -> tuple[str, str | None] | None:
+        """(joint damping key, its multiplier bound key or ``None``) for the divergence
+        hint of :func:`~planar_ctrl.controllers.gains.stability_hint`; ``None``: no hint."""
+        return None
+
+    @classmethod
+    def gain_bounds(cls, config: Mapping[str, Any] | None) -> GainBounds | None:
+        """The gain multiplier and its bounds in a run's JSON config, for the bound
+        occupancy metric (:func:`planar_ctrl.results.metrics.gain_bounds`); ``None``: none."""
+        return None
+
+    def signal_specs(self, nv: int) -> list[KernelSignal] | None:
+        """The declared signals' full names and shapes on ``nv`` joints, ``None`` if the
+        class declares none (its ``compute``'s first step then fixes them)."""
+        cls = type(self)
+        owner = next(c for c in cls.__mro__ if "SIGNALS" in vars(c))
+        law = next(c for c in cls.__mro__ if "compute" in vars(c))
+        # A subclass with a compute of its own publishes what it likes unless it says so.
+        if not cls.SIGNALS or not issubclass(owner, law):
+            return None
+        return [s.resolve(nv) for s in cls.SIGNALS]
+
+    def emit(self, *values: Any) -> None:
+        """Publish this step's signals, one value per declared :attr:`SIGNALS`, in order."""
+        self.signals = dict(zip(self._signal_names, values, strict=True))
+
+    def kernel_spec(self, owner: type[Controller], params: Mapping[str, Any],
+                    **hooks: Callable[..., Any] | None) -> KernelSpec:
+        """The kernel spec of ``owner``'s compiled twin (registered under ``owner.name``),
+        its signals those ``owner`` declares, with ``params`` and the ``begin``,
+        ``finish`` or ``error`` hooks."""
+        assert self.arm is not None  # called after reset(); not user input
+        return KernelSpec(owner.name, params,
+                          signals=tuple(s.resolve(self.arm.nv) for s in owner.SIGNALS),
+                          **hooks)  # type: ignore[arg-type]
 
     def reset(self, arm: ArmModel, dt: float) -> None:
         """Prepare for a new run on ``arm`` with step ``dt`` [s]; clears internal state."""
@@ -209,6 +276,19 @@ class Sum(Controller):
         # A named composition (``proposed``) keeps its name; a plain sum shows its parts.
         return "+".join(p.label for p in self.parts) if self.name == Sum.name else self.name
 
+    def signal_specs(self, nv: int) -> list[KernelSignal] | None:
+        """Each part's ``"<part>/tau"`` (with ``publish_tau``) and its declared signals
+        under ``"<part>/"``; ``None`` if a part declares none."""
+        out: list[KernelSignal] = []
+        for part in self.parts:
+            own = part.signal_specs(nv)
+            if own is None:
+                return None
+            if self.publish_tau:
+                out.append(KernelSignal(f"{part.name}/tau", (nv,)))
+            out.extend(KernelSignal(f"{part.name}/{s.name}", s.shape) for s in own)
+        return out
+
     def native_kernel(self) -> KernelSpec | None:
         """The sum of the parts' kernels when every part has one."""
         if not kernel_applies(self, Sum) or self.arm is None:
@@ -220,11 +300,11 @@ class Sum(Controller):
 
 
 def wrong_joint_keys(controller: Controller, nv: int, prefix: str = "") -> dict[str, int]:
-    """The per-joint keys (:attr:`Controller.JOINT_KEYS`) whose length is neither 1 nor
+    """The per-joint keys (:meth:`Controller.joint_keys`) whose length is neither 1 nor
     ``nv``, key -> length; a sum without keys of its own is searched part by part
     (keys ``"<part>.<key>"``)."""
     out: dict[str, int] = {}
-    keys = type(controller).JOINT_KEYS
+    keys = type(controller).joint_keys()
     if not keys and isinstance(controller, Sum):
         for part in controller.parts:
             out.update(wrong_joint_keys(part, nv, f"{prefix}{part.name}."))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -10,7 +11,11 @@ import pinocchio as pin
 from ..arm.model import ArmModel
 from ._params import check_gains, gain_vector
 from .base import ControlInput, Controller
-from .kernel import KernelSignal, KernelSpec, kernel_applies
+from .declare import JOINTS, PerJoint, Signal
+from .kernel import KernelSpec, kernel_applies
+
+if TYPE_CHECKING:
+    from ._gain_rules import GainContext
 
 __all__ = ["ComputedTorque", "ComputedTorqueConfig"]
 
@@ -34,8 +39,8 @@ class ComputedTorqueConfig:
             since the reference lies ``F^d / k_e`` inside the surface.
     """
 
-    kp: tuple[float, ...] = (400.0, 400.0, 400.0)
-    kd: tuple[float, ...] = (40.0, 40.0, 40.0)
+    kp: PerJoint = (400.0, 400.0, 400.0)
+    kd: PerJoint = (40.0, 40.0, 40.0)
     compensate_contact: bool = False
 
     def __post_init__(self) -> None:
@@ -53,8 +58,13 @@ class ComputedTorque(Controller):
 
     name = "computed-torque"
     Config = ComputedTorqueConfig
-    JOINT_KEYS = ("kp", "kd")
+    SIGNALS = (Signal("e", JOINTS), Signal("a_des", JOINTS), Signal("tau_f", JOINTS))
     config: ComputedTorqueConfig
+
+    @classmethod
+    def auto_gains(cls, ctx: GainContext, *, alone: bool = True) -> dict[str, Any]:
+        # Accelerations (the inner loop cancels M) fit any arm: the same on every joint.
+        return {"kp": (400.0,), "kd": (40.0,)}
 
     def reset(self, arm: ArmModel, dt: float) -> None:
         super().reset(arm, dt)
@@ -73,15 +83,12 @@ class ComputedTorque(Controller):
             tau += tau_f
         else:
             tau_f = self._zero
-        self.signals = {"e": e, "a_des": a_des, "tau_f": tau_f}
+        self.emit(e, a_des, tau_f)
         return tau
 
     def native_kernel(self) -> KernelSpec | None:
         if not kernel_applies(self, ComputedTorque) or self.arm is None:
             return None
-        nv = (self.arm.nv,)
-        return KernelSpec(
-            "computed-torque",
-            {"kp": self._kp, "kd": self._kd,
-             "compensate_contact": self.config.compensate_contact},
-            signals=(KernelSignal("e", nv), KernelSignal("a_des", nv), KernelSignal("tau_f", nv)))
+        return self.kernel_spec(ComputedTorque, {
+            "kp": self._kp, "kd": self._kd,
+            "compensate_contact": self.config.compensate_contact})

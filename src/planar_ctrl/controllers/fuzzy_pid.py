@@ -26,6 +26,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -34,9 +35,14 @@ from ..arm.model import ArmModel
 from ..errors import ConfigError, NonFiniteForceError
 from ..fuzzy import FuzzySystem, table1_system, table2_system
 from ..fuzzy.cells import flat_cells
+from ._gain_rules import fuzzy_gain
 from ._params import check_gains, check_scalar, gain_vector
 from .base import ControlInput, Controller
-from .kernel import KernelSignal, KernelSpec, kernel_applies
+from .declare import JOINTS, PerJoint, Signal
+from .kernel import KernelSpec, kernel_applies
+
+if TYPE_CHECKING:
+    from ._gain_rules import GainContext
 
 __all__ = ["STRUCTURES", "FuzzyPID", "FuzzyPIDConfig"]
 
@@ -71,7 +77,7 @@ class FuzzyPIDConfig:
             (ZE, ZE) and the PI-like one in the largest transients.
     """
 
-    gain: tuple[float, ...] = (45.0, 35.0, 20.0)
+    gain: PerJoint = (45.0, 35.0, 20.0)
     k_err: float = 1.0
     k_derr: float = 0.078
     universe: float = 1.0
@@ -117,8 +123,14 @@ class FuzzyPID(Controller):
 
     name = "fuzzy-pid"
     Config = FuzzyPIDConfig
-    JOINT_KEYS = ("gain",)
+    SIGNALS = (*(Signal(k) for k in ("e_f", "de_f", "u_F", "gain", "int_e_f", "e_f_int", "U")),
+               Signal("tau_f", JOINTS))
     config: FuzzyPIDConfig
+
+    @classmethod
+    def auto_gains(cls, ctx: GainContext, *, alone: bool = True) -> dict[str, Any]:
+        # Alone, nothing else holds the arm against gravity; in a composition the PID does.
+        return {**fuzzy_gain(ctx), "gravity": True} if alone else fuzzy_gain(ctx)
 
     def reset(self, arm: ArmModel, dt: float) -> None:
         super().reset(arm, dt)
@@ -175,15 +187,9 @@ class FuzzyPID(Controller):
         if c.gravity:
             assert self.arm is not None  # set by reset(); not user input
             out = tau + pin.computeGeneralizedGravity(self.arm.model, self.arm.data, inp.q)
-        sig = self.signals
-        sig["e_f"] = ef
-        sig["de_f"] = self._rate
-        sig["u_F"] = uF
-        sig["gain"] = g
-        sig["int_e_f"] = self._int_ef  # plain integral of the force error [N s]
-        sig["e_f_int"] = self._integral  # the controller's integral state
-        sig["U"] = U
-        sig["tau_f"] = tau  # the force part, without G(q)
+        # int_e_f: the plain integral of e_f [N s]; e_f_int: the controller's integral
+        # state; tau_f: the force part, without G(q).
+        self.emit(ef, self._rate, uF, g, self._int_ef, self._integral, U, tau)
         return out
 
     def _non_finite(self, f_n_ref: float, f_n: float) -> NonFiniteForceError:
@@ -206,8 +212,5 @@ class FuzzyPID(Controller):
             "gravity": c.gravity,
             "dt": self.dt, "table1": t1, "table2": t2,
         }
-        scalars = tuple(KernelSignal(k) for k in ("e_f", "de_f", "u_F", "gain", "int_e_f",
-                                                  "e_f_int", "U"))
-        return KernelSpec("fuzzy-pid", params,
-                          signals=(*scalars, KernelSignal("tau_f", (self.arm.nv,))),
-                          error=lambda code, info: self._non_finite(info[0], info[1]))
+        return self.kernel_spec(FuzzyPID, params,
+                                error=lambda code, info: self._non_finite(info[0], info[1]))

@@ -33,48 +33,27 @@ controller:
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
 from ..arm.model import ArmModel
+from ..errors import ConfigError
+from ._gain_rules import BANDWIDTH, MARGIN, ZETA, Bandwidth, GainContext
+from .registry import controller_class
 
-__all__ = ["BANDWIDTH", "GAIN_RULES", "MARGIN", "ZETA", "Bandwidth", "auto_gains",
-           "stability_hint"]
+__all__ = ["BANDWIDTH", "GAIN_RULES", "MARGIN", "ZETA", "Bandwidth", "GainContext",
+           "auto_gains", "describe", "stability_hint"]
 
-BANDWIDTH = 10.0  # [rad/s] the target bandwidth of every loop
-ZETA = 1.0  # damping ratio
-MARGIN = 0.5  # largest eigenvalue of dt·M⁻¹·K_D allowed (the bound is 2)
-_SAMPLES = 60  # points of the joint reference the inertia is read at
 #: ``gains`` values: ``auto`` (this module) or ``paper`` (the configs' defaults).
 GAIN_RULES: tuple[str, ...] = ("auto", "paper")
-_FUZZY_MEAN = (45.0 + 35.0 + 20.0) / 3.0  # [N m] the paper's Gain, averaged
-
-
-class Bandwidth(NamedTuple):
-    """Diagonal inertia, coupling eigenvalue and the bandwidth chosen from them."""
-
-    m: np.ndarray  # (k,) largest diagonal inertia along the path
-    lam: float  # largest eigenvalue of A⁻¹ diag(m) along the path
-    omega: float  # [rad/s]
-
-
-def _bandwidth(inertias: list[np.ndarray], dt: float) -> Bandwidth:
-    m = np.max([np.diag(A) for A in inertias], axis=0)
-    lam = max(float(np.linalg.eigvals(np.linalg.solve(A, np.diag(m))).real.max())
-              for A in inertias)
-    return Bandwidth(m, lam, min(BANDWIDTH, MARGIN / (2.0 * ZETA * dt * lam)))
-
-
-def _t(values: np.ndarray) -> tuple[float, ...]:
-    return tuple(float(f"{v:.6g}") for v in values)
 
 
 def auto_gains(name: str, arm: ArmModel, q_path: np.ndarray, dt: float, *, k_e: float = 1000.0,
                scale: float = 1.0, f_max: float = 10.0) -> dict[str, Any]:
-    """The config keys ``sim.gains=auto`` gives controller ``name`` on ``arm``.
+    """The config keys ``sim.gains=auto`` gives controller ``name`` on ``arm``: its class's
+    :meth:`~planar_ctrl.controllers.base.Controller.auto_gains` hook.
 
     Args:
         q_path: The task's joint reference (N, nq).
@@ -85,53 +64,8 @@ def auto_gains(name: str, arm: ArmModel, q_path: np.ndarray, dt: float, *, k_e: 
     Returns:
         Dotted keys -> values; empty for controllers whose gains fit any arm.
     """
-    qs = q_path[:: max(1, len(q_path) // _SAMPLES)]
-    joint = _bandwidth([arm.mass_matrix(q) for q in qs], dt)
-    kp = joint.m * joint.omega**2
-    kd = 2.0 * ZETA * joint.m * joint.omega
-    nv = arm.nv
-    pid = {"kp": _t(kp), "ki": _t(kp * 1.0), "kd": _t(kd), "o_min": (0.5,) * nv,
-           "o_max": (2.0,) * nv}
-    fuzzy = {"gain": (float(f"{_FUZZY_MEAN * scale:.6g}"),) * nv}
-    if name in ("pd", "pd-gravity"):
-        return {"kp": pid["kp"], "kd": pid["kd"]}
-    if name == "nn-pid":
-        return pid
-    if name == "fuzzy-pid":  # alone, nothing else holds the arm against gravity
-        return {**fuzzy, "gravity": True}
-    if name == "proposed":
-        return {**{f"pid.{k}": v for k, v in pid.items()},
-                **{f"fuzzy.{k}": v for k, v in fuzzy.items()}}
-    if name in ("impedance", "hybrid"):
-        return _task_space(name, arm, qs, dt, k_e, f_max)
-    if name == "computed-torque":  # accelerations fit any arm: the same on every joint
-        return {"kp": (400.0,), "kd": (40.0,)}
-    return {}
-
-
-def _task_space(name: str, arm: ArmModel, qs: np.ndarray, dt: float, k_e: float,
-                f_max: float) -> dict[str, Any]:
-    lams = []
-    for q in qs:
-        J = arm.tip_jacobian(q)
-        rows = [0, 1, 2] if arm.nv >= 3 else [0, 1]
-        Jr = J[rows]
-        lams.append(np.linalg.inv(Jr @ np.linalg.solve(arm.mass_matrix(q), Jr.T)))
-    task = _bandwidth(lams, dt)
-    lam = np.zeros(3)
-    lam[: task.m.size] = task.m  # a 2R arm cannot steer phi: no spring, no damper there
-    k = lam * task.omega**2
-    d = 2.0 * ZETA * lam * task.omega
-    out: dict[str, Any] = {"stiffness" if name == "impedance" else "kp": _t(k),
-                           "damping" if name == "impedance" else "kd": _t(d)}
-    if name == "hybrid":
-        m_n = float(lam[0])
-        d_n = 2.0 * math.sqrt(k_e * m_n)
-        k_fp = 0.5
-        out.update(d_n=float(f"{d_n:.6g}"), k_fp=k_fp,
-                   k_fi=float(f"{0.25 * d_n * (1.0 + k_fp) / m_n:.6g}"),
-                   f_int_max=float(f"{2.0 * f_max:.6g}"))
-    return out
+    ctx = GainContext(arm, q_path, dt, k_e=k_e, scale=scale, f_max=f_max)
+    return controller_class(name).auto_gains(ctx)
 
 
 def describe(keys: Mapping[str, Any]) -> str:
@@ -140,21 +74,19 @@ def describe(keys: Mapping[str, Any]) -> str:
                     for k, v in keys.items())
 
 
-#: Where each built-in keeps its joint damping, and the multiplier bound on it.
-_DAMPING: dict[str, tuple[str, str | None]] = {
-    "pd": ("kd", None), "pd-gravity": ("kd", None), "nn-pid": ("kd", "o_max"),
-    "proposed": ("pid.kd", "pid.o_max"),
-}
-
-
 def stability_hint(name: str, config: Any, arm: ArmModel, q0: np.ndarray, dt: float,
                    key_name: Callable[[str], str] = str) -> str | None:
-    """Why a run of ``name`` likely diverged, if its joint damping breaks the sampled-loop
+    """Why a run of ``name`` likely diverged, if its joint damping (its class's
+    :meth:`~planar_ctrl.controllers.base.Controller.damping` hook) breaks the sampled-loop
     bound at the start pose: the largest eigenvalue of ``dt M(q0)⁻¹ K_D`` (at the
     NN-PID's ``o_max``) and the keys that lower it; ``None`` when it is inside the bound."""
-    if name not in _DAMPING or config is None:
+    try:
+        where = controller_class(name).damping() if config is not None else None
+    except ConfigError:  # not a controller this process can name: no hint
         return None
-    key, bound = _DAMPING[name]
+    if where is None:
+        return None
+    key, bound = where
 
     def get(path: str) -> np.ndarray:
         value: Any = config
@@ -175,4 +107,3 @@ def stability_hint(name: str, config: Any, arm: ArmModel, q0: np.ndarray, dt: fl
     return (f"likely cause: the sampled loop's stability bound; the largest eigenvalue of "
             f"dt M^-1 K_D at the start pose is {lam:.3g} (the torque held over a step needs < 2): "
             f"lower {keys} (or sim.dt), or set sim.gains=auto")
-

@@ -24,15 +24,21 @@ e_f = F^d and the integral would otherwise wind up during the approach gap.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from ..arm.model import ArmModel
+from ._gain_rules import force_loop, task_space
 from ._params import check_scalar
 from .base import ControlInput, Controller
+from .declare import JOINTS, Signal
 from .impedance import cartesian_error, check_planar_gains
-from .kernel import KernelSignal, KernelSpec, kernel_applies
+from .kernel import KernelSpec, kernel_applies
+
+if TYPE_CHECKING:
+    from ._gain_rules import GainContext
 
 __all__ = ["Hybrid", "HybridConfig"]
 
@@ -91,7 +97,15 @@ class Hybrid(Controller):
 
     name = "hybrid"
     Config = HybridConfig
+    SIGNALS = (Signal("e_x", 3), Signal("S", 3), Signal("e_f"), Signal("e_f_int"),
+               Signal("F_cmd"), Signal("F_damp"), Signal("tau_f", JOINTS),
+               Signal("tau_p", JOINTS))
     config: HybridConfig
+
+    @classmethod
+    def auto_gains(cls, ctx: GainContext, *, alone: bool = True) -> dict[str, Any]:
+        out, m_n = task_space(ctx, "kp", "kd")
+        return {**out, **force_loop(ctx, m_n)}
 
     def reset(self, arm: ArmModel, dt: float) -> None:
         super().reset(arm, dt)
@@ -126,21 +140,14 @@ class Hybrid(Controller):
         w_world = np.array((*(R @ w_pos[:2]), w_pos[2]))  # (3,)
         tau_p = J.T @ w_world  # (nv,)
         g = pin.computeGeneralizedGravity(self.arm.model, self.arm.data, inp.q)  # (nv,)
-        self.signals = {
-            "e_x": e_x, "S": np.array((float(force_mode), 0.0, 0.0)), "e_f": e_f,
-            "e_f_int": self._int, "F_cmd": f_cmd, "F_damp": f_damp,
-            "tau_f": tau_f, "tau_p": tau_p,
-        }
+        self.emit(e_x, np.array((float(force_mode), 0.0, 0.0)), e_f, self._int, f_cmd, f_damp,
+                  tau_f, tau_p)
         return tau_f + tau_p + g
 
     def native_kernel(self) -> KernelSpec | None:
         if not kernel_applies(self, Hybrid) or self.arm is None:
             return None
-        c, nv = self.config, (self.arm.nv,)
-        return KernelSpec(
-            "hybrid",
-            {"kp": self._kp, "kd": self._kd, "k_fp": c.k_fp, "k_fi": c.k_fi, "d_n": c.d_n,
-             "int_max": self._int_max, "dt": self.dt},
-            signals=(KernelSignal("e_x", (3,)), KernelSignal("S", (3,)), KernelSignal("e_f"),
-                     KernelSignal("e_f_int"), KernelSignal("F_cmd"), KernelSignal("F_damp"),
-                     KernelSignal("tau_f", nv), KernelSignal("tau_p", nv)))
+        c = self.config
+        return self.kernel_spec(Hybrid, {
+            "kp": self._kp, "kd": self._kd, "k_fp": c.k_fp, "k_fi": c.k_fi, "d_n": c.d_n,
+            "int_max": self._int_max, "dt": self.dt})

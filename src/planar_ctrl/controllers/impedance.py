@@ -16,14 +16,20 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from ..arm.model import ArmModel
 from ..errors import ConfigError
+from ._gain_rules import task_space
 from .base import ControlInput, Controller
-from .kernel import KernelSignal, KernelSpec, kernel_applies
+from .declare import JOINTS, Signal
+from .kernel import KernelSpec, kernel_applies
+
+if TYPE_CHECKING:
+    from ._gain_rules import GainContext
 
 __all__ = ["Impedance", "ImpedanceConfig", "cartesian_error", "check_planar_gains"]
 
@@ -90,7 +96,13 @@ class Impedance(Controller):
 
     name = "impedance"
     Config = ImpedanceConfig
+    SIGNALS = (Signal("e_x", 3), Signal("F_imp", 3), Signal("F_n"), Signal("e_f"),
+               Signal("tau_f", JOINTS))
     config: ImpedanceConfig
+
+    @classmethod
+    def auto_gains(cls, ctx: GainContext, *, alone: bool = True) -> dict[str, Any]:
+        return task_space(ctx, "stiffness", "damping")[0]
 
     def reset(self, arm: ArmModel, dt: float) -> None:
         super().reset(arm, dt)
@@ -109,17 +121,12 @@ class Impedance(Controller):
         tau_f = J[:2].T @ (f_n * n)  # (nv,)
         g = pin.computeGeneralizedGravity(self.arm.model, self.arm.data, inp.q)  # (nv,)
         tau = J.T @ w + g  # (nv,)
-        self.signals = {"e_x": e_x, "F_imp": w, "F_n": f_n,
-                        "e_f": inp.f_n_ref - inp.f_n, "tau_f": tau_f}
+        self.emit(e_x, w, f_n, inp.f_n_ref - inp.f_n, tau_f)
         return tau
 
     def native_kernel(self) -> KernelSpec | None:
         if not kernel_applies(self, Impedance) or self.arm is None:
             return None
-        return KernelSpec(
-            "impedance",
-            {"stiffness": self._k, "damping": self._d,
-             "force_feedforward": self.config.force_feedforward},
-            signals=(KernelSignal("e_x", (3,)), KernelSignal("F_imp", (3,)),
-                     KernelSignal("F_n"), KernelSignal("e_f"),
-                     KernelSignal("tau_f", (self.arm.nv,))))
+        return self.kernel_spec(Impedance, {
+            "stiffness": self._k, "damping": self._d,
+            "force_feedforward": self.config.force_feedforward})

@@ -7,8 +7,10 @@ user's controller unless it says otherwise) is called from Python once per
 step.  Both give the same run to round-off: ``tests/test_kernels.py`` checks
 each kernel against its class's ``compute``, step by step and field by field.
 
-A spec carries numbers only (``params``, read by ``native/src/core.cpp``), the
-signals the kernel writes (in its order), and three optional hooks that keep
+A spec carries numbers only (``params``, read into the kernel's typed parameter
+struct, ``Params::read`` in ``native/src/``), the signals the kernel writes (the
+class's declared :attr:`~planar_ctrl.controllers.base.Controller.SIGNALS`, whose
+order the compiled side takes by name), and three optional hooks that keep
 the Python object in step with its kernel: ``begin`` (called with the first
 observation, e.g. for a warning the Python path gives on its first step),
 ``finish`` (called with the kernel's final state, e.g. learned weights) and
@@ -22,14 +24,32 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from .. import native
+
 if TYPE_CHECKING:
     from .base import ControlInput, Controller
 
-__all__ = ["KERNEL_KINDS", "KernelSignal", "KernelSpec", "kernel_applies", "sum_kernel"]
+# KERNEL_KINDS is served by the module's __getattr__ (the compiled module's list).
+__all__ = ["KERNEL_KINDS", "KernelSignal",  # noqa: F822 "KernelSpec", "kernel_applies", "kernel_kinds",
+           "sum_kernel"]
 
-#: Kernel kinds the compiled module builds (``native/src/core.cpp``, ``build``).
-KERNEL_KINDS: tuple[str, ...] = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid",
-                                 "nn-pid", "fuzzy-pid", "sum")
+
+def kernel_kinds() -> tuple[str, ...]:
+    """The kinds the compiled module's kernel factory builds (each kernel registers
+    itself in its own C++ file) and ``"sum"``.
+
+    Raises:
+        NativeUnavailableError: The extension is not built (the Python plant needs no kernel).
+    """
+    return tuple(native.load().KERNEL_KINDS)
+
+
+def __getattr__(name: str) -> Any:
+    # KERNEL_KINDS is the compiled module's own list, read when first asked for, so that
+    # importing this module neither loads the extension nor needs it.
+    if name == "KERNEL_KINDS":
+        return kernel_kinds()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
@@ -45,7 +65,7 @@ class KernelSpec:
     """A compiled controller: its kind, its numbers, its signals, and the hooks.
 
     Attributes:
-        kind: One of :data:`KERNEL_KINDS`.
+        kind: One of :func:`kernel_kinds`: the owner class's registry name.
         params: Numbers and arrays the kernel reads (see each controller's
             ``native_kernel``).
         signals: The signals the kernel writes, in its order, unprefixed.
@@ -67,8 +87,10 @@ class KernelSpec:
     error: Callable[[int, Sequence[float]], Exception] | None = None
 
     def __post_init__(self) -> None:
-        if self.kind not in KERNEL_KINDS:
-            raise ValueError(f"kernel kind {self.kind!r} is not one of {list(KERNEL_KINDS)}")
+        # Checked only where a compiled side exists to disagree with.
+        if native.available() and self.kind not in (kinds := kernel_kinds()):
+            raise ValueError(f"kernel kind {self.kind!r} is not one of {list(kinds)}: no C++ "
+                             "kernel registers it (native/src/kernels/*.cpp, then rebuild)")
 
     def flat(self) -> list[KernelSpec]:
         """This spec and its parts, in pre-order (the compiled kernels' ids)."""

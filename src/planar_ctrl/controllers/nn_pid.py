@@ -10,16 +10,21 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..arm.model import ArmModel
 from ..errors import ConfigError, LearningDivergedError
 from ..nn import Adaline, TappedDelayLine
+from ._gain_rules import joint_pid
 from ._params import check_gains, check_scalar, gain_vector
 from .base import ControlInput, Controller
-from .kernel import KernelSignal, KernelSpec, kernel_applies
+from .declare import JOINTS, GainBounds, PerJoint, Signal
+from .kernel import KernelSpec, kernel_applies
+
+if TYPE_CHECKING:
+    from ._gain_rules import GainContext
 
 __all__ = ["LEARNING_RULES", "NNPID", "NN_INPUTS", "NNPIDConfig"]
 
@@ -63,9 +68,9 @@ class NNPIDConfig:
             ``o_init=o_max`` with ``learn=false`` is the "frozen at o_max" ablation.
     """
 
-    kp: tuple[float, ...] = (31.0, 45.0, 15.0)
-    ki: tuple[float, ...] = (31.0, 45.0, 15.0)
-    kd: tuple[float, ...] = (60.0, 80.0, 25.0)
+    kp: PerJoint = (31.0, 45.0, 15.0)
+    ki: PerJoint = (31.0, 45.0, 15.0)
+    kd: PerJoint = (60.0, 80.0, 25.0)
     alpha: float = 0.025
     delays: int = 4
     inputs: str = "desired_actual"
@@ -74,11 +79,11 @@ class NNPIDConfig:
     e_scale: float = 0.01
     u_scale: float = 10.0
     leak: float = 0.1
-    o_min: tuple[float, ...] = (0.5, 0.5, 0.5)
-    o_max: tuple[float, ...] = (3.0, 2.5, 1.05)
+    o_min: PerJoint = (0.5, 0.5, 0.5)
+    o_max: PerJoint = (3.0, 2.5, 1.05)
     integral_limit: float = 1.0
     learn: bool = True
-    o_init: tuple[float, ...] = (1.0,)
+    o_init: PerJoint = (1.0,)
 
     def __post_init__(self) -> None:
         for key in ("kp", "ki", "kd", "o_min", "o_max", "o_init"):
@@ -107,8 +112,22 @@ class NNPID(Controller):
 
     name = "nn-pid"
     Config = NNPIDConfig
-    JOINT_KEYS = ("kp", "ki", "kd", "o_min", "o_max", "o_init")
+    SIGNALS = (Signal("O", JOINTS), Signal("tau_theta", JOINTS), Signal("e_int", JOINTS))
     config: NNPIDConfig
+
+    @classmethod
+    def auto_gains(cls, ctx: GainContext, *, alone: bool = True) -> dict[str, Any]:
+        return joint_pid(ctx)
+
+    @classmethod
+    def damping(cls) -> tuple[str, str | None] | None:
+        return "kd", "o_max"  # the damping the multiplier can reach: K_D at o_max
+
+    @classmethod
+    def gain_bounds(cls, config: Mapping[str, Any] | None) -> GainBounds | None:
+        if not (isinstance(config, Mapping) and "o_min" in config and "o_max" in config):
+            return None
+        return GainBounds("nn_pid", "O", list(config["o_min"]), list(config["o_max"]))
 
     def reset(self, arm: ArmModel, dt: float) -> None:
         super().reset(arm, dt)
@@ -191,19 +210,14 @@ class NNPID(Controller):
             E[j] = Ej
         if c.learn:
             self.net.update(P, np.array(E))
-        O_arr = np.array(gains)
         tau_arr = np.array(tau)
-        sig = self.signals
-        sig["O"] = O_arr
-        sig["tau_theta"] = tau_arr
-        sig["e_int"] = np.array(integ)
+        self.emit(np.array(gains), tau_arr, np.array(integ))
         return tau_arr
 
     def native_kernel(self) -> KernelSpec | None:
         if not kernel_applies(self, NNPID) or self.arm is None:
             return None
-        c, nv = self.config, (self.arm.nv,)
-        net = self.net
+        c, net = self.config, self.net
         params = {
             "kp": np.array(self._kp), "ki": np.array(self._ki), "kd": np.array(self._kd),
             "o_min": np.array(self._omin), "o_max": np.array(self._omax),
@@ -214,11 +228,8 @@ class NNPID(Controller):
             "rule": LEARNING_RULES.index(c.learning), "learn": c.learn, "dt": self.dt,
             "W": net.W.copy(), "b": net.b.copy(),
         }
-        return KernelSpec("nn-pid", params,
-                          signals=(KernelSignal("O", nv), KernelSignal("tau_theta", nv),
-                                   KernelSignal("e_int", nv)),
-                          begin=lambda inp: self.start(inp.q_ref, inp.q),
-                          finish=self._take_weights, error=self._learning_error)
+        return self.kernel_spec(NNPID, params, begin=lambda inp: self.start(inp.q_ref, inp.q),
+                                finish=self._take_weights, error=self._learning_error)
 
     def _take_weights(self, state: Mapping[str, Any]) -> None:
         """The kernel's learned weights, as the Python path leaves them."""

@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from ..arm.model import ArmModel
+from ._gain_rules import joint_pid
 from ._params import check_gains, gain_vector
 from .base import ControlInput, Controller
+from .declare import PerJoint
 from .kernel import KernelSpec, kernel_applies
+
+if TYPE_CHECKING:
+    from ._gain_rules import GainContext
 
 __all__ = ["PD", "PDConfig", "PDGravity"]
 
@@ -24,8 +30,8 @@ class PDConfig:
         kd: Derivative gains [N m s/rad], one per joint.
     """
 
-    kp: tuple[float, ...] = (31.0, 45.0, 15.0)
-    kd: tuple[float, ...] = (60.0, 80.0, 25.0)
+    kp: PerJoint = (31.0, 45.0, 15.0)
+    kd: PerJoint = (60.0, 80.0, 25.0)
 
     def __post_init__(self) -> None:
         check_gains("kp", self.kp)
@@ -37,8 +43,16 @@ class PD(Controller):
 
     name = "pd"
     Config = PDConfig
-    JOINT_KEYS = ("kp", "kd")
     config: PDConfig
+
+    @classmethod
+    def auto_gains(cls, ctx: GainContext, *, alone: bool = True) -> dict[str, Any]:
+        pid = joint_pid(ctx)
+        return {"kp": pid["kp"], "kd": pid["kd"]}
+
+    @classmethod
+    def damping(cls) -> tuple[str, str | None] | None:
+        return "kd", None
 
     def reset(self, arm: ArmModel, dt: float) -> None:
         super().reset(arm, dt)
@@ -51,7 +65,7 @@ class PD(Controller):
     def native_kernel(self) -> KernelSpec | None:
         if not kernel_applies(self, PD):
             return None
-        return KernelSpec("pd", {"kp": self._kp, "kd": self._kd})
+        return self.kernel_spec(PD, {"kp": self._kp, "kd": self._kd})
 
 
 class PDGravity(PD):
@@ -67,4 +81,4 @@ class PDGravity(PD):
     def native_kernel(self) -> KernelSpec | None:
         if not kernel_applies(self, PDGravity):
             return None
-        return KernelSpec("pd-gravity", {"kp": self._kp, "kd": self._kd})
+        return self.kernel_spec(PDGravity, {"kp": self._kp, "kd": self._kd})

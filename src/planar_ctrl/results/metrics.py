@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 
 from ..arm.model import ArmModel
+from ..controllers.base import Controller
+from ..controllers.registry import REGISTRY, controller_names
 
 __all__ = ["gain_bounds", "impedance_torque", "recording_metrics", "row_at", "run_metrics",
            "table3", "table4"]
@@ -78,36 +80,37 @@ def table4(data: Mapping[str, np.ndarray], events: Mapping[str, float]) -> dict[
     return out
 
 
-def _nn_bounds(config: Mapping[str, Any] | None) -> tuple[list[float], list[float]] | None:
-    """(o_min, o_max) of an ADALINE-tuned PID config (``nn-pid``'s, or ``proposed``'s
-    ``pid`` part), as JSON; ``None`` for any other controller."""
-    if not isinstance(config, Mapping):
-        return None
-    for part in (config, config.get("pid")):
-        if isinstance(part, Mapping) and "o_min" in part and "o_max" in part:
-            return list(part["o_min"]), list(part["o_max"])
-    return None
+def _controller_type(controller: str | type[Controller] | None) -> type[Controller] | None:
+    """The class for a registry name (a recording's files are never imported here)."""
+    if controller is None or isinstance(controller, type):
+        return controller
+    controller_names()  # the built-ins, loaded on first use
+    return REGISTRY.get(controller)
 
 
 def gain_bounds(signals: Mapping[str, np.ndarray], t: np.ndarray,
                 config: Mapping[str, Any] | None,
-                events: Mapping[str, float]) -> dict[str, Any] | None:
-    """How much of the run the ADALINE's gain multipliers O_j sit at their bounds.
+                events: Mapping[str, float],
+                controller: str | type[Controller] | None = None) -> dict[str, Any] | None:
+    """How much of the run a gain multiplier (the ADALINE's O_j) sits at its bounds.
+
+    The controller's class names the multiplier and its bounds
+    (:meth:`~planar_ctrl.controllers.base.Controller.gain_bounds`).
 
     Returns ``at_upper`` / ``at_lower``: fraction of the run's steps with O_j at
     o_max_j / o_min_j [-] (per joint); ``at_bound_approach``: fraction of the steps
     before the ``start`` event with O_j at either bound; ``first_at_upper``: first
     time O_j reaches o_max_j [s] (NaN if never); ``mean``: mean O_j.  ``None`` when
-    the run has no ``O`` signal or its config no bounds.
+    the controller declares no multiplier, or the run lacks its signal.
     """
-    bounds = _nn_bounds(config)
-    key = next((k for k in sorted(signals) if k == "O" or k.endswith("nn-pid/O")), None)
-    if bounds is None or key is None or t.shape[0] == 0:
+    cls = _controller_type(controller)
+    bounds = cls.gain_bounds(config) if cls is not None else None
+    if bounds is None or bounds.signal not in signals or t.shape[0] == 0:
         return None
-    gains = np.asarray(signals[key])  # (N, nv)
+    gains = np.asarray(signals[bounds.signal])  # (N, nv)
     n = gains.shape[1]
-    lo = np.broadcast_to(np.asarray(bounds[0], dtype=float), (n,))
-    hi = np.broadcast_to(np.asarray(bounds[1], dtype=float), (n,))
+    lo = np.broadcast_to(np.asarray(bounds.lower, dtype=float), (n,))
+    hi = np.broadcast_to(np.asarray(bounds.upper, dtype=float), (n,))
     # O is clipped to the bounds, so "at a bound" is equality up to round-off.
     upper, lower = gains >= hi - 1e-12, gains <= lo + 1e-12
     before = t < events.get("start", np.inf) - 1e-12
@@ -122,11 +125,13 @@ def gain_bounds(signals: Mapping[str, np.ndarray], t: np.ndarray,
 def run_metrics(data: Mapping[str, np.ndarray], arm: ArmModel, scenario: str,
                 events: Mapping[str, float], *, wall_seconds: float,
                 status: str, signals: Mapping[str, np.ndarray] | None = None,
-                controller_config: Mapping[str, Any] | None = None) -> dict[str, Any]:
+                controller_config: Mapping[str, Any] | None = None,
+                controller: str | type[Controller] | None = None) -> dict[str, Any]:
     """Every summary metric of a run (the ``run --json`` object, minus file paths).
 
-    With the controller's ``signals`` and its (JSON) config, an ADALINE-tuned PID's
-    bound occupancy is added as ``nn_pid`` (:func:`gain_bounds`).
+    With the controller (its class or registry name), its ``signals`` and its (JSON)
+    config, a gain multiplier's bound occupancy is added under the key its class names
+    (``nn_pid`` for the ADALINE-tuned PID, :func:`gain_bounds`).
     """
     t = data["t"]
     n = t.shape[0]
@@ -156,9 +161,11 @@ def run_metrics(data: Mapping[str, np.ndarray], arm: ArmModel, scenario: str,
         "peak_abs_tau": np.abs(tau).max(axis=0).tolist() if n else [],
         "tau_energy": float(np.sum(tau * tau) * dt),
     }
-    occupancy = gain_bounds(signals or {}, t, controller_config, events)
-    if occupancy is not None:
-        out["nn_pid"] = occupancy
+    cls = _controller_type(controller)
+    bounds = cls.gain_bounds(controller_config) if cls is not None else None
+    occupancy = gain_bounds(signals or {}, t, controller_config, events, cls)
+    if bounds is not None and occupancy is not None:
+        out[bounds.metric] = occupancy
     # A stop instant off the step grid (a duration like 9.9996 s) ends the run on the row
     # before it: that row is its nearest (row_at), so the run is complete.
     complete = n > 0 and t[-1] >= events.get("stop", np.inf) - 0.5 * dt - 1e-9
@@ -181,4 +188,5 @@ def recording_metrics(rec: Any) -> dict[str, Any]:
     wall = float(rec.metrics.get("wall_seconds", 0.0)) if rec.metrics else 0.0
     return run_metrics(rec.data, arm, scen.get("name", ""), scen.get("events", {}),
                        wall_seconds=wall, status=rec.status, signals=rec.signals,
-                       controller_config=scen.get("controller_config"))
+                       controller_config=scen.get("controller_config"),
+                       controller=scen.get("controller"))

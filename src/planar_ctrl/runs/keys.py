@@ -90,7 +90,7 @@ def _controller_keys(controller: str | Controller) -> tuple[dict[str, Key], dict
         return {}, {}
     keys: dict[str, Key] = {}
     aliases: dict[str, str] = {}
-    parts = dict(cls.KEY_PARTS)
+    parts = dict(cls.key_parts())
     for field, default in flatten(cls.Config()).items():
         head, _, rest = field.partition(".")
         name = f"{parts[head]}.{rest}" if rest and head in parts else f"{cls.name}.{field}"

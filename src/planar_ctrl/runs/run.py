@@ -412,7 +412,8 @@ def run(
         integrator=spec.integrator, dt=spec.dt)
     metrics = run_metrics(rec.data, arm, spec.scenario, task.events,
                           wall_seconds=result.wall_seconds, status=result.status,
-                          signals=rec.signals, controller_config=scenario_json["controller_config"])
+                          signals=rec.signals, controller_config=scenario_json["controller_config"],
+                          controller=type(controller))
     metrics["backend"] = result.backend  # which plant produced the numbers (and the rtf)
     metrics["controller_path"] = result.controller_path  # kernel or per-step Python
     metrics.update(gains=rule, task_scale=scale, payload=arm.payload)

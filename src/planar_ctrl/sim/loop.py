@@ -63,7 +63,7 @@ def drive(plant: Plant, controller: Controller, *, use_kernel: bool = True,
     """
     spec = controller.native_kernel() if use_kernel and plant.runs_kernels else None
     path = "python" if spec is None else "kernel"
-    signals = SignalLog(controller.name, plant.n)
+    signals = SignalLog(controller.name, plant.n, controller.signal_specs(plant.nv))
     start = time.perf_counter()
     try:
         if spec is None:

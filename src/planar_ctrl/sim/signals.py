@@ -1,10 +1,13 @@
 """Recording a controller's signals: one preallocated array per name, one row per step.
 
-A Python controller declares its signals by filling ``controller.signals`` in
-``compute``; the first step fixes their names and shapes, and a later step that
-changes either is refused (:class:`~planar_ctrl.errors.ControllerOutputError`)
-rather than recorded wrongly.  A kernel declares them in its
-:class:`~planar_ctrl.controllers.kernel.KernelSpec` and writes the same arrays.
+A controller class declares its signals once (``SIGNALS``, resolved by
+:meth:`~planar_ctrl.controllers.base.Controller.signal_specs`): its ``compute``
+publishes them in ``controller.signals``, its kernel's
+:class:`~planar_ctrl.controllers.kernel.KernelSpec` carries them and the kernel writes
+the same arrays.  On the Python path the first step must publish exactly the
+declared names and shapes; a class that declares none fixes them by its first step.
+A later step that changes either is refused
+(:class:`~planar_ctrl.errors.ControllerOutputError`) rather than recorded wrongly.
 """
 
 from __future__ import annotations
@@ -26,14 +29,17 @@ class SignalLog:
     Args:
         controller: The controller's name (for errors).
         n: Rows (steps) of the run.
+        declared: The signals the controller's class declares, or ``None``.
 
     Attributes:
         arrays: Name -> (n, *shape) array, in the order the signals were declared.
     """
 
-    def __init__(self, controller: str, n: int) -> None:
+    def __init__(self, controller: str, n: int,
+                 declared: Sequence[KernelSignal] | None = None) -> None:
         self.controller = controller
         self.n = n
+        self.declared = None if declared is None else list(declared)
         self.arrays: dict[str, np.ndarray] = {}
         self._rows: list[tuple[np.ndarray, str, tuple[int, ...]]] | None = None
 
@@ -44,6 +50,8 @@ class SignalLog:
         return list(self.arrays.values())
 
     def _start(self, sig: Mapping[str, Any]) -> list[tuple[np.ndarray, str, tuple[int, ...]]]:
+        if self.declared is not None:
+            self._check_declared(sig)
         rows = []
         for key, val in sig.items():
             shape = tuple(np.shape(val))
@@ -78,6 +86,14 @@ class SignalLog:
                 raise ControllerOutputError(self.controller, k, "a number or a numeric array",
                                             f"{type(val).__name__}",
                                             what=f"signal {key!r} is") from err
+
+    def _check_declared(self, sig: Mapping[str, Any]) -> None:
+        assert self.declared is not None  # called only then
+        want = [(s.name, s.shape) for s in self.declared]
+        got = [(str(key), tuple(np.shape(val))) for key, val in sig.items()]
+        if got != want:
+            raise ControllerOutputError(self.controller, 0, f"the declared signals {want}",
+                                        f"{got}", what="signals are not the declared ones:")
 
     def _changed(self, k: int, sig: Mapping[str, Any]) -> NoReturn:
         assert self._rows is not None  # called after _start

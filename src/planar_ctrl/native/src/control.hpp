@@ -27,16 +27,32 @@ struct NNPIDSpec {
   bool with_error = false, learn = true;
   Eigen::MatrixXd W;  // (S, R) initial weights
   Eigen::VectorXd b;  // (S,) initial bias
+  void read(Fields& f) {
+    f.joints("kp", kp), f.joints("ki", ki), f.joints("kd", kd);
+    f.joints("o_min", omin), f.joints("o_max", omax);
+    f("alpha", alpha), f("scale", scale), f("norm", norm), f("e_scale", e_scale);
+    f("leak", leak), f("integral_limit", integral_limit), f("max_norm", max_norm);
+    f("dt", dt), f("delays", delays), f("rule", rule), f("with_error", with_error);
+    f("learn", learn), f("W", W), f("b", b);
+    f.require(rule >= 0 && rule <= 2, "rule must be 0-2");
+    f.require(W.rows() == f.nv && b.size() == f.nv &&
+                  W.cols() == (with_error ? 3 : 2) * f.nv * (delays + 1),
+              "weight shapes do not match the joints and taps");
+  }
 };
 
 class NNPID : public Kernel {
  public:
-  explicit NNPID(const NNPIDSpec& s) : s_(s), W_(s.W), b_(s.b) {
+  using Params = NNPIDSpec;
+  NNPID(const NNPIDSpec& s, const Dynamics&) : s_(s), W_(s.W), b_(s.b) {
     const int n = static_cast<int>(s.kp.size());
     nsig_ = (s.with_error ? 3 : 2) * n;
     P_ = Eigen::VectorXd::Zero(nsig_ * (s.delays + 1));  // newest tap first
     integ_ = O_ = tau_ = E_ = Eigen::VectorXd::Zero(n);
     sample_ = Eigen::VectorXd::Zero(nsig_);
+    expose("O", O_.data(), n);
+    expose("tau_theta", tau_.data(), n);
+    expose("e_int", integ_.data(), n);
   }
 
   // tau_theta for this step; false when the weights diverged (code 1).
@@ -100,15 +116,11 @@ class NNPID : public Kernel {
     return false;
   }
 
-  std::vector<int> signal_sizes() const override {
-    const int n = static_cast<int>(O_.size());
-    return {n, n, n};
-  }
-  void log(long k) const override {
-    const int n = static_cast<int>(O_.size());
-    put(0, k, O_.data(), n);
-    put(1, k, tau_.data(), n);
-    put(2, k, integ_.data(), n);
+  // The learned weights and the update count, for Python's finish hook (_take_weights).
+  std::vector<StateEntry> state() const override {
+    Eigen::MatrixXd updates(1, 1);
+    updates(0, 0) = static_cast<double>(updates_);
+    return {{"W", W_, 2}, {"b", b_, 1}, {"updates", updates, 0}};
   }
 
   const Eigen::VectorXd& O() const { return O_; }
@@ -138,14 +150,29 @@ struct FuzzyPIDSpec {
   int structure = 0;              // STRUCTURES index: 0 pid-type, 1 gain-updating, 2 blend
   bool feedforward = false, rescale_gain = false;
   FuzzyTables table1, table2;
+  bool gravity = false;  // add G(q): the controller used alone
+  void read(Fields& f) {
+    f.joints("gain", gain);
+    f("k_err", k_err), f("k_derr", k_derr), f("lim", lim), f("alpha", alpha), f("beta", beta);
+    f("g_min", g_min), f("integral_limit", integral_limit), f("rate_filter", rate_filter);
+    f("dt", dt), f("structure", structure), f("feedforward", feedforward);
+    f("rescale_gain", rescale_gain), f("g_lo", g_lo), f("g_hi", g_hi), f("gravity", gravity);
+    f("table1", table1), f("table2", table2);
+    f.require(structure >= 0 && structure <= 2 && g_hi > g_lo,
+              "structure must be 0-2 and g_hi > g_lo");
+  }
 };
 
 class FuzzyPID : public Kernel {
  public:
-  // gravity: add G(q) to the command (the controller used alone); nullptr: the force part only.
-  FuzzyPID(const FuzzyPIDSpec& s, const Dynamics* gravity) : s_(s) {
+  using Params = FuzzyPIDSpec;
+  FuzzyPID(const FuzzyPIDSpec& s, const Dynamics& dyn) : s_(s) {
     tau_ = Eigen::VectorXd::Zero(s.gain.size());
-    if (gravity) dyn_ = std::make_unique<Dynamics>(*gravity);
+    if (s.gravity) dyn_ = std::make_unique<Dynamics>(dyn);
+    const char* scalars[] = {"e_f", "de_f", "u_F", "gain", "int_e_f", "e_f_int", "U"};
+    const double* values[] = {&ef, &rate, &uF, &g, &int_ef, &integral, &U};
+    for (int i = 0; i < 7; ++i) expose(scalars[i], values[i], 1);
+    expose("tau_f", tau_.data(), static_cast<int>(tau_.size()));
   }
 
   // tau_f for this step; false (code 1, nothing computed) on a non-finite force error.
@@ -200,20 +227,6 @@ class FuzzyPID : public Kernel {
     return true;
   }
 
-  std::vector<int> signal_sizes() const override {
-    return {1, 1, 1, 1, 1, 1, 1, static_cast<int>(tau_.size())};
-  }
-  void log(long k) const override {  // the Python class's signal order
-    put(0, k, ef);
-    put(1, k, rate);
-    put(2, k, uF);
-    put(3, k, g);
-    put(4, k, int_ef);
-    put(5, k, integral);
-    put(6, k, U);
-    put(7, k, tau_.data(), static_cast<int>(tau_.size()));
-  }
-
   const Eigen::VectorXd& tau() const { return tau_; }
 
   // Signals of the last step, the Python class's names.
@@ -226,5 +239,8 @@ class FuzzyPID : public Kernel {
   double prev_ = 0.0;
   bool first_ = true;
 };
+
+inline const RegisterKernel<NNPID> registered_nn_pid{"nn-pid"};
+inline const RegisterKernel<FuzzyPID> registered_fuzzy_pid{"fuzzy-pid"};
 
 }  // namespace planar_native

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <set>
 #include <string>
 
 #include <pybind11/eigen.h>
@@ -18,6 +19,7 @@
 #include "control.hpp"
 #include "ik.hpp"
 #include "kernel.hpp"
+#include "kernel_base.hpp"
 #include "plant.hpp"
 
 namespace py = pybind11;
@@ -111,81 +113,73 @@ pn::Environment environment(const py::dict& d) {
   return e;
 }
 
-std::unique_ptr<pn::Kernel> nnpid(const py::dict& d, int nv) {
-  pn::NNPIDSpec s;
-  s.kp = vec(d, "kp"), s.ki = vec(d, "ki"), s.kd = vec(d, "kd");
-  s.omin = vec(d, "o_min"), s.omax = vec(d, "o_max");
-  s.alpha = num(d, "alpha"), s.scale = num(d, "scale"), s.norm = num(d, "norm");
-  s.e_scale = num(d, "e_scale"), s.leak = num(d, "leak");
-  s.integral_limit = num(d, "integral_limit"), s.max_norm = num(d, "max_norm");
-  s.dt = num(d, "dt");
-  s.delays = d["delays"].cast<int>();
-  s.with_error = flag(d, "with_error"), s.rule = d["rule"].cast<int>();
-  s.learn = flag(d, "learn");
-  if (s.rule < 0 || s.rule > 2) throw std::invalid_argument("native nn-pid: rule must be 0-2");
-  s.W = d["W"].cast<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>();
-  s.b = vec(d, "b");
-  if (s.kp.size() != nv || s.W.rows() != nv || s.b.size() != nv ||
-      s.W.cols() != (s.with_error ? 3 : 2) * nv * (s.delays + 1))
-    throw std::invalid_argument("native nn-pid: weight shapes do not match the joints and taps");
-  return std::make_unique<pn::NNPID>(s);
-}
+// The typed fields of one kernel from its spec's params dict; every key must be read.
+class DictFields : public pn::Fields {
+ public:
+  DictFields(const std::string& kind, int nv, py::dict d) : pn::Fields(kind, nv), d_(d) {}
+  void operator()(const char* key, double& x) override { x = get(key).cast<double>(); }
+  void operator()(const char* key, int& x) override { x = get(key).cast<int>(); }
+  void operator()(const char* key, bool& x) override { x = get(key).cast<bool>(); }
+  void operator()(const char* key, Eigen::VectorXd& x) override {
+    Arr a = get(key).cast<Arr>();
+    x = Eigen::Map<const Eigen::VectorXd>(a.data(), a.size());
+  }
+  void operator()(const char* key, Eigen::Vector3d& x) override {
+    Eigen::VectorXd v;
+    (*this)(key, v);
+    require(v.size() == 3, std::string(key) + " must have 3 entries");
+    x = v;
+  }
+  void operator()(const char* key, Eigen::MatrixXd& x) override {
+    x = get(key).cast<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>();
+  }
+  void operator()(const char* key, pn::FuzzyTables& x) override {
+    x = tables(get(key).cast<py::dict>());
+  }
+  // A key the Python spec sends that no field reads is a drift between the twins.
+  void check_all_read() const {
+    for (const auto& item : d_) {
+      const std::string key = item.first.cast<std::string>();
+      require(read_.count(key) > 0, "params key '" + key + "' is read by no field");
+    }
+  }
 
-std::unique_ptr<pn::Kernel> fuzzypid(const py::dict& d, const pn::Dynamics& dyn) {
-  pn::FuzzyPIDSpec s;
-  s.gain = vec(d, "gain");
-  s.k_err = num(d, "k_err"), s.k_derr = num(d, "k_derr"), s.lim = num(d, "lim");
-  s.alpha = num(d, "alpha"), s.beta = num(d, "beta"), s.g_min = num(d, "g_min");
-  s.integral_limit = num(d, "integral_limit"), s.rate_filter = num(d, "rate_filter");
-  s.dt = num(d, "dt");
-  s.structure = d["structure"].cast<int>(), s.feedforward = flag(d, "feedforward");
-  s.rescale_gain = flag(d, "rescale_gain"), s.g_lo = num(d, "g_lo"), s.g_hi = num(d, "g_hi");
-  if (s.structure < 0 || s.structure > 2 || s.g_hi <= s.g_lo)
-    throw std::invalid_argument("native fuzzy-pid: structure must be 0-2 and g_hi > g_lo");
-  s.table1 = tables(d["table1"].cast<py::dict>());
-  s.table2 = tables(d["table2"].cast<py::dict>());
-  return std::make_unique<pn::FuzzyPID>(s, flag(d, "gravity") ? &dyn : nullptr);
-}
+ private:
+  py::object get(const char* key) {
+    require(d_.contains(key), std::string("params lack '") + key + "'");
+    read_.insert(key);
+    return d_[key];
+  }
+  py::dict d_;
+  std::set<std::string> read_;
+};
 
-void check_nv(const Eigen::VectorXd& v, int nv, const std::string& what) {
-  if (v.size() != nv) throw std::invalid_argument("native kernel: " + what + " must have nv entries");
+// The kinds the factory builds (each kernel registers itself beside its class), and "sum".
+py::tuple kernel_kinds() {
+  py::list out;
+  for (const auto& item : pn::kernel_factories()) out.append(item.first);
+  out.append("sum");
+  return py::tuple(out);
 }
 
 // A kernel tree from a planar_ctrl.controllers.kernel.KernelSpec; ids in pre-order.
 std::unique_ptr<pn::Kernel> build(const py::handle& spec, const pn::Dynamics& dyn, int& next_id) {
   const std::string kind = spec.attr("kind").cast<std::string>();
   const py::dict p = spec.attr("params").cast<py::dict>();
-  const int nv = dyn.nv();
   const int id = next_id++;
   std::unique_ptr<pn::Kernel> k;
-  if (kind == "sum") {
+  if (kind == "sum") {  // the tree's structure: its parts are kernels of their own
     std::vector<std::unique_ptr<pn::Kernel>> parts;
     for (const auto& part : spec.attr("parts")) parts.push_back(build(part, dyn, next_id));
-    k = std::make_unique<pn::Sum>(std::move(parts), flag(p, "publish_tau"), nv);
-  } else if (kind == "pd" || kind == "pd-gravity") {
-    const Eigen::VectorXd kp = vec(p, "kp"), kd = vec(p, "kd");
-    check_nv(kp, nv, "kp"), check_nv(kd, nv, "kd");
-    k = std::make_unique<pn::PD>(kp, kd, kind == "pd-gravity" ? &dyn : nullptr);
-  } else if (kind == "computed-torque") {
-    const Eigen::VectorXd kp = vec(p, "kp"), kd = vec(p, "kd");
-    check_nv(kp, nv, "kp"), check_nv(kd, nv, "kd");
-    k = std::make_unique<pn::ComputedTorque>(kp, kd, flag(p, "compensate_contact"), dyn);
-  } else if (kind == "impedance") {
-    k = std::make_unique<pn::Impedance>(vec3(p, "stiffness"), vec3(p, "damping"),
-                                        flag(p, "force_feedforward"), dyn);
-  } else if (kind == "hybrid") {
-    pn::HybridSpec s;
-    s.kp = vec3(p, "kp"), s.kd = vec3(p, "kd");
-    s.k_fp = num(p, "k_fp"), s.k_fi = num(p, "k_fi"), s.d_n = num(p, "d_n");
-    s.int_max = num(p, "int_max"), s.dt = num(p, "dt");
-    k = std::make_unique<pn::Hybrid>(s, dyn);
-  } else if (kind == "nn-pid") {
-    k = nnpid(p, nv);
-  } else if (kind == "fuzzy-pid") {
-    auto f = fuzzypid(p, dyn);
-    k = std::move(f);
+    k = std::make_unique<pn::Sum>(std::move(parts), p["publish_tau"].cast<bool>(), dyn.nv());
   } else {
-    throw std::invalid_argument("native kernel: unknown kind '" + kind + "'");
+    const auto& factories = pn::kernel_factories();
+    const auto it = factories.find(kind);
+    if (it == factories.end())
+      throw std::invalid_argument("native kernel: unknown kind '" + kind + "'");
+    DictFields fields(kind, dyn.nv(), p);
+    k = it->second(fields, dyn);
+    fields.check_all_read();
   }
   k->id = id;
   return k;
@@ -200,32 +194,35 @@ double* array_ptr(const py::handle& obj, long size, const std::string& what) {
   return static_cast<double*>(a.mutable_data());
 }
 
-// Binds the flat, pre-order list of signal logs to the tree (Sum: each part's tau first).
-void bind(pn::Kernel& k, const py::list& logs, size_t& next, long rows) {
+// Binds the flat, pre-order list of signal logs to the tree, in the order of each
+// spec's declared signals (Sum: each part's tau first, then the part's own).
+void bind(pn::Kernel& k, const py::handle& spec, const py::list& logs, size_t& next, long rows) {
   auto take = [&](int size) {
     if (next >= logs.size()) throw std::invalid_argument("native kernel: too few signal logs");
     return array_ptr(logs[next++], rows * size, "a signal log");
   };
+  std::vector<double*> own;
   if (auto* s = dynamic_cast<pn::Sum*>(&k)) {
-    std::vector<double*> own;
-    for (const auto& part : s->parts()) {
+    const py::list parts = spec.attr("parts");
+    for (size_t i = 0; i < s->parts().size(); ++i) {
       if (s->publish_tau()) own.push_back(take(s->nv()));
-      bind(*part, logs, next, rows);
+      bind(*s->parts()[i], parts[i], logs, next, rows);
     }
-    k.bind_logs(std::move(own));
+    k.bind({}, std::move(own));
     return;
   }
-  std::vector<double*> own;
-  for (int size : k.signal_sizes()) own.push_back(take(size));
-  k.bind_logs(std::move(own));
+  std::vector<std::string> names;
+  for (const auto& sig : spec.attr("signals")) names.push_back(sig.attr("name").cast<std::string>());
+  for (const auto& name : names) own.push_back(take(k.signal_size(name)));
+  k.bind(names, std::move(own));
 }
 
 void collect_states(const pn::Kernel& k, py::list& out) {
   py::dict d;
-  if (const auto* nn = dynamic_cast<const pn::NNPID*>(&k)) {
-    d["W"] = Eigen::MatrixXd(nn->W());
-    d["b"] = Eigen::VectorXd(nn->b());
-    d["updates"] = nn->updates();
+  for (const auto& entry : k.state()) {
+    if (entry.ndim == 0) d[entry.name.c_str()] = entry.value(0, 0);
+    else if (entry.ndim == 1) d[entry.name.c_str()] = Eigen::VectorXd(entry.value.col(0));
+    else d[entry.name.c_str()] = entry.value;
   }
   out.append(d);
   if (const auto* s = dynamic_cast<const pn::Sum*>(&k))
@@ -240,7 +237,7 @@ class KernelHandle {
     int next_id = 0;
     kernel_ = build(spec, dyn_, next_id);
     size_t next = 0;
-    bind(*kernel_, logs_, next, rows_);
+    bind(*kernel_, spec, logs_, next, rows_);
     if (next != logs_.size()) throw std::invalid_argument("native kernel: too many signal logs");
     tau_ = Eigen::VectorXd::Zero(dyn_.nv());
   }
@@ -517,6 +514,8 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled plant and controller kernels of planar_ctrl (Pinocchio C++ dynamics).";
   m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
   m.attr("BAD_TAU") = static_cast<int>(pn::kBadTau);
+  // Every registered kernel (the built-ins' headers, native/src/kernels/*.cpp) and "sum".
+  m.attr("KERNEL_KINDS") = kernel_kinds();
   py::class_<KernelHandle>(m, "Kernel")
       .def(py::init<const py::dict&, const py::handle&, py::list, long>(), py::arg("model"),
            py::arg("spec"), py::arg("logs"), py::arg("rows"))

@@ -2,55 +2,23 @@
 //
 // A kernel computes tau from the plant's observation, as its Python class's
 // compute() does (same operations in the same order, so the two agree to
-// round-off), and writes its signals into log rows that Python allocated from
-// the kernel's declared signals.  Kernels compose by summing (Sum), as the
-// Python classes do.
+// round-off), and exposes its signals by name (kernel_base.hpp); each class lists
+// its parameters once (Params::read) and registers itself under its Python
+// class's registry name.  Kernels compose by summing (Sum), as the Python classes do.
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <stdexcept>
 #include <vector>
 
+#include "kernel_base.hpp"
 #include "plant.hpp"
 
 namespace planar_native {
 
-// Why a kernel stopped the run: which kernel (its pre-order index in the tree),
-// a code of its own, and up to four numbers its Python spec turns into an error.
-struct Failure {
-  int id = -1;
-  int code = 0;
-  double info[4] = {0.0, 0.0, 0.0, 0.0};
-};
-
-class Kernel {
- public:
-  virtual ~Kernel() = default;
-  // tau (nv,) for the observation; false on a failure (fail filled, nothing logged).
-  virtual bool compute(const Obs& o, Eigen::VectorXd& tau, Failure& fail) = 0;
-  // Entries of each signal per row, in the order of the Python spec's signals.
-  virtual std::vector<int> signal_sizes() const = 0;
-  // Signals of the last compute() into row k.
-  virtual void log(long k) const = 0;
-
-  void bind_logs(std::vector<double*> logs) {
-    if (logs.size() != signal_sizes().size())
-      throw std::invalid_argument("native kernel: wrong number of signal logs");
-    logs_ = std::move(logs);
-  }
-  int id = -1;
-
- protected:
-  void put(size_t i, long k, const double* src, int n) const {
-    if (logs_[i]) std::copy(src, src + n, logs_[i] + k * n);
-  }
-  void put(size_t i, long k, double x) const {
-    if (logs_[i]) logs_[i][k] = x;
-  }
-  std::vector<double*> logs_;
-};
-
-// tau = sum of the parts' torques, each part's torque optionally logged.
+// tau = sum of the parts' torques, each part's torque optionally logged (the tree's
+// structure, not a controller: core.cpp builds it from the spec's parts).
 class Sum : public Kernel {
  public:
   Sum(std::vector<std::unique_ptr<Kernel>> parts, bool publish_tau, int nv)
@@ -66,12 +34,16 @@ class Sum : public Kernel {
     }
     return true;
   }
-  std::vector<int> signal_sizes() const override {
-    return std::vector<int>(publish_tau_ ? parts_.size() : 0, static_cast<int>(taus_[0].size()));
+  // The logs of the parts' torques (publish_tau), one per part; the parts bind their own.
+  void bind(const std::vector<std::string>&, std::vector<double*> logs) override {
+    if (logs.size() != (publish_tau_ ? parts_.size() : 0))
+      throw std::invalid_argument("native sum kernel: one tau log per part");
+    tau_logs_ = std::move(logs);
   }
   void log(long k) const override {
+    const long n = nv();
     for (size_t i = 0; i < parts_.size(); ++i) {
-      if (publish_tau_) put(i, k, taus_[i].data(), static_cast<int>(taus_[i].size()));
+      if (publish_tau_) std::copy(taus_[i].data(), taus_[i].data() + n, tau_logs_[i] + k * n);
       parts_[i]->log(k);
     }
   }
@@ -82,16 +54,20 @@ class Sum : public Kernel {
  private:
   std::vector<std::unique_ptr<Kernel>> parts_;
   std::vector<Eigen::VectorXd> taus_;
+  std::vector<double*> tau_logs_;
   bool publish_tau_;
+};
+
+struct PDParams {
+  Eigen::VectorXd kp, kd;  // (nv,)
+  void read(Fields& f) { f.joints("kp", kp), f.joints("kd", kd); }
 };
 
 // PD (and PD + G(q)): tau = K_P (q_ref - q) + K_D (v_ref - v) [+ G(q)].
 class PD : public Kernel {
  public:
-  PD(const Eigen::VectorXd& kp, const Eigen::VectorXd& kd, const Dynamics* gravity)
-      : kp_(kp), kd_(kd) {
-    if (gravity) dyn_ = std::make_unique<Dynamics>(*gravity);
-  }
+  using Params = PDParams;
+  PD(const Params& p, const Dynamics&) : kp_(p.kp), kd_(p.kd) {}
   bool compute(const Obs& o, Eigen::VectorXd& tau, Failure&) override {
     if (dyn_) {
       const Eigen::VectorXd& g = dyn_->gravity(o.q);
@@ -101,21 +77,43 @@ class PD : public Kernel {
     }
     return true;
   }
-  std::vector<int> signal_sizes() const override { return {}; }
-  void log(long) const override {}
+
+ protected:
+  std::unique_ptr<Dynamics> dyn_;
 
  private:
   Eigen::VectorXd kp_, kd_;
-  std::unique_ptr<Dynamics> dyn_;
+};
+
+class PDGravity : public PD {
+ public:
+  PDGravity(const Params& p, const Dynamics& dyn) : PD(p, dyn) {
+    dyn_ = std::make_unique<Dynamics>(dyn);
+  }
+};
+
+inline const RegisterKernel<PD> registered_pd{"pd"};
+inline const RegisterKernel<PDGravity> registered_pd_gravity{"pd-gravity"};
+
+struct ComputedTorqueParams {
+  Eigen::VectorXd kp, kd;  // (nv,)
+  bool compensate_contact = false;
+  void read(Fields& f) {
+    f.joints("kp", kp), f.joints("kd", kd), f("compensate_contact", compensate_contact);
+  }
 };
 
 // Computed torque: tau = RNEA(q, v, a_ref + K_P e + K_D de) [- J_xy^T f].
 class ComputedTorque : public Kernel {
  public:
-  ComputedTorque(const Eigen::VectorXd& kp, const Eigen::VectorXd& kd, bool compensate,
-                 const Dynamics& dyn)
-      : kp_(kp), kd_(kd), compensate_(compensate), dyn_(dyn) {
-    e_ = a_des_ = tau_f_ = Eigen::VectorXd::Zero(kp.size());
+  using Params = ComputedTorqueParams;
+  ComputedTorque(const Params& p, const Dynamics& dyn)
+      : kp_(p.kp), kd_(p.kd), compensate_(p.compensate_contact), dyn_(dyn) {
+    const int n = static_cast<int>(kp_.size());
+    e_ = a_des_ = tau_f_ = Eigen::VectorXd::Zero(n);
+    expose("e", e_.data(), n);
+    expose("a_des", a_des_.data(), n);
+    expose("tau_f", tau_f_.data(), n);
   }
   bool compute(const Obs& o, Eigen::VectorXd& tau, Failure&) override {
     e_ = o.q_ref - o.q;
@@ -127,22 +125,14 @@ class ComputedTorque : public Kernel {
     }
     return true;
   }
-  std::vector<int> signal_sizes() const override {
-    const int n = static_cast<int>(e_.size());
-    return {n, n, n};
-  }
-  void log(long k) const override {
-    const int n = static_cast<int>(e_.size());
-    put(0, k, e_.data(), n);
-    put(1, k, a_des_.data(), n);
-    put(2, k, tau_f_.data(), n);
-  }
 
  private:
   Eigen::VectorXd kp_, kd_, e_, a_des_, tau_f_;
   bool compensate_;
   Dynamics dyn_;
 };
+
+inline const RegisterKernel<ComputedTorque> registered_computed_torque{"computed-torque"};
 
 // Pose error x_ref - x with the angle wrapped to (-pi, pi] (impedance.cartesian_error).
 inline Eigen::Vector3d cartesian_error(const Obs& o) {
@@ -151,13 +141,26 @@ inline Eigen::Vector3d cartesian_error(const Obs& o) {
   return e;
 }
 
+struct ImpedanceParams {
+  Eigen::Vector3d stiffness, damping;
+  bool force_feedforward = false;
+  void read(Fields& f) {
+    f("stiffness", stiffness), f("damping", damping), f("force_feedforward", force_feedforward);
+  }
+};
+
 // Cartesian impedance: tau = J^T (K e_x + D (xd_ref - xd) [+ F^d n]) + G(q).
 class Impedance : public Kernel {
  public:
-  Impedance(const Eigen::Vector3d& k, const Eigen::Vector3d& d, bool feedforward,
-            const Dynamics& dyn)
-      : k_(k), d_(d), ff_(feedforward), dyn_(dyn) {
-    tau_f_ = Eigen::VectorXd::Zero(dyn.nv());
+  using Params = ImpedanceParams;
+  Impedance(const Params& p, const Dynamics& dyn)
+      : k_(p.stiffness), d_(p.damping), ff_(p.force_feedforward), dyn_(dyn) {
+    tau_f_ = Eigen::VectorXd::Zero(dyn_.nv());
+    expose("e_x", e_x_.data(), 3);
+    expose("F_imp", w_.data(), 3);
+    expose("F_n", &f_n_, 1);
+    expose("e_f", &e_f_, 1);
+    expose("tau_f", tau_f_.data(), static_cast<int>(tau_f_.size()));
   }
   bool compute(const Obs& o, Eigen::VectorXd& tau, Failure&) override {
     e_x_ = cartesian_error(o);
@@ -172,35 +175,42 @@ class Impedance : public Kernel {
     e_f_ = o.f_n_ref() - o.f_n();
     return true;
   }
-  std::vector<int> signal_sizes() const override {
-    return {3, 3, 1, 1, static_cast<int>(tau_f_.size())};
-  }
-  void log(long k) const override {
-    put(0, k, e_x_.data(), 3);
-    put(1, k, w_.data(), 3);
-    put(2, k, f_n_);
-    put(3, k, e_f_);
-    put(4, k, tau_f_.data(), static_cast<int>(tau_f_.size()));
-  }
 
  private:
-  Eigen::Vector3d k_, d_, e_x_, w_;
+  Eigen::Vector3d k_, d_;
+  Eigen::Vector3d e_x_ = Eigen::Vector3d::Zero(), w_ = Eigen::Vector3d::Zero();
   bool ff_;
   Dynamics dyn_;
   Eigen::VectorXd tau_f_;
   double f_n_ = 0.0, e_f_ = 0.0;
 };
 
-struct HybridSpec {
+inline const RegisterKernel<Impedance> registered_impedance{"impedance"};
+
+struct HybridParams {
   Eigen::Vector3d kp, kd;
   double k_fp = 0.0, k_fi = 0.0, d_n = 0.0, int_max = 0.0, dt = 1e-3;
+  void read(Fields& f) {
+    f("kp", kp), f("kd", kd), f("k_fp", k_fp), f("k_fi", k_fi), f("d_n", d_n);
+    f("int_max", int_max), f("dt", dt);
+  }
 };
 
 // Hybrid position/force: PI force along the normal, PD elsewhere, + G(q).
 class Hybrid : public Kernel {
  public:
-  Hybrid(const HybridSpec& s, const Dynamics& dyn) : s_(s), dyn_(dyn) {
-    tau_f_ = tau_p_ = Eigen::VectorXd::Zero(dyn.nv());
+  using Params = HybridParams;
+  Hybrid(const Params& s, const Dynamics& dyn) : s_(s), dyn_(dyn) {
+    const int n = dyn_.nv();
+    tau_f_ = tau_p_ = Eigen::VectorXd::Zero(n);
+    expose("e_x", e_x_.data(), 3);
+    expose("S", S_, 3);
+    expose("e_f", &e_f_, 1);
+    expose("e_f_int", &integ_, 1);
+    expose("F_cmd", &f_cmd_, 1);
+    expose("F_damp", &f_damp_, 1);
+    expose("tau_f", tau_f_.data(), n);
+    expose("tau_p", tau_p_.data(), n);
   }
   bool compute(const Obs& o, Eigen::VectorXd& tau, Failure&) override {
     const double n0 = o.normal[0], n1 = o.normal[1];
@@ -213,8 +223,9 @@ class Hybrid : public Kernel {
                                   de_x[2]);
     Eigen::Vector3d w = s_.kp.cwiseProduct(e_task) + s_.kd.cwiseProduct(de_task);
     e_f_ = o.f_n_ref() - o.f_n();
-    force_mode_ = o.f_n_ref() > 0.0;
-    if (force_mode_) {
+    const bool force_mode = o.f_n_ref() > 0.0;
+    S_[0] = force_mode ? 1.0 : 0.0;
+    if (force_mode) {
       integ_ = std::min(s_.int_max, std::max(-s_.int_max, integ_ + e_f_ * s_.dt));
       f_cmd_ = o.f_n_ref() + s_.k_fp * e_f_ + s_.k_fi * integ_;
       f_damp_ = s_.d_n * de_task[0];
@@ -231,30 +242,16 @@ class Hybrid : public Kernel {
     tau = tau_f_ + tau_p_ + g;
     return true;
   }
-  std::vector<int> signal_sizes() const override {
-    const int n = static_cast<int>(tau_f_.size());
-    return {3, 3, 1, 1, 1, 1, n, n};
-  }
-  void log(long k) const override {
-    const double S[3] = {force_mode_ ? 1.0 : 0.0, 0.0, 0.0};
-    const int n = static_cast<int>(tau_f_.size());
-    put(0, k, e_x_.data(), 3);
-    put(1, k, S, 3);
-    put(2, k, e_f_);
-    put(3, k, integ_);
-    put(4, k, f_cmd_);
-    put(5, k, f_damp_);
-    put(6, k, tau_f_.data(), n);
-    put(7, k, tau_p_.data(), n);
-  }
 
  private:
-  HybridSpec s_;
+  Params s_;
   Dynamics dyn_;
   Eigen::Vector3d e_x_ = Eigen::Vector3d::Zero();
   Eigen::VectorXd tau_f_, tau_p_;
+  double S_[3] = {0.0, 0.0, 0.0};  // the selection along (n, t, phi)
   double e_f_ = 0.0, integ_ = 0.0, f_cmd_ = 0.0, f_damp_ = 0.0;
-  bool force_mode_ = false;
 };
+
+inline const RegisterKernel<Hybrid> registered_hybrid{"hybrid"};
 
 }  // namespace planar_native

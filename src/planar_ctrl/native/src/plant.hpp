@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "obs.hpp"
+
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
@@ -169,21 +171,6 @@ struct Environment {
       }
     }
   }
-};
-
-using RowJ = Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>;
-
-// What a controller reads at step k: planar_ctrl.controllers.base.ControlInput.
-struct Obs {
-  Eigen::VectorXd q, v, q_ref, v_ref, a_ref;  // (nv,)
-  Eigen::Vector3d x, xd, x_ref, xd_ref, xdd_ref;
-  RowJ J;                        // (3, nv) planar rows vx, vy, wz
-  Eigen::Vector2d force, normal;
-  double scalars[4] = {0, 0, 0, 0};  // t [s], f_n [N], f_n_ref [N], k
-  double t() const { return scalars[0]; }
-  double f_n() const { return scalars[1]; }
-  double f_n_ref() const { return scalars[2]; }
-  long k() const { return static_cast<long>(scalars[3]); }
 };
 
 // Rows of the reference, (n, ...) C-contiguous, owned by Python.
