@@ -55,11 +55,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # user_pd, as a user's
 from planar_ctrl import native
 from planar_ctrl.arm.native_spec import model_spec
 from planar_ctrl.controllers.base import ControlInput, Controller
+from planar_ctrl.controllers.registry import controller_names
 from planar_ctrl.runs.run import RunSpec, load_arm, run
 from planar_ctrl.task.scenarios import Task, build_task
 
-BUILTIN = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid", "fuzzy-pid",
-           "proposed")
+BUILTIN = tuple(controller_names())
 USER_PD = "user_pd:UserPD"
 TARGET_KERNEL_RTF = 100.0
 TARGET_USER_RATIO = 1.5

@@ -18,6 +18,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from planar_ctrl.controllers.registry import controller_names
 from planar_ctrl.errors import PlanarCtrlError
 from planar_ctrl.overrides import parse_assignments
 from planar_ctrl.runs.run import RunSpec, run
@@ -30,8 +31,7 @@ ARMS: dict[str, dict[str, Any]] = {
     "3R other": {"urdf": str(DATA / "planar_3r_other.urdf"), "tip_frame": "ee"},
     "2R x-z": {"urdf": str(DATA / "planar_2r_xz.urdf")},
 }
-CONTROLLERS = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid",
-               "fuzzy-pid", "proposed")
+CONTROLLERS = tuple(controller_names())
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -19,7 +19,7 @@ from planar_ctrl.controllers.base import ControlInput, Controller
 from planar_ctrl.controllers.fuzzy_pid import STRUCTURES, FuzzyPID, FuzzyPIDConfig
 from planar_ctrl.controllers.kernel import KernelSpec
 from planar_ctrl.controllers.nn_pid import LEARNING_RULES
-from planar_ctrl.controllers.registry import controller_class, make_controller
+from planar_ctrl.controllers.registry import controller_class, controller_names, make_controller
 from planar_ctrl.overrides import flatten
 from planar_ctrl.sim.signals import SignalLog
 from planar_ctrl.sim.simulator import SimConfig, simulate
@@ -28,8 +28,8 @@ from planar_ctrl.task.scenarios import SCENARIOS, build_task
 pytestmark = pytest.mark.skipif(
     not native.available(), reason=f"compiled kernels not built: {native.unavailable_reason()}")
 
-KERNELED = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid", "fuzzy-pid",
-            "proposed")
+#: Every built-in has a kernel: the registry's names, not a list restated here.
+KERNELED = tuple(controller_names())
 DT = 1e-3
 
 

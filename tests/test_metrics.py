@@ -209,10 +209,11 @@ def test_paper_table4_implied_stiffness() -> None:
                     rtol=1e-12)
 
 
-@pytest.mark.parametrize("key,config", [
-    ("O", {"o_min": [0.5, 0.5, 0.5], "o_max": [3.0, 2.5, 1.05]}),
-    ("nn-pid/O", {"pid": {"o_min": [0.5, 0.5, 0.5], "o_max": [3.0, 2.5, 1.05]}})])
-def test_gain_bounds_counts_the_steps_at_each_bound(key: str, config: dict) -> None:
+@pytest.mark.parametrize("controller,key,config", [
+    ("nn-pid", "O", {"o_min": [0.5, 0.5, 0.5], "o_max": [3.0, 2.5, 1.05]}),
+    ("proposed", "nn-pid/O", {"pid": {"o_min": [0.5, 0.5, 0.5], "o_max": [3.0, 2.5, 1.05]}})])
+def test_gain_bounds_counts_the_steps_at_each_bound(controller: str, key: str,
+                                                    config: dict) -> None:
     """O_j at o_max / o_min: fractions of the run and of the approach, first time, mean."""
     from planar_ctrl.results.metrics import gain_bounds
 
@@ -220,14 +221,24 @@ def test_gain_bounds_counts_the_steps_at_each_bound(key: str, config: dict) -> N
     gains = np.ones((N, 3))
     gains[500:, 0] = 3.0  # at o_max from 5 s: half the approach, 1501 of the 2001 rows
     gains[:200, 1] = 0.5  # at o_min for the first 2 s
-    occ = gain_bounds({key: gains}, t, config, EVENTS)
+    occ = gain_bounds({key: gains}, t, config, EVENTS, controller)
     assert occ is not None
     assert_allclose(occ["at_upper"], [1501 / N, 0.0, 0.0], rtol=1e-12)
     assert_allclose(occ["at_lower"], [0.0, 200 / N, 0.0], rtol=1e-12)
     assert_allclose(occ["at_bound_approach"], [0.5, 0.2, 0.0], rtol=1e-12)
     assert occ["first_at_upper"][0] == pytest.approx(5.0) and np.isnan(occ["first_at_upper"][1])
-    assert gain_bounds({}, t, config, EVENTS) is None
-    assert gain_bounds({key: gains}, t, {"kp": [1, 2, 3]}, EVENTS) is None
+    assert gain_bounds({}, t, config, EVENTS, controller) is None
+    assert gain_bounds({key: gains}, t, {"kp": [1, 2, 3]}, EVENTS, controller) is None
+
+
+@pytest.mark.parametrize("controller", ["pd", "no-such-controller", None])
+def test_gain_bounds_come_from_the_controller_class(controller: str | None) -> None:
+    """Only a class that declares a gain multiplier gets the occupancy metric."""
+    from planar_ctrl.results.metrics import gain_bounds
+
+    config = {"o_min": [0.5, 0.5, 0.5], "o_max": [3.0, 2.5, 1.05]}
+    assert gain_bounds({"O": np.ones((N, 3))}, np.arange(N) * DT, config, EVENTS,
+                       controller) is None
 
 
 def test_stop_off_the_step_grid_still_gets_table3() -> None:

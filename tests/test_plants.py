@@ -17,7 +17,7 @@ from planar_ctrl import native
 from planar_ctrl.arm.model import ArmModel
 from planar_ctrl.arm.native_spec import model_spec
 from planar_ctrl.controllers.base import ControlInput, Controller
-from planar_ctrl.controllers.registry import make_controller
+from planar_ctrl.controllers.registry import controller_names, make_controller
 from planar_ctrl.errors import ConfigError, ControllerFailedError, DivergenceError
 from planar_ctrl.fuzzy import table1_system, table2_system
 from planar_ctrl.fuzzy.cells import flat_cells
@@ -36,8 +36,7 @@ needs_native = pytest.mark.skipif(
     not native.available(), reason=f"compiled plant not built: {native.unavailable_reason()}")
 
 ROOT = Path(__file__).resolve().parents[1]
-BUILTIN = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid", "fuzzy-pid",
-           "proposed")
+BUILTIN = tuple(controller_names())
 # A run of seconds on the Python plant (the oracle) costs seconds: the quick set
 # (-m "not slow") compares the plants with a PD and a model-based controller, the full
 # run with every one.

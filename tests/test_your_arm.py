@@ -13,6 +13,7 @@ from planar_ctrl.arm.ik_numeric import ik_numeric
 from planar_ctrl.arm.kinematics import inverse_kinematics
 from planar_ctrl.arm.model import ArmModel
 from planar_ctrl.controllers.gains import MARGIN, auto_gains
+from planar_ctrl.controllers.registry import controller_class, controller_names
 from planar_ctrl.runs.run import RunSpec, run
 from planar_ctrl.task.placement import PAPER_REACH, fit_to_arm
 from planar_ctrl.task.scenarios import SCENARIOS, build_task
@@ -24,8 +25,7 @@ ARMS: dict[str, dict[str, Any]] = {
     "3R other": {"urdf": str(DATA / "planar_3r_other.urdf"), "tip_frame": "ee"},
     "2R x-z": {"urdf": str(DATA / "planar_2r_xz.urdf")},
 }
-BUILTIN = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid", "fuzzy-pid",
-           "proposed")
+BUILTIN = tuple(controller_names())
 # The arms whose tasks take the numeric IK (a redundant 4R, a 2R in x-z) cost seconds a
 # run at today's per-sample IK: their cases are `slow`, the others stay in the quick set.
 ARM_PARAMS = [pytest.param(name, marks=pytest.mark.slow) if name in ("4R", "2R x-z") else name
@@ -118,13 +118,14 @@ def test_gains_paper_keeps_the_paper_gains() -> None:
     assert out.recording.scenario["controller_config"]["kp"] == [31.0, 45.0, 15.0]
 
 
-def test_auto_gains_give_every_joint_key_nv_values(four_r: ArmModel) -> None:
+@pytest.mark.parametrize("name", BUILTIN)
+def test_auto_gains_give_every_joint_key_nv_values(four_r: ArmModel, name: str) -> None:
     """On a 4R arm every per-joint key the rule sets has four values (or one for all)."""
-    q = np.zeros((3, 4))
-    for name in ("pd", "nn-pid", "proposed", "fuzzy-pid", "computed-torque"):
-        for key, value in auto_gains(name, four_r, q, 1e-3).items():
-            if not isinstance(value, bool):  # fuzzy-pid's gravity switch is not per joint
-                assert len(value) in (1, 4), (name, key)
+    q = np.tile([0.3, 0.6, -0.5, 0.4], (3, 1))  # bent: the task-space rules invert J M⁻¹ Jᵀ
+    joint = set(controller_class(name).joint_keys())
+    for key, value in auto_gains(name, four_r, q, 1e-3).items():
+        if key in joint:
+            assert len(value) in (1, 4), (name, key)
 
 
 def test_numeric_ik_meets_forward_kinematics(four_r: ArmModel) -> None:
