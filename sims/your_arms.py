@@ -18,7 +18,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from planar_ctrl import PlanarCtrlError, RunSpec, run
+from planar_ctrl import PlanarCtrlError, RunSpec, controller_names, run
 from planar_ctrl.overrides import parse_assignments
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
@@ -29,8 +29,7 @@ ARMS: dict[str, dict[str, Any]] = {
     "3R other": {"urdf": str(DATA / "planar_3r_other.urdf"), "tip_frame": "ee"},
     "2R x-z": {"urdf": str(DATA / "planar_2r_xz.urdf")},
 }
-CONTROLLERS = ("pd", "pd-gravity", "computed-torque", "impedance", "hybrid", "nn-pid",
-               "fuzzy-pid", "proposed")
+CONTROLLERS = tuple(controller_names())
 
 
 def main(argv: list[str] | None = None) -> int:

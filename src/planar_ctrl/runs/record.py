@@ -5,10 +5,11 @@ from __future__ import annotations
 from typing import Any
 
 from ..arm.model import ArmModel
+from ..controllers.base import Controller
 from ..overrides import to_jsonable
 from ..results.metrics import run_metrics
 from ..results.recording import Recording, RecordingHeader
-from ..sim.simulator import SimResult
+from ..sim import SimResult
 from ..task.scenarios import Task
 from .plan import RunPlan
 
@@ -42,8 +43,10 @@ def scenario_metadata(plan: RunPlan, arm: ArmModel, task: Task) -> dict[str, Any
     }
 
 
-def record(plan: RunPlan, arm: ArmModel, task: Task, result: SimResult) -> Recording:
-    """The recording of ``result`` with its metadata and summary metrics (``run --json``)."""
+def record(plan: RunPlan, arm: ArmModel, task: Task, result: SimResult,
+           controller: type[Controller]) -> Recording:
+    """The recording of ``result`` with its metadata and summary metrics (``run --json``);
+    ``controller`` (the class that ran) adds the metrics its class declares."""
     n = result.samples
     ref = task.reference
     force_ref = -ref.f_n[:n, None] * task.env.normals(ref.x[:n])  # (n, 2) [N]
@@ -53,7 +56,8 @@ def record(plan: RunPlan, arm: ArmModel, task: Task, result: SimResult) -> Recor
     rec = Recording.from_result(result, header, force_ref=force_ref)
     metrics = run_metrics(rec.data, arm, plan.scenario, task.events,
                           wall_seconds=result.wall_seconds, status=result.status,
-                          signals=rec.signals, controller_config=scenario["controller_config"])
+                          signals=rec.signals, controller_config=scenario["controller_config"],
+                          controller=controller)
     metrics["backend"] = result.backend  # which plant produced the numbers (and the rtf)
     metrics["controller_path"] = result.controller_path  # kernel or per-step Python
     metrics.update(gains=plan.gain_rule, task_scale=plan.task_scale, payload=arm.payload)

@@ -169,7 +169,7 @@ def _execute(plan: RunPlan, output: Output | None, clock: _Clock, hooks: _Hooks)
     clock.lap("controller")
     result, error = _simulate(plan, arm, task, controller, hooks)
     clock.lap("loop")
-    rec = record(plan, arm, task, result)
+    rec = record(plan, arm, task, result, type(controller))
     clock.lap("record")
     path = output.write(rec) if output is not None else None
     clock.lap("write")
