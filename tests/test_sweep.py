@@ -271,3 +271,12 @@ def test_sweep_options_are_a_frozen_config_and_keywords_still_work() -> None:
         sweep("wall", "pd", bogus=1)
     with pytest.raises(SweepError, match="one arm, not both"):
         SweepConfig(urdf="a.urdf", robot="double_pendulum")
+
+
+def test_results_table_in_a_missing_folder_is_made_like_a_runs_out(tmp_path: Path) -> None:
+    """ResultsTable(new/dir/r.csv) creates the folders, as run(out=new/dir/r.h5) does."""
+    from planar_ctrl.sweep.table import ResultsTable
+
+    target = tmp_path / "new" / "dir" / "r.csv"
+    ResultsTable(target)
+    assert target.parent.is_dir()

@@ -10,7 +10,6 @@ the release after 0.2.
 from __future__ import annotations
 
 import importlib
-import importlib.abc
 import importlib.machinery
 import sys
 import warnings
@@ -43,8 +42,9 @@ MOVED: dict[str, str] = {
 _PREFIX = "planar_ctrl."
 
 
-class _Alias(importlib.abc.Loader):
-    """Loads an old path as the module at its new one."""
+class _Alias:
+    """Loads an old path as the module at its new one (a loader by protocol: subclassing
+    importlib.abc would cost ``import planar_ctrl`` 5 ms of importlib.resources)."""
 
     def __init__(self, new: str) -> None:
         self.new = new
@@ -63,7 +63,7 @@ class _Alias(importlib.abc.Loader):
         module.__spec__, module.__loader__ = self._own
 
 
-class _Finder(importlib.abc.MetaPathFinder):
+class _Finder:
     """Answers only for the old paths in :data:`MOVED`."""
 
     def find_spec(self, fullname: str, path: Sequence[str] | None,
@@ -73,7 +73,8 @@ class _Finder(importlib.abc.MetaPathFinder):
         new = MOVED.get(fullname[len(_PREFIX):])
         if new is None:
             return None
-        return importlib.machinery.ModuleSpec(fullname, _Alias(_PREFIX + new))
+        loader: Any = _Alias(_PREFIX + new)  # a Loader by protocol (see _Alias)
+        return importlib.machinery.ModuleSpec(fullname, loader)
 
 
 def install() -> None:

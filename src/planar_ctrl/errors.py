@@ -8,7 +8,6 @@ data as attributes, not only in its message.
 
 from __future__ import annotations
 
-import importlib.util
 from typing import Any
 
 __all__ = [
@@ -271,6 +270,8 @@ def require_extra(extra: str, feature: str) -> None:
     Called where a heavy optional stack is first needed, so a minimal install (``pip
     install planar-ctrl``) says in one line what to install instead of a traceback.
     """
+    import importlib.util  # here: `import planar_ctrl` stays free of it
+
     for module in EXTRAS[extra]:
         if importlib.util.find_spec(module) is None:
             raise MissingDependencyError(module, feature,

@@ -41,6 +41,7 @@ import numpy as np
 from ..arm.model import ArmModel
 from ..errors import ConfigError
 from ._gain_rules import BANDWIDTH, MARGIN, ZETA, Bandwidth, GainContext
+from .base import Controller
 from .registry import controller_class
 
 __all__ = ["BANDWIDTH", "GAIN_RULES", "MARGIN", "ZETA", "Bandwidth", "GainContext",
@@ -50,12 +51,13 @@ __all__ = ["BANDWIDTH", "GAIN_RULES", "MARGIN", "ZETA", "Bandwidth", "GainContex
 GAIN_RULES: tuple[str, ...] = ("auto", "paper")
 
 
-def auto_gains(name: str, arm: ArmModel, q_path: np.ndarray, dt: float, *, k_e: float = 1000.0,
-               scale: float = 1.0, f_max: float = 10.0) -> dict[str, Any]:
+def auto_gains(name: str | type[Controller], arm: ArmModel, q_path: np.ndarray, dt: float, *,
+               k_e: float = 1000.0, scale: float = 1.0, f_max: float = 10.0) -> dict[str, Any]:
     """The config keys ``sim.gains=auto`` gives controller ``name`` on ``arm``: its class's
     :meth:`~planar_ctrl.controllers.base.Controller.auto_gains` hook.
 
     Args:
+        name: A registry name, or the class itself (already looked up).
         q_path: The task's joint reference (N, nq).
         k_e: The environment's stiffness [N/m] (the hybrid force loop's plant).
         scale: The task's scale (:func:`planar_ctrl.task.placement.fit_to_arm`).
@@ -65,7 +67,11 @@ def auto_gains(name: str, arm: ArmModel, q_path: np.ndarray, dt: float, *, k_e: 
         Dotted keys -> values; empty for controllers whose gains fit any arm.
     """
     ctx = GainContext(arm, q_path, dt, k_e=k_e, scale=scale, f_max=f_max)
-    return controller_class(name).auto_gains(ctx)
+    return _class(name).auto_gains(ctx)
+
+
+def _class(name: str | type[Controller]) -> type[Controller]:
+    return name if isinstance(name, type) else controller_class(name)
 
 
 def describe(keys: Mapping[str, Any]) -> str:
@@ -74,14 +80,14 @@ def describe(keys: Mapping[str, Any]) -> str:
                     for k, v in keys.items())
 
 
-def stability_hint(name: str, config: Any, arm: ArmModel, q0: np.ndarray, dt: float,
-                   key_name: Callable[[str], str] = str) -> str | None:
+def stability_hint(name: str | type[Controller], config: Any, arm: ArmModel, q0: np.ndarray,
+                   dt: float, key_name: Callable[[str], str] = str) -> str | None:
     """Why a run of ``name`` likely diverged, if its joint damping (its class's
     :meth:`~planar_ctrl.controllers.base.Controller.damping` hook) breaks the sampled-loop
     bound at the start pose: the largest eigenvalue of ``dt M(q0)⁻¹ K_D`` (at the
     NN-PID's ``o_max``) and the keys that lower it; ``None`` when it is inside the bound."""
     try:
-        where = controller_class(name).damping() if config is not None else None
+        where = _class(name).damping() if config is not None else None
     except ConfigError:  # not a controller this process can name: no hint
         return None
     if where is None:

@@ -23,8 +23,9 @@ from typing import Any
 
 import pandas as pd
 
-from ..errors import SweepError
-from ..files import folder_refusal, kept_path
+from ..errors import RecordingError, SweepError
+from ..files import kept_path
+from ..runs.output import make_folder
 
 __all__ = ["FINAL_STATUSES", "FORMATS", "ResultsTable", "read_results"]
 
@@ -104,12 +105,10 @@ class ResultsTable:
             elif not force:
                 raise SweepError(f"{self.path}: exists; pass --resume (resume=True) to continue "
                                  "it or --force (force=True) to overwrite it")
-        elif not self.path.parent.exists():
-            raise SweepError(f"{self.path}: directory {self.path.parent} does not exist")
-        folder = self.path.parent
-        refusal = folder_refusal(folder)  # before the first point runs
-        if refusal is not None:
-            raise SweepError(f"{self.path}: {refusal}")
+        try:  # before the first point runs; a missing folder is made, as for a run's --out
+            make_folder(self.path.parent)
+        except RecordingError as err:
+            raise SweepError(f"{self.path}: {err}") from err
 
     def __len__(self) -> int:
         return len(self._rows)
