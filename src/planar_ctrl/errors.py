@@ -31,6 +31,7 @@ __all__ = [
     "RecordingNotFoundError",
     "ReplayError",
     "SweepError",
+    "Terminated",
     "URDFError",
     "UnreachableError",
     "require_extra",
@@ -298,3 +299,11 @@ class PlaneMismatchError(ReplayError, ValueError):
 
 class SweepError(PlanarCtrlError, ValueError):
     """A parameter sweep is ill-specified."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread by the CLI's handler so that a killed command
+    cleans up as after Ctrl-C (reservations, temporary files, locks) and exits 143.
+
+    A :class:`KeyboardInterrupt`: whatever lets Ctrl-C through lets it through too.
+    """

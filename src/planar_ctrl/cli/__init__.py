@@ -7,6 +7,7 @@ Errors of planar-ctrl (bad input) exit with code 2 and one line on stderr.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
 import signal
@@ -14,9 +15,9 @@ import sys
 import traceback
 import warnings
 from collections.abc import Sequence
-from typing import NoReturn, TextIO
+from typing import Any, NoReturn, TextIO
 
-from ..errors import ControllerFailedError, PlanarCtrlError
+from ..errors import ControllerFailedError, PlanarCtrlError, Terminated
 
 __all__ = ["build_parser", "main"]
 
@@ -83,8 +84,32 @@ class _FloatingPointWarnings:
         self.held.clear()
 
 
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise Terminated
+
+
+def _install_signals() -> dict[int, Any]:
+    """SIGTERM cleans up as Ctrl-C does (then exit 143); a write beyond ``ulimit -f`` fails
+    with EFBIG instead of killing the process (SIGXFSZ), so the run is kept or lost in a line.
+    Returns the handlers replaced."""
+    previous: dict[int, Any] = {}
+    with contextlib.suppress(ValueError):  # not the main thread (main() called by a test)
+        previous[signal.SIGTERM] = signal.signal(signal.SIGTERM, _on_sigterm)
+        previous[signal.SIGXFSZ] = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    return previous
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code."""
+    previous = _install_signals()
+    try:
+        return _main(argv)
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     held = _FloatingPointWarnings()
     warnings.showwarning = held.show  # the CLI's warnings are one line each
     parser = build_parser()
@@ -101,18 +126,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.debug:
             traceback.print_exception(err, file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("planar-ctrl: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as err:
+        print(f"planar-ctrl: {'terminated' if isinstance(err, Terminated) else 'interrupted'}",
+              file=sys.stderr)
+        return 143 if isinstance(err, Terminated) else 130
 
 
 def _entry() -> None:  # pragma: no cover - console script shim
     try:
         code = main()
         sys.stdout.flush()
-    except KeyboardInterrupt:  # during start-up (imports, parsing): no traceback either
-        print("planar-ctrl: interrupted", file=sys.stderr)
-        code = 130
+    except KeyboardInterrupt as err:  # during start-up (imports, parsing): no traceback either
+        print(f"planar-ctrl: {'terminated' if isinstance(err, Terminated) else 'interrupted'}",
+              file=sys.stderr)
+        code = 143 if isinstance(err, Terminated) else 130
     except BrokenPipeError:
         # The reader went away (`... | head`): not an error of ours, and no traceback.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -120,6 +147,7 @@ def _entry() -> None:  # pragma: no cover - console script shim
     # The command is over: a Ctrl-C now has nothing left to stop, and during the
     # interpreter's shutdown it would end a complete run with death by SIGINT.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     sys.exit(code)
 
 

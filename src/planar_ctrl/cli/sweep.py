@@ -79,9 +79,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 @contextmanager
 def _sigterm_as_interrupt() -> Iterator[None]:
-    # A killed (SIGTERM) sweep takes the same path as Ctrl-C: rows flushed, cluster closed.
+    # A killed (SIGTERM) sweep takes the same path as Ctrl-C: rows flushed, cluster closed
+    # (then exit 143).
+    from ..errors import Terminated
+
     def handler(signum: int, frame: FrameType | None) -> None:
-        raise KeyboardInterrupt
+        raise Terminated
 
     try:
         previous = signal.signal(signal.SIGTERM, handler)

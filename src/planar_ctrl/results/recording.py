@@ -194,54 +194,66 @@ def check_writable(path: str | Path, force: bool = False) -> Path:
     return target
 
 
+def _image(rec: Recording, name: str) -> bytes:
+    """``rec`` as the bytes of an HDF5 file, built in memory: the disk is written by
+    plain Python I/O afterwards, so a full disk (ENOSPC) or a file-size limit (EFBIG) is
+    an ``OSError`` and never a failure inside HDF5 (which h5py survives badly)."""
+    import h5py
+
+    with h5py.File(name, "w", driver="core", backing_store=False) as h5:
+        for key in DATASETS:
+            h5.create_dataset(key, data=np.asarray(rec.data[key], dtype=np.float64),
+                              **DATASET_OPTIONS)
+        group = h5.create_group("controller")
+        for key, arr in rec.signals.items():
+            group.create_dataset(key, data=np.asarray(arr, dtype=np.float64),
+                                 **DATASET_OPTIONS)
+        attrs = h5.attrs
+        attrs["format"] = FORMAT
+        attrs["format_version"] = FORMAT_VERSION
+        attrs["scenario"] = json.dumps(rec.scenario)
+        attrs["urdf"] = rec.urdf
+        attrs["tip_frame"] = rec.tip_frame
+        attrs["payload_mass"] = rec.payload_mass
+        attrs["gravity"] = np.asarray(rec.gravity, dtype=np.float64)
+        attrs["dt"] = rec.dt
+        attrs["integrator"] = rec.integrator
+        attrs["package_versions"] = json.dumps(rec.package_versions)
+        attrs["status"] = rec.status
+        attrs["metrics"] = json.dumps(rec.metrics)
+        h5.flush()
+        return bytes(h5.id.get_file_image())
+
+
 def write_recording(rec: Recording, path: str | Path, *, force: bool = False) -> Path:
     """Write ``rec`` to ``path`` atomically.
 
     Raises:
         RecordingExistsError: ``path`` exists and ``force`` is False.
-        RecordingError: The folder does not exist or the write failed.
+        RecordingError: The folder does not exist or the write failed (nothing is left).
     """
-    import h5py
-
     target = check_writable(path, force)
 
     def write(tmp: Path) -> None:
-        with h5py.File(tmp, "w") as h5:
-            for name in DATASETS:
-                h5.create_dataset(name, data=np.asarray(rec.data[name], dtype=np.float64),
-                                  **DATASET_OPTIONS)
-            group = h5.create_group("controller")
-            for name, arr in rec.signals.items():
-                group.create_dataset(name, data=np.asarray(arr, dtype=np.float64),
-                                     **DATASET_OPTIONS)
-            attrs = h5.attrs
-            attrs["format"] = FORMAT
-            attrs["format_version"] = FORMAT_VERSION
-            attrs["scenario"] = json.dumps(rec.scenario)
-            attrs["urdf"] = rec.urdf
-            attrs["tip_frame"] = rec.tip_frame
-            attrs["payload_mass"] = rec.payload_mass
-            attrs["gravity"] = np.asarray(rec.gravity, dtype=np.float64)
-            attrs["dt"] = rec.dt
-            attrs["integrator"] = rec.integrator
-            attrs["package_versions"] = json.dumps(rec.package_versions)
-            attrs["status"] = rec.status
-            attrs["metrics"] = json.dumps(rec.metrics)
-            h5.flush()
+        data = memoryview(_image(rec, str(tmp)))
+        with open(tmp, "wb", buffering=0) as fh:
+            while data:
+                data = data[fh.write(data):]
 
     try:
         write_new(target, write, force=force)
     except FileExistsError as err:
         raise RecordingExistsError(str(target)) from err
     except OSError as err:
-        raise RecordingError(str(target), f"write failed: {err}") from err
+        raise RecordingError(str(target), f"write failed: {err.strerror or err}") from err
     rec.path = str(target)
     return target
 
 
 def write_or_keep(rec: Recording, path: str | Path, *, force: bool = False) -> Path:
     """:func:`write_recording`, and if that fails (after a run that cannot be redone cheaply)
-    the recording kept in the temporary folder, the error saying where.
+    the recording kept in the temporary folder, the error saying where (or that it could
+    not be written there either).
 
     Raises:
         RecordingExistsError: ``path`` exists and ``force`` is False.
@@ -255,9 +267,17 @@ def write_or_keep(rec: Recording, path: str | Path, *, force: bool = False) -> P
         keep = kept_path(path)
         try:
             write_recording(rec, keep, force=True)
-        except RecordingError:
-            raise err from None
-        raise RecordingError(str(path), f"{err}; the run was kept at {keep}") from err
+        except RecordingError as again:
+            why = str(again).rsplit(": ", 1)[-1]
+            raise RecordingError(str(path), f"{_reason(err)}; nothing could be kept in "
+                                 f"{keep.parent} either ({why}): the run is lost") from err
+        raise RecordingError(str(path), f"{_reason(err)}; the run was kept at {keep}") from err
+
+
+def _reason(err: RecordingError) -> str:
+    """The message of ``err`` without its path prefix."""
+    text = str(err)
+    return text[len(err.path) + 2:] if text.startswith(f"{err.path}: ") else text
 
 
 def _text(value: Any) -> str:

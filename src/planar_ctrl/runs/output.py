@@ -5,7 +5,9 @@ The CLI's ``run``, :func:`planar_ctrl.runs.run.run` from Python, sweeps and
 
 * naming: a file given is used as is; without one, ``runs/<scenario>-<controller>.h5``,
   numbered (``-1``, ``-2``, ...) so that nothing is overwritten, and reserved at once
-  (an empty file created exclusively) so that two runs started together get two names;
+  (an empty file created exclusively and locked, :func:`~planar_ctrl.files.try_lock`, for
+  the run's life) so that two runs started together get two names; an empty file nobody
+  holds locked is the reservation of a run that was killed (SIGKILL): it is taken over;
 * folders: a missing folder is created, and removed again if the run writes nothing;
 * refusal before any work: an existing file without ``force``, a folder that takes no
   file, a name too long for its temporary twin (:func:`~planar_ctrl.results.recording.
@@ -19,11 +21,11 @@ from __future__ import annotations
 import contextlib
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import RecordingError
-from ..files import folder_refusal
+from ..files import folder_refusal, try_lock
 from ..results.recording import Recording, check_writable, write_or_keep
 
 __all__ = ["DEFAULT_FOLDER", "Output", "default_stem", "make_folder"]
@@ -88,12 +90,14 @@ class Output:
         force: Replace an existing file (a reserved name is always replaced: it is ours).
         reserved: The name was reserved by :meth:`open` (an empty file holds it).
         made: The top-most folder :meth:`open` created, if it created any.
+        lock: The open, locked reservation (its lock tells later runs the name is taken).
     """
 
     path: Path
     force: bool = False
     reserved: bool = False
     made: Path | None = None
+    lock: _Held | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if not str(self.path.name):
@@ -113,13 +117,16 @@ class Output:
         made = _missing_top(parent)  # `--out new/dir/r.h5` on a fresh clone just works
         try:
             make_folder(parent)
+            lock = None
             if target is None:
-                target = _reserve(parent, stem, suffix)
-            output = cls(target, force, out is None, made)
+                target, lock = _reserve(parent, stem, suffix)
+            output = cls(target, force, out is None, made, lock)
             check_writable(target, force or output.reserved)
         except BaseException:
             if target is not None and out is None:
                 target.unlink(missing_ok=True)
+            if lock is not None:
+                lock.close()
             if made is not None:
                 _remove_empty(parent, made)
             raise
@@ -132,26 +139,80 @@ class Output:
             RecordingExistsError: The file exists (appeared meanwhile) and ``force`` is off.
             RecordingError: The write failed; the message names where the run was kept.
         """
-        return write_or_keep(rec, self.path, force=self.force or self.reserved)
+        try:
+            return write_or_keep(rec, self.path, force=self.force or self.reserved)
+        except BaseException:
+            self.abandon()
+            raise
+        finally:
+            if self.lock is not None:
+                self.lock.close()
 
     def abandon(self) -> None:
         """Undo :meth:`open` for a run that wrote nothing (safe to call more than once)."""
         path = self.path
         if self.reserved and path.is_file() and path.stat().st_size == 0:
             path.unlink()  # the reservation of a run that wrote nothing
+        if self.lock is not None:
+            self.lock.close()
         if self.made is not None and not path.exists():
             _remove_empty(path.parent, self.made)
 
 
-def _reserve(folder: Path, stem: str, suffix: str) -> Path:
+class _Held:
+    """A reservation's open, locked file descriptor, closed once."""
+
+    def __init__(self, fd: int) -> None:
+        self.fd: int | None = fd
+
+    def close(self) -> None:
+        if self.fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(self.fd)
+            self.fd = None
+
+    def __del__(self) -> None:
+        self.close()
+
+
+def _reserve(folder: Path, stem: str, suffix: str) -> tuple[Path, _Held]:
     """``folder/<stem><suffix>``, or the first of ``<stem>-1``, ``-2``, ... free, created empty
-    and exclusively (two runs started together get two names)."""
+    and exclusively and locked (two runs started together get two names); an empty file
+    that nobody holds locked, left by a killed run, is taken over.  Returns it and its lock."""
     path = folder / f"{stem}{suffix}"
     i = 1
     while True:
+        fd = _claim(path)
+        if fd is not None:
+            return path, _Held(fd)
+        path = folder / f"{stem}-{i}{suffix}"
+        i += 1
+
+
+def _claim(path: Path) -> int | None:
+    """``path`` created (or an abandoned reservation of it taken over) and locked, or None."""
+    try:
+        fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
+    except FileExistsError:
         try:
-            os.close(os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
-            return path
-        except FileExistsError:
-            path = folder / f"{stem}-{i}{suffix}"
-            i += 1
+            fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
+        except OSError:
+            return None
+        st = os.fstat(fd)
+        if st.st_size == 0 and os.path.isfile(path) and try_lock(fd) and _same(fd, path):
+            return fd  # a killed run's reservation: nobody holds it
+        os.close(fd)
+        return None
+    if not try_lock(fd):  # taken over by another run between our create and lock
+        os.close(fd)
+        return None
+    return fd
+
+
+def _same(fd: int, path: Path) -> bool:
+    """``path`` is still the file ``fd`` holds (not replaced by a recording meanwhile)."""
+    try:
+        st, own = os.stat(path), os.fstat(fd)
+    except OSError:
+        return False
+    return (st.st_dev, st.st_ino, st.st_size) == (own.st_dev, own.st_ino, 0)
