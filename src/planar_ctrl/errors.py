@@ -158,7 +158,19 @@ class ControllerError(PlanarCtrlError, ValueError):
     """A controller was configured or loaded wrongly."""
 
 
-class ControllerOutputError(ControllerError):
+class _KeepsPartial(Exception):
+    """An error after which the rows simulated so far are still recorded (``run``):
+    ``kept`` says where (or why they could not be), and ends the message."""
+
+    kept: str | None = None
+    recording: Any = None
+
+    def __str__(self) -> str:
+        text = super().__str__()
+        return f"{text}; {self.kept}" if self.kept else text
+
+
+class ControllerOutputError(_KeepsPartial, ControllerError):
     """A controller returned something the plant cannot take, or changed its signals.
 
     Attributes:
@@ -180,8 +192,9 @@ class ControllerOutputError(ControllerError):
                          f"expected {expected}")
 
 
-class ControllerFailedError(PlanarCtrlError, RuntimeError):
-    """A controller's ``compute`` raised: a bug in the controller, not a divergence.
+class ControllerFailedError(_KeepsPartial, PlanarCtrlError, RuntimeError):
+    """A controller's ``compute`` raised (or called ``sys.exit``): a bug in the controller,
+    not a divergence.
 
     The original exception is the ``__cause__`` (``--debug`` prints its traceback).
 
@@ -197,8 +210,10 @@ class ControllerFailedError(PlanarCtrlError, RuntimeError):
         self.t = t
         self.step = step
         self.result: Any = None
-        super().__init__(f"controller {controller!r} raised {type(cause).__name__} at "
-                         f"t={t:.6g} s (step {step}): {cause}")
+        did = (f"called sys.exit({cause.code!r})" if isinstance(cause, SystemExit)
+               else f"raised {type(cause).__name__}")
+        super().__init__(f"controller {controller!r} {did} at t={t:.6g} s (step {step})"
+                         + ("" if isinstance(cause, SystemExit) else f": {cause}"))
 
 
 class ControllerDivergedError(PlanarCtrlError, ArithmeticError):

@@ -213,5 +213,5 @@ def refuse_input(output: str | Path | None, inputs: Iterable[str | Path | None],
     for given in inputs:
         if given is not None and same_file(output, given):
             raise ConfigError(flag, str(output), "a file that is not one of the command's "
-                              f"inputs", detail=f"it is the input {given}; writing it would "
+                              "inputs", detail=f"it is the input {given}; writing it would "
                               "destroy it")

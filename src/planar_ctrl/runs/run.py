@@ -23,7 +23,13 @@ from ..arm.model import ArmModel
 from ..controllers.base import Controller, wrong_joint_keys
 from ..controllers.gains import auto_gains, stability_hint
 from ..controllers.registry import make_controller
-from ..errors import ConfigError, DivergenceError
+from ..errors import (
+    ConfigError,
+    ControllerFailedError,
+    ControllerOutputError,
+    DivergenceError,
+    RecordingError,
+)
 from ..results.recording import Recording
 from ..sim.loop import ChunkHook
 from ..sim.simulator import SimResult, simulate
@@ -127,7 +133,9 @@ def run(
     (at rest either way), e.g. to measure how sensitive a run is to its start.
 
     A divergence does not raise: the outcome carries it, and the recording up
-    to that point is still written.
+    to that point is still written.  A controller that raises (or returns what the
+    plant cannot take) raises, after the rows before it are recorded (status
+    ``"failed: ..."``) and written to ``out``: the error's ``recording`` and ``kept``.
 
     ``watch(arm, task)``, called once the arm and task are built, returns a hook that
     :func:`~planar_ctrl.sim.drive` calls every 1000 steps with the rows done so far
@@ -135,6 +143,7 @@ def run(
 
     Raises:
         ConfigError, URDFError, UnreachableError: Bad input, before anything runs.
+        ControllerFailedError, ControllerOutputError: The controller failed mid-run.
         RecordingExistsError: ``out`` exists and ``force`` is off (before the arm loads).
     """
     clock = _Clock()
@@ -167,7 +176,11 @@ def _execute(plan: RunPlan, output: Output | None, clock: _Clock, hooks: _Hooks)
     clock.lap("task")
     plan, controller = _build_controller(plan, arm, task, hooks.controller)
     clock.lap("controller")
-    result, error = _simulate(plan, arm, task, controller, hooks)
+    try:
+        result, error = _simulate(plan, arm, task, controller, hooks)
+    except (ControllerFailedError, ControllerOutputError) as err:
+        _keep_partial(plan, arm, task, type(controller), output, err)
+        raise
     clock.lap("loop")
     rec = record(plan, arm, task, result, type(controller))
     clock.lap("record")
@@ -175,6 +188,25 @@ def _execute(plan: RunPlan, output: Output | None, clock: _Clock, hooks: _Hooks)
     clock.lap("write")
     return RunOutcome(plan.spec(), result, rec, rec.metrics, path, error,
                       RunTimings(**clock.laps), plan)
+
+
+def _keep_partial(plan: RunPlan, arm: ArmModel, task: Task, cls: type[Controller],
+                  output: Output | None,
+                  err: ControllerFailedError | ControllerOutputError) -> None:
+    """The rows before a controller's failure recorded, as a divergence's are, and written
+    to ``output``; ``err.kept`` says where (or why not)."""
+    result = err.result
+    if result is None or result.samples == 0:
+        return  # it failed on its first step: nothing to keep
+    err.recording = rec = record(plan, arm, task, result, cls)
+    if output is None:
+        return
+    try:
+        path = output.write(rec)
+    except RecordingError as failed:
+        err.kept = f"its {result.samples} rows could not be recorded: {failed}"
+    else:
+        err.kept = f"the {result.samples} rows before it are recorded (failed) in {path}"
 
 
 def _place_task(plan: RunPlan, arm: ArmModel) -> tuple[RunPlan, Task]:

@@ -12,9 +12,10 @@ chunking is kept): ``done`` rows of ``logs`` (the plant's own arrays, keyed as
 are final.  It must only read them; ``run --live`` streams the arm's pose this
 way.  Whatever it raises stops the run (as Ctrl-C does).  The
 plant's stopping status becomes a :class:`~planar_ctrl.errors.DivergenceError`
-carrying the partial result; an exception inside ``compute`` becomes a
-:class:`~planar_ctrl.errors.ControllerFailedError` (a controller's own
-:class:`~planar_ctrl.errors.ControllerDivergedError` stays a divergence).
+carrying the partial result; an exception inside ``compute`` (``sys.exit`` too, but
+not Ctrl-C) becomes a :class:`~planar_ctrl.errors.ControllerFailedError` (a controller's
+own :class:`~planar_ctrl.errors.ControllerDivergedError` stays a divergence), its
+partial result's status ``"failed: ..."``.
 """
 
 from __future__ import annotations
@@ -71,7 +72,8 @@ def drive(plant: Plant, controller: Controller, *, use_kernel: bool = True,
         else:
             _kernel_steps(plant, controller, spec, signals, progress, on_chunk)
     except _Stop as err:
-        err.result = plant.result(signals.arrays, str(err), time.perf_counter() - start, path)
+        status = str(err) if isinstance(err, DivergenceError) else f"failed: {err}"
+        err.result = plant.result(signals.arrays, status, time.perf_counter() - start, path)
         raise
     return plant.result(signals.arrays, "completed", time.perf_counter() - start, path)
 
@@ -94,7 +96,7 @@ def _python_steps(plant: Plant, controller: Controller, signals: SignalLog,
             # A learning law that blew up or NaN fed to the fuzzy engine is a
             # divergence of this run, not a bug: keep the rows so far.
             raise DivergenceError(t, k, f"controller {name!r}: {err}") from err
-        except Exception as err:
+        except (Exception, SystemExit) as err:  # a controller never ends the process
             raise ControllerFailedError(name, t, k, err) from err
         sig = controller.signals
         if sig or recording:  # a controller without signals costs one truth test

@@ -8,6 +8,10 @@ the same arrays.  On the Python path the first step must publish exactly the
 declared names and shapes; a class that declares none fixes them by its first step.
 A later step that changes either is refused
 (:class:`~planar_ctrl.errors.ControllerOutputError`) rather than recorded wrongly.
+
+Names become HDF5 paths under ``controller/``, so they are checked where they first
+appear (declared: before step 0; published: at step 0), not when the run is written:
+:data:`NAME_RULE`.
 """
 
 from __future__ import annotations
@@ -20,7 +24,42 @@ import numpy as np
 from ..controllers.kernel import KernelSignal
 from ..errors import ControllerOutputError
 
-__all__ = ["SignalLog"]
+__all__ = ["NAME_RULE", "SignalLog", "check_signal_names"]
+
+#: What a signal name must be (it is a path in the recording's ``controller/`` group).
+NAME_RULE = ("signal names non-empty, without a leading or trailing '/', an empty segment "
+             "('a//b') or a segment '.' or '..', and none both a signal and a group of "
+             "signals ('a' beside 'a/b')")
+
+
+def _name_problem(name: str, names: set[str]) -> str | None:
+    if not name:
+        return "is empty"
+    if name.startswith("/") or name.endswith("/"):
+        return f"{'starts' if name.startswith('/') else 'ends'} with '/'"
+    parts = name.split("/")
+    if any(part in ("", ".", "..") for part in parts):
+        return "has an empty, '.' or '..' segment"
+    for i in range(1, len(parts)):
+        group = "/".join(parts[:i])
+        if group in names:
+            return f"is under {group!r}, itself a signal"
+    return None
+
+
+def check_signal_names(controller: str, names: Sequence[Any], step: int = 0) -> None:
+    """Refuse names the recording cannot hold, naming the first bad one and the rule.
+
+    Raises:
+        ControllerOutputError: A name breaks :data:`NAME_RULE`.
+    """
+    given = [str(n) for n in names]
+    known = set(given)
+    for name in given:
+        problem = _name_problem(name, known)
+        if problem is not None:
+            raise ControllerOutputError(controller, step, NAME_RULE, f"{name!r}, which {problem}",
+                                        what="signal name")
 
 
 class SignalLog:
@@ -40,11 +79,14 @@ class SignalLog:
         self.controller = controller
         self.n = n
         self.declared = None if declared is None else list(declared)
+        if self.declared is not None:
+            check_signal_names(controller, [s.name for s in self.declared])
         self.arrays: dict[str, np.ndarray] = {}
         self._rows: list[tuple[np.ndarray, str, tuple[int, ...]]] | None = None
 
     def allocate(self, signals: Sequence[KernelSignal]) -> list[np.ndarray]:
         """Arrays for declared signals (a kernel's), in their order."""
+        check_signal_names(self.controller, [s.name for s in signals])
         for sig in signals:
             self.arrays[sig.name] = np.zeros((self.n, *sig.shape))
         return list(self.arrays.values())
@@ -52,6 +94,8 @@ class SignalLog:
     def _start(self, sig: Mapping[str, Any]) -> list[tuple[np.ndarray, str, tuple[int, ...]]]:
         if self.declared is not None:
             self._check_declared(sig)
+        else:
+            check_signal_names(self.controller, list(sig))
         rows = []
         for key, val in sig.items():
             shape = tuple(np.shape(val))
