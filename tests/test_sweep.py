@@ -120,6 +120,7 @@ def test_table_rewrites_atomically_and_dedupes(tmp_path: Path) -> None:
     table.add({"run_id": "0123456789012345", "status": "completed", "x": 2.0})
     df = read_results(out)
     assert list(df["run_id"]) == ["0123456789012345"] and df["x"].tolist() == [2.0]
+    table.close()  # its lock goes with it
     assert list(tmp_path.iterdir()) == [out]  # no temporary file left behind
     with pytest.raises(SweepError, match="exists"):
         ResultsTable(out)

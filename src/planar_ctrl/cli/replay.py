@@ -100,7 +100,11 @@ def _check_output(args: argparse.Namespace) -> str | None:
     from ..replay.clip import check_clip_target
     from ..replay.html import check_target
 
+    from ..files import refuse_input
+
     clip: str | None = args.gif or args.mp4
+    for flag in ("html", "gif", "mp4"):  # never written over what it draws
+        refuse_input(getattr(args, flag), args.recordings, f"--{flag}")
     if clip:
         if args.gif and Path(args.gif).suffix.lower() != ".gif":
             raise ConfigError("--gif", args.gif, "a file ending in .gif (or --mp4 OUT.mp4)")

@@ -34,11 +34,13 @@ def default_figures_dir(recording: Path) -> Path:
 
 def _report(args: argparse.Namespace) -> int:
     from ..figures.plots import render_figures
+    from ..files import refuse_input
     from ..results.metrics import recording_metrics
     from ..results.recording import read_recording
     from ..results.tables import run_summary_markdown
 
     path = Path(args.recording)
+    refuse_input(args.figures, [path], "--figures")
     rec = read_recording(path)
     metrics = recording_metrics(rec)
     files = [] if args.no_figures else render_figures(

@@ -91,6 +91,7 @@ def default_output(scenario: str, controller: str, folder: Path = Path("runs")) 
 
 
 def _run(args: argparse.Namespace) -> int:
+    from ..files import refuse_input
     from ..overrides import parse_assignments
     from ..runs.output import Output, default_stem
     from ..runs.run import RunPlan, RunSpec, run
@@ -102,6 +103,7 @@ def _run(args: argparse.Namespace) -> int:
                    backend=args.backend, kernels=args.kernels,
                    overrides=parse_assignments(args.set))
     plan = RunPlan.from_spec(spec)  # bad keys refused before touching the file system
+    refuse_input(args.out, [args.urdf, args.controller.rpartition(":")[0] or None], "--out")
     output = Output.open(args.out, force=args.force,
                          stem=default_stem(args.scenario, args.controller))
     progress = Progress(f"{args.scenario}/{args.controller}", quiet=args.quiet)

@@ -112,7 +112,7 @@ def _sweep(args: argparse.Namespace) -> int:
     cluster = ClusterConfig(args.workers, args.scheduler, args.retries)
     points, table, runs_dir = prepare(space, out=args.out, resume=args.resume,
                                       force=args.force, save_runs=args.save_runs)
-    with _sigterm_as_interrupt():
+    with table, _sigterm_as_interrupt():  # the table's lock held to its last row
         stats = execute(points, table, cluster, save_runs=runs_dir, quiet=args.quiet)
     ran = stats.completed + stats.diverged + stats.failed
     if ran == 0:
@@ -130,8 +130,10 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
+    from ..files import refuse_input
     from ..sweep.report import report
 
+    refuse_input(args.figures, [args.results], "--figures")
     rep = report(args.results, x=args.x, y=args.y, hue=args.hue, figures=args.figures)
     print(rep.summary)
     print()

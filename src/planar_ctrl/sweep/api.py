@@ -12,7 +12,8 @@ import numpy as np
 import pandas as pd
 
 from ..arm.robots import robot_source
-from ..errors import RecordingError, SweepError
+from ..errors import ConfigError, RecordingError, SweepError
+from ..files import refuse_input
 from ..runs.output import make_folder
 from ..runs.spec import DEFAULT_CONTROLLER
 from .axes import GridAxis, RandomAxis, parse_random, split_values
@@ -65,20 +66,41 @@ def prepare(space: ParameterSpace, *, out: str | Path | None = None, resume: boo
         raise SweepError("resume and force exclude each other")
     if resume and out is None:
         raise SweepError("resume needs an output file (out=...)")
+    _refuse_inputs(space, out, save_runs)
     table = ResultsTable(out, resume=resume, force=force)
     if save_runs is None:
         return points, table, None
+    try:
+        return points, table, _runs_folder(points, save_runs, resume or force)
+    except BaseException:
+        table.close()
+        raise
+
+
+def _refuse_inputs(space: ParameterSpace, out: str | Path | None,
+                   save_runs: str | Path | None) -> None:
+    """The table is neither the arm's URDF nor the recordings folder."""
+    try:
+        refuse_input(out, [space.urdf, save_runs], "--out")
+        refuse_input(save_runs, [space.urdf], "--save-runs")
+    except ConfigError as err:
+        raise SweepError(str(err)) from err
+
+
+def _runs_folder(points: list[RunPoint], save_runs: str | Path, again: bool) -> str:
+    """The recordings folder, made, absolute; refused if it holds these runs' recordings
+    and the sweep neither resumes nor forces (``again``)."""
     folder = Path(save_runs).resolve()
     try:
         make_folder(folder)  # the one folder rule of every writer (runs.output)
     except RecordingError as err:
         raise SweepError(f"the recordings folder: {err}") from err
-    if not (resume or force):  # a recording already there is a run of an earlier sweep
+    if not again:  # a recording already there is a run of an earlier sweep
         taken = sorted(p.run_id for p in points if (folder / f"{p.run_id}.h5").exists())
         if taken:
             raise SweepError(f"{folder} already holds the recordings of {len(taken)} of these "
                              f"runs (e.g. {taken[0]}.h5); pass --resume or --force")
-    return points, table, str(folder)
+    return str(folder)
 
 
 def run_sweep(space: ParameterSpace, *, out: str | Path | None = None,
@@ -88,8 +110,9 @@ def run_sweep(space: ParameterSpace, *, out: str | Path | None = None,
     """Run the points of ``space`` not yet in ``out``; one row per point, in point order."""
     points, table, runs_dir = prepare(space, out=out, resume=resume, force=force,
                                       save_runs=save_runs)
-    execute(points, table, cluster or ClusterConfig(), save_runs=runs_dir, quiet=quiet,
-            on_row=on_row)
+    with table:  # the table's lock is held until its last row is written
+        execute(points, table, cluster or ClusterConfig(), save_runs=runs_dir, quiet=quiet,
+                on_row=on_row)
     return table.frame(p.run_id for p in points)
 
 

@@ -8,11 +8,18 @@ table rewritten at most every ``flush_seconds`` (or ``flush_rows`` new rows),
 so the cost stays bounded for large sweeps; a timer writes a buffered row
 within ``flush_seconds`` even when no other row follows, and the buffer is
 flushed on every exit path, so a Ctrl-C loses only the runs still in flight.
+
+One writer per table: a :class:`~planar_ctrl.files.WriterLock` (``.NAME.lock`` beside
+it, holding the pid) is taken before the table is read for ``resume`` and held until
+:meth:`ResultsTable.close`; a second sweep into the same file is refused.  The resume
+reads complete rows only: a CSV cut inside its last line loses that row (it runs again),
+and a Parquet file that does not read is refused, never taken for an empty table.
 """
 
 from __future__ import annotations
 
 import contextlib
+import io
 import math
 import os
 import threading
@@ -24,7 +31,7 @@ from typing import Any
 import pandas as pd
 
 from ..errors import RecordingError, SweepError
-from ..files import kept_path
+from ..files import WriterLock, kept_path
 from ..runs.output import make_folder
 
 __all__ = ["FINAL_STATUSES", "FORMATS", "ResultsTable", "read_results"]
@@ -55,10 +62,21 @@ def read_results(path: str | Path) -> pd.DataFrame:
     try:
         if fmt == "csv":
             # Run ids are hex; one made only of digits must not become a number.
-            return pd.read_csv(path, dtype={"run_id": str})
+            return pd.read_csv(io.BytesIO(_complete_lines(path.read_bytes())),
+                               dtype={"run_id": str})
         return pd.read_parquet(path)
     except Exception as err:  # pyarrow/pandas raise many unrelated types
-        raise SweepError(f"{path}: cannot read results: {err}") from err
+        hint = ("; it is damaged (cut short?): restore it or start over with --force"
+                if fmt == "parquet" else "")
+        raise SweepError(f"{path}: cannot read results: {err}{hint}") from err
+
+
+def _complete_lines(data: bytes) -> bytes:
+    """``data`` without a last line cut short (no newline at its end): every row the
+    writer wrote ends in one, so that row is partial (its run is done again)."""
+    if not data or data.endswith(b"\n"):
+        return data
+    return data[:data.rfind(b"\n") + 1]
 
 
 def _clean(value: Any) -> Any:
@@ -94,6 +112,28 @@ class ResultsTable:
         if self.path is None:
             return
         self._fmt = _format(self.path)
+        self._writer: WriterLock | None = None
+        try:
+            self._open(resume, force)
+        except BaseException:
+            self.close()
+            raise
+
+    def _open(self, resume: bool, force: bool) -> None:
+        """Take the table's lock, then read it (``resume``) or check it may be replaced."""
+        assert self.path is not None  # only called with a path
+        try:  # before the first point runs; a missing folder is made, as for a run's --out
+            make_folder(self.path.parent)
+        except RecordingError as err:
+            raise SweepError(f"{self.path}: {err}") from err
+        try:
+            self._writer = WriterLock(self.path)
+        except BlockingIOError as err:
+            pid = getattr(err, "pid", 0)
+            raise SweepError(f"{self.path}: another sweep (process {pid or '?'}) is writing "
+                             "it; wait for it to end or choose another --out") from err
+        except OSError as err:
+            raise SweepError(f"{self.path}: cannot lock it: {err.strerror or err}") from err
         if self.path.exists():
             if resume:
                 old = read_results(self.path)
@@ -105,10 +145,22 @@ class ResultsTable:
             elif not force:
                 raise SweepError(f"{self.path}: exists; pass --resume (resume=True) to continue "
                                  "it or --force (force=True) to overwrite it")
-        try:  # before the first point runs; a missing folder is made, as for a run's --out
-            make_folder(self.path.parent)
-        except RecordingError as err:
-            raise SweepError(f"{self.path}: {err}") from err
+
+    def close(self) -> None:
+        """Write what is pending and let another writer have the table (idempotent)."""
+        try:
+            if self.path is not None and self._pending:
+                self.flush()
+        finally:
+            writer, self._writer = getattr(self, "_writer", None), None
+            if writer is not None:
+                writer.release()
+
+    def __enter__(self) -> ResultsTable:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
     def __len__(self) -> int:
         return len(self._rows)
