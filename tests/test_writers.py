@@ -40,10 +40,10 @@ def test_two_runs_started_together_get_two_default_names(tmp_path: Path) -> None
 
 def test_a_failed_run_leaves_no_reservation(tmp_path: Path,
                                             capfd: pytest.CaptureFixture[str]) -> None:
-    """A run whose controller fails removes the empty file that reserved its default name."""
-    res = cli(capfd, "run", "free", "--controller", "helpers:Raises", "--duration", "0.3",
+    """A run whose controller fails at its first step removes its default name's reservation."""
+    res = cli(capfd, "run", "free", "--controller", "helpers:WrongShape", "--duration", "0.3",
               "--quiet", cwd=tmp_path)
-    assert res.code == 2 and "raised KeyError" in res.err
+    assert res.code == 2 and "wrong-shape" in res.err
     assert list(tmp_path.iterdir()) == []  # nor the runs/ folder it made
 
 

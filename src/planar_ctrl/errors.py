@@ -158,7 +158,7 @@ class ControllerError(PlanarCtrlError, ValueError):
     """A controller was configured or loaded wrongly."""
 
 
-class _KeepsPartial(Exception):
+class _KeepsPartialError(Exception):
     """An error after which the rows simulated so far are still recorded (``run``):
     ``kept`` says where (or why they could not be), and ends the message."""
 
@@ -170,7 +170,7 @@ class _KeepsPartial(Exception):
         return f"{text}; {self.kept}" if self.kept else text
 
 
-class ControllerOutputError(_KeepsPartial, ControllerError):
+class ControllerOutputError(_KeepsPartialError, ControllerError):
     """A controller returned something the plant cannot take, or changed its signals.
 
     Attributes:
@@ -192,7 +192,7 @@ class ControllerOutputError(_KeepsPartial, ControllerError):
                          f"expected {expected}")
 
 
-class ControllerFailedError(_KeepsPartial, PlanarCtrlError, RuntimeError):
+class ControllerFailedError(_KeepsPartialError, PlanarCtrlError, RuntimeError):
     """A controller's ``compute`` raised (or called ``sys.exit``): a bug in the controller,
     not a divergence.
 

@@ -97,10 +97,9 @@ def _highlight(args: argparse.Namespace) -> int | None:
 def _check_output(args: argparse.Namespace) -> str | None:
     """The clip to write (``None``: none), once its or the page's target may be written."""
     from ..errors import ConfigError
+    from ..files import refuse_input
     from ..replay.clip import check_clip_target
     from ..replay.html import check_target
-
-    from ..files import refuse_input
 
     clip: str | None = args.gif or args.mp4
     for flag in ("html", "gif", "mp4"):  # never written over what it draws
