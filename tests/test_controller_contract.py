@@ -156,7 +156,8 @@ def test_changing_signals_is_refused(arm: ArmModel, change: str, match: str) -> 
 
 @pytest.mark.parametrize("cls,message", [
     ("WrongShape", "'wrong-shape' at step 0: compute() returned an array of shape (2,)"),
-    ("Raises", "'raises' raised KeyError at t=0.003 s (step 3): 3 (--debug prints"),
+    ("Raises", "'raises' raised KeyError at t=0.003 s (step 3): 3; the 3 rows before it are "
+         "recorded (failed) in"),
 ])
 def test_cli_reports_controller_errors_in_one_line(tmp_path: Path, cls: str, message: str,
                                                    capfd: pytest.CaptureFixture[str]) -> None:
@@ -167,9 +168,10 @@ def test_cli_reports_controller_errors_in_one_line(tmp_path: Path, cls: str, mes
     assert res.code == 2, res.err
     lines = res.err.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], res.err
-    assert "Traceback" not in res.err and not out.exists()
+    # A failure after step 0 keeps the rows before it (issue 20), one at step 0 nothing.
+    assert "Traceback" not in res.err and out.exists() == (cls == "Raises")
     debug = cli(capfd, "--debug", "run", "wall", "--controller", f"helpers:{cls}", "--duration",
-                "0.05", "--out", out, "--quiet")
+                "0.05", "--out", out, "--quiet", "--force")
     assert debug.code == 2 and "Traceback" in debug.err
 
 

@@ -115,9 +115,9 @@ class Output:
         target = Path(out) if out is not None else None
         parent = target.parent if target is not None else folder
         made = _missing_top(parent)  # `--out new/dir/r.h5` on a fresh clone just works
+        lock = None
         try:
             make_folder(parent)
-            lock = None
             if target is None:
                 target, lock = _reserve(parent, stem, suffix)
             output = cls(target, force, out is None, made, lock)
