@@ -301,7 +301,7 @@ def test_a_cut_parquet_is_refused_clearly(tmp_path: Path) -> None:
     with ResultsTable(out, flush_seconds=0.0) as table:
         table.add({"run_id": "a" * 16, "status": "completed", "err": 1.5})
     out.write_bytes(out.read_bytes()[:-20])
-    with pytest.raises(SweepError, match="damaged .*--force"):
+    with pytest.raises(SweepError, match=r"damaged .*--force"):
         ResultsTable(out, resume=True)
 
 
