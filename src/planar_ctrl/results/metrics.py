@@ -18,9 +18,13 @@ import numpy as np
 from ..arm.model import ArmModel
 from ..controllers.base import Controller
 from ..controllers.registry import REGISTRY, controller_names
+from .verdict import VerdictConfig, judge
 
-__all__ = ["gain_bounds", "impedance_torque", "recording_metrics", "row_at", "run_metrics",
-           "table3", "table4"]
+__all__ = ["CONTACT_SCENARIOS", "gain_bounds", "impedance_torque", "recording_metrics", "row_at",
+           "run_metrics", "table3", "table4"]
+
+#: Scenarios whose task presses on a surface (the verdict asks for contact there).
+CONTACT_SCENARIOS: frozenset[str] = frozenset({"wall", "circle"})
 
 
 def row_at(t: np.ndarray, instant: float) -> int:
@@ -126,8 +130,13 @@ def run_metrics(data: Mapping[str, np.ndarray], arm: ArmModel, scenario: str,
                 events: Mapping[str, float], *, wall_seconds: float,
                 status: str, signals: Mapping[str, np.ndarray] | None = None,
                 controller_config: Mapping[str, Any] | None = None,
-                controller: str | type[Controller] | None = None) -> dict[str, Any]:
+                controller: str | type[Controller] | None = None,
+                verdict: VerdictConfig | None = None, task_scale: float = 1.0) -> dict[str, Any]:
     """Every summary metric of a run (the ``run --json`` object, minus file paths).
+
+    ``task_achieved`` and ``task_failures`` are the verdict on the run
+    (:func:`~planar_ctrl.results.verdict.judge` with ``verdict``'s thresholds, the
+    tracking bound scaled by ``task_scale``).
 
     With the controller (its class or registry name), its ``signals`` and its (JSON)
     config, a gain multiplier's bound occupancy is added under the key its class names
@@ -161,6 +170,9 @@ def run_metrics(data: Mapping[str, np.ndarray], arm: ArmModel, scenario: str,
         "peak_abs_tau": np.abs(tau).max(axis=0).tolist() if n else [],
         "tau_energy": float(np.sum(tau * tau) * dt),
     }
+    done = judge(data, events, verdict, status=status, contact=scenario in CONTACT_SCENARIOS,
+                 scale=task_scale)
+    out.update(task_achieved=done.achieved, task_failures=list(done.failures))
     cls = _controller_type(controller)
     bounds = cls.gain_bounds(controller_config) if cls is not None else None
     occupancy = gain_bounds(signals or {}, t, controller_config, events, cls)
@@ -186,7 +198,9 @@ def recording_metrics(rec: Any) -> dict[str, Any]:
                              payload=rec.payload_mass, gravity=gravity)
     scen = rec.scenario
     wall = float(rec.metrics.get("wall_seconds", 0.0)) if rec.metrics else 0.0
+    scale = float((scen.get("placement") or {}).get("scale", 1.0))
     return run_metrics(rec.data, arm, scen.get("name", ""), scen.get("events", {}),
                        wall_seconds=wall, status=rec.status, signals=rec.signals,
                        controller_config=scen.get("controller_config"),
-                       controller=scen.get("controller"))
+                       controller=scen.get("controller"),
+                       verdict=VerdictConfig.from_dict(scen.get("verdict")), task_scale=scale)

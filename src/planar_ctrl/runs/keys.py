@@ -2,6 +2,7 @@
 
 * ``sim.*``: the run (``sim.dt``, ``sim.duration``, ``sim.payload``, ``sim.gains``, ...);
 * ``scenario.*``: the task; ``env.*``: the environment;
+* ``verdict.*``: the thresholds of the run's verdict (:mod:`planar_ctrl.results.verdict`);
 * ``<registry name>.*``: a controller's parameters, each part of a composition
   under its own registry name, so a parameter has one key wherever its
   controller appears: the tuned PID's K_P is ``nn-pid.kp`` under ``nn-pid`` and
@@ -24,6 +25,7 @@ from ..controllers.base import Controller
 from ..controllers.registry import controller_class
 from ..errors import ConfigError, PlanarCtrlWarning
 from ..overrides import flatten
+from ..results.verdict import VERDICT_PREFIX, VerdictConfig
 
 __all__ = ["SIM_PREFIX", "Key", "KeyTable", "key_table"]
 
@@ -31,8 +33,8 @@ SIM_PREFIX = "sim."
 
 
 class Key(NamedTuple):
-    """Where a key goes: its group (``sim``, ``scenario``, ``env``, ``controller``), the
-    field path inside that group's config, and its default."""
+    """Where a key goes: its group (``sim``, ``scenario``, ``env``, ``verdict``,
+    ``controller``), the field path inside that group's config, and its default."""
 
     group: str
     field: str
@@ -109,6 +111,8 @@ def key_table(task: Any, env: Any, controller: str | Controller | type[Controlle
     aliases = {k: SIM_PREFIX + k for k in sim}
     keys.update({f"scenario.{k}": Key("scenario", k, v) for k, v in flatten(task).items()})
     keys.update({f"env.{k}": Key("env", k, v) for k, v in flatten(env).items()})
+    keys.update({VERDICT_PREFIX + k: Key("verdict", k, v)
+                 for k, v in flatten(VerdictConfig()).items()})
     ctrl, ctrl_aliases = _controller_keys(controller)
     keys.update(ctrl)
     for old, new in ctrl_aliases.items():

@@ -24,6 +24,7 @@ from ..controllers.base import Controller
 from ..controllers.registry import controller_class
 from ..errors import ConfigError
 from ..overrides import apply_overrides, flatten, to_jsonable
+from ..results.verdict import VERDICT_PREFIX, VerdictConfig
 from ..sim.simulator import SimConfig
 from .keys import KeyTable
 from .spec import SIM_KEYS, RunSpec, key_table_of, resolve_groups, split_keys
@@ -90,6 +91,7 @@ class RunPlan:
             and gains leave alone).
         task_scale: The task's scale to the arm's reach [-] (1: the paper's task).
         auto_gains: The automatic gains applied, field -> value.
+        verdict: The thresholds of the run's verdict, every ``verdict.*`` key applied.
         keys: The key table (names in messages); not part of the plan's value.
         instance: The controller instance a spec gave, if any; not part of its value.
     """
@@ -107,6 +109,7 @@ class RunPlan:
     chosen: frozenset[tuple[str, str]] = frozenset()
     task_scale: float = 1.0
     auto_gains: tuple[tuple[str, Any], ...] = ()
+    verdict: VerdictConfig = field(default_factory=VerdictConfig)
     keys: KeyTable | None = field(default=None, compare=False, repr=False)
     instance: Controller | None = field(default=None, compare=False, repr=False)
     controller_cls: type[Controller] | None = field(default=None, compare=False, repr=False)
@@ -128,13 +131,14 @@ class RunPlan:
         groups = split_keys(spec, table)
         done, task, env, ctrl = resolve_groups(spec, table, groups, klass)
         chosen = frozenset((g, f) for g, keys in zip(("scenario", "env", "controller"),
-                                                      groups[1:], strict=True) for f in keys)
+                                                      groups[1:4], strict=True) for f in keys)
+        verdict = apply_overrides(VerdictConfig(), groups.verdict, VERDICT_PREFIX)
         return cls(done.scenario, done.controller_name,
                    ArmSource(done.urdf, done.robot, done.tip_frame, done.payload,
                              done.gravity_scale),
                    done.sim_config(), done.duration, done.gains, task, env, ctrl,
                    tuple((k, str(v)) for k, v in spec.overrides.items()), chosen,
-                   keys=table, instance=instance, controller_cls=klass)
+                   verdict=verdict, keys=table, instance=instance, controller_cls=klass)
 
     @property
     def gain_rule(self) -> str:
@@ -178,6 +182,7 @@ class RunPlan:
         values: dict[str, Any] = {k: getattr(spec, k) for k in SIM_KEYS}
         values.update(flatten(self.task, "scenario."))
         values.update(flatten(self.env, "env."))
+        values.update(flatten(self.verdict, VERDICT_PREFIX))
         values.update(flatten(self.controller_config))
         return values
 
@@ -190,6 +195,7 @@ class RunPlan:
                 "controller_config": to_jsonable(self.controller_config),
                 "given": dict(self.given), "task_scale": self.task_scale,
                 "auto_gains": to_jsonable(dict(self.auto_gains)),
+                "verdict": to_jsonable(self.verdict),
                 "instance": self.instance is not None}
 
     def to_json(self) -> str:

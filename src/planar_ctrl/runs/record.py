@@ -40,6 +40,7 @@ def scenario_metadata(plan: RunPlan, arm: ArmModel, task: Task) -> dict[str, Any
                   **{k: v for k, v in zip(("x", "y", "normal"), plane.rotation.T.tolist(),
                                           strict=True)}},
         "overrides": dict(plan.given),
+        "verdict": to_jsonable(plan.verdict),  # the thresholds the run was judged by
     }
 
 
@@ -57,7 +58,8 @@ def record(plan: RunPlan, arm: ArmModel, task: Task, result: SimResult,
     metrics = run_metrics(rec.data, arm, plan.scenario, task.events,
                           wall_seconds=result.wall_seconds, status=result.status,
                           signals=rec.signals, controller_config=scenario["controller_config"],
-                          controller=controller)
+                          controller=controller, verdict=plan.verdict,
+                          task_scale=plan.task_scale)
     metrics["backend"] = result.backend  # which plant produced the numbers (and the rtf)
     metrics["controller_path"] = result.controller_path  # kernel or per-step Python
     metrics.update(gains=plan.gain_rule, task_scale=plan.task_scale, payload=arm.payload)

@@ -6,6 +6,8 @@ its dotted keys (``--set``) are:
 * ``sim.*``: ``payload``, ``dt``, ``integrator``, ``duration``, ``saturate``, ``max_speed``, ...;
 * ``scenario.*``: the task (home pose, durations, IK branch, ...);
 * ``env.*``: the environment (``env.k_e``, ``env.x_e``, ...);
+* ``verdict.*``: the thresholds of the run's verdict (``verdict.force_tol``, ...,
+  :class:`~planar_ctrl.results.verdict.VerdictConfig`);
 * ``<controller>.*``: the controller's config (``pd.kp``, ``fuzzy-pid.gain``, ...).
 
 A spec is resolved once into a :class:`~planar_ctrl.runs.plan.RunPlan`; the
@@ -20,6 +22,7 @@ import math
 import typing
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any, NamedTuple
 
 from ..arm.urdf_file import is_bundled
@@ -156,6 +159,7 @@ class Groups(NamedTuple):
     task: dict[str, Any]
     env: dict[str, Any]
     controller: dict[str, Any]
+    verdict: Mapping[str, Any] = MappingProxyType({})
 
 
 def key_table_of(scenario: str, controller: str | Controller | type[Controller]) -> KeyTable:
@@ -182,7 +186,8 @@ def split_keys(spec: RunSpec, table: KeyTable) -> Groups:
     Raises:
         ConfigError: An unknown key (the message lists every valid key).
     """
-    groups: dict[str, dict[str, Any]] = {"sim": {}, "scenario": {}, "env": {}, "controller": {}}
+    groups: dict[str, dict[str, Any]] = {"sim": {}, "scenario": {}, "env": {}, "controller": {},
+                                         "verdict": {}}
     for key, value in spec.overrides.items():
         try:
             _, where = table.lookup(key, value)
@@ -193,7 +198,8 @@ def split_keys(spec: RunSpec, table: KeyTable) -> Groups:
                                   "in Python") from err
             raise
         groups[where.group][where.field] = value
-    return Groups(groups["sim"], groups["scenario"], groups["env"], groups["controller"])
+    return Groups(groups["sim"], groups["scenario"], groups["env"], groups["controller"],
+                  groups["verdict"])
 
 
 def resolve_groups(spec: RunSpec, table: KeyTable, groups: Groups,

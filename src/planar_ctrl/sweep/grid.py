@@ -41,8 +41,8 @@ def resolved_values(spec: RunSpec) -> dict[str, Any]:
 def _value_key(_name: str, key: Key) -> str:
     """Where :func:`resolved_values` holds a key's value (its pre-namespace spelling, which
     the run ids of earlier sweeps were hashed from)."""
-    return {"sim": "", "scenario": "scenario.", "env": "env.", "controller": ""}[key.group] \
-        + key.field
+    return {"sim": "", "scenario": "scenario.", "env": "env.", "verdict": "verdict.",
+            "controller": ""}[key.group] + key.field
 
 
 def _column_value(value: Any) -> Any:
