@@ -5,9 +5,15 @@ The arms: the bundled paper arm, example-robot-data's ``double_pendulum`` (by
 arm moving in the world's x-z plane (the last three under ``tests/data/``).  On
 each arm but the bundled one, the task is placed by the arm's reach
 (:mod:`planar_ctrl.task.placement`) and the gains are ``gains=auto``
-(:mod:`planar_ctrl.controllers.gains`).  Each line: the status, whether contact was reached,
-the peak normal force, the largest force error, the force error at the end and the
-task scale.
+(:mod:`planar_ctrl.controllers.gains`).  Each line: the status (how the simulation
+ended), whether contact was reached, the peak normal force, the largest force error, the
+force error at the end, the task scale, and the verdict: whether the run did its task
+(``yes``, or ``no:`` and the requirements it failed, :mod:`planar_ctrl.results.verdict`).
+
+``--quick`` runs the shortened tasks of ``run --quick`` (``QUICK_OVERRIDES``: a 1 s
+approach, then 1 s up the wall or 2 s round the circle), so every run reaches the
+surface; they are ten times faster than the paper's, and the verdict judges them as
+they are.
 
     python sims/your_arms.py [--quick] [--arm NAME ...] [--controller NAME ...] [--set K=V]
 """
@@ -19,7 +25,9 @@ from pathlib import Path
 from typing import Any
 
 from planar_ctrl import PlanarCtrlError, RunSpec, controller_names, run
+from planar_ctrl.choices import QUICK_OVERRIDES
 from planar_ctrl.overrides import parse_assignments
+from planar_ctrl.results.verdict import verdict_cell
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
 ARMS: dict[str, dict[str, Any]] = {
@@ -35,7 +43,8 @@ CONTROLLERS = tuple(controller_names())
 def main(argv: list[str] | None = None) -> int:
     """Print one line per arm, task and controller; 0."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="3 s of each task")
+    parser.add_argument("--quick", action="store_true",
+                        help="the shortened tasks of run --quick (2-3 s, contact reached)")
     parser.add_argument("--arm", action="append", choices=sorted(ARMS), help="only these arms")
     parser.add_argument("--controller", action="append", choices=CONTROLLERS,
                         help="only these controllers")
@@ -44,9 +53,9 @@ def main(argv: list[str] | None = None) -> int:
                         "fuzzy-pid alone without G(q)")
     args = parser.parse_args(argv)
     overrides = parse_assignments(args.set)
-    duration = 3.0 if args.quick else None
     print(f"{'arm':16s} {'task':6s} {'controller':16s} {'status':10s} {'contact':7s} "
-          f"{'peak f [N]':>10s} {'max|F^d-f| [N]':>14s} {'end|F^d-f| [N]':>14s} {'scale':>6s}")
+          f"{'peak f [N]':>10s} {'max|F^d-f| [N]':>14s} {'end|F^d-f| [N]':>14s} {'scale':>6s} "
+          "task done")
     for name, keys in ARMS.items():
         if args.arm and name not in args.arm:
             continue
@@ -54,9 +63,9 @@ def main(argv: list[str] | None = None) -> int:
             for controller in CONTROLLERS:
                 if args.controller and controller not in args.controller:
                     continue
+                keys_of_run = {**(QUICK_OVERRIDES[scenario] if args.quick else {}), **overrides}
                 try:
-                    out = run(RunSpec(scenario, controller, duration=duration, overrides=overrides,
-                                      **keys))
+                    out = run(RunSpec(scenario, controller, overrides=keys_of_run, **keys))
                 except PlanarCtrlError as err:
                     print(f"{name:16s} {scenario:6s} {controller:16s} error: {err}")
                     continue
@@ -65,7 +74,8 @@ def main(argv: list[str] | None = None) -> int:
                 status = "completed" if out.completed else f"diverged at {out.error.t:.4g} s"
                 print(f"{name:16s} {scenario:6s} {controller:16s} {status:10s} "
                       f"{'yes' if f.max() > 0 else 'no':7s} {f.max():10.3f} "
-                      f"{m['max_abs_force_error']:14.3g} {f_end:14.3g} {m['task_scale']:6.3f}")
+                      f"{m['max_abs_force_error']:14.3g} {f_end:14.3g} {m['task_scale']:6.3f} "
+                      f"{verdict_cell(m['task_achieved'], m['task_failures'])}")
     return 0
 
 

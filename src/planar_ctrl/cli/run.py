@@ -190,8 +190,11 @@ def _num(value: float | None) -> str:
 
 
 def _print_summary(scenario: str, controller: str, m: dict) -> None:
+    from ..results.verdict import verdict_line
+
     rtf = m.get("rtf")
     print(f"{scenario} with {controller}: {m['status']}")
+    print(f"  {verdict_line(m)}")
     span = (f"  {m['simulated_seconds']:.6g} s simulated: {m['steps']} steps, "
             f"{m['samples']} samples (both ends)")
     print(f"{span}, wall {m['wall_seconds']:.3f} s, real-time factor {rtf:.1f} "

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .metrics import row_at
+from .verdict import verdict_cell, verdict_line
 
 __all__ = [
     "PAPER_ABLATION",
@@ -215,8 +216,9 @@ def occupancy_markdown(rows: Mapping[str, Mapping[str, Any] | None]) -> str:
 def comparison_row(metrics: Mapping[str, Any], data: Mapping[str, np.ndarray],
                    events: Mapping[str, float]) -> dict[str, Any]:
     """The JSON row of one run in the comparison of all controllers."""
-    keys = ("status", "max_abs_joint_error", "rms_joint_error", "max_tip_error",
-            "rms_force_error_contact", "contact_fraction", "peak_abs_tau", "tau_energy", "rtf")
+    keys = ("status", "task_achieved", "task_failures", "max_abs_joint_error", "rms_joint_error",
+            "max_tip_error", "rms_force_error_contact", "contact_fraction", "peak_abs_tau",
+            "tau_energy", "rtf")
     row = {k: metrics.get(k) for k in keys}
     row["max_force_error_last_10s"] = max_force_error_last(data, events)
     return row
@@ -230,13 +232,16 @@ def _status(text: str | None) -> str:
 
 def comparison_markdown(rows: Mapping[str, Mapping[str, Any]]) -> str:
     """Every controller on one task: a row per controller (``rows``: name -> row)."""
-    head = ["Controller", "Status", "max |e_q| (rad) j1/j2/j3", "RMS e_q (rad) j1/j2/j3",
-            "max tip error (mm)", "RMS F^d−f in contact (N)", "max |F^d−f|, last 10 s (N)",
+    head = ["Controller", "Status", "Task done", "max |e_q| (rad) j1/j2/j3",
+            "RMS e_q (rad) j1/j2/j3", "max tip error (mm)", "RMS F^d−f in contact (N)",
+            "max |F^d−f|, last 10 s (N)",
             "peak |τ| (N m) j1/j2/j3", "∫τᵀτ dt (N² m² s)", "RTF"]
     body = []
     for name, r in rows.items():
         tip = r.get("max_tip_error")
-        body.append([f"`{name}`", _status(r.get("status")), fmt(r.get("max_abs_joint_error")),
+        body.append([f"`{name}`", _status(r.get("status")),
+                     verdict_cell(r.get("task_achieved"), r.get("task_failures")),
+                     fmt(r.get("max_abs_joint_error")),
                      fmt(r.get("rms_joint_error")), fmt(None if tip is None else tip * 1e3),
                      fmt(r.get("rms_force_error_contact")),
                      fmt(r.get("max_force_error_last_10s")), fmt(r.get("peak_abs_tau")),
@@ -247,7 +252,8 @@ def comparison_markdown(rows: Mapping[str, Mapping[str, Any]]) -> str:
 def run_summary_markdown(metrics: Mapping[str, Any], scenario: Mapping[str, Any]) -> str:
     """The metric tables of one recording (``planar-ctrl report``)."""
     name, ctrl = scenario.get("name", "?"), scenario.get("controller", "?")
-    items = [("status", metrics.get("status")), ("steps", metrics.get("steps")),
+    items = [("status", metrics.get("status")), ("verdict", verdict_line(metrics)),
+             ("steps", metrics.get("steps")),
              ("real-time factor", fmt(metrics.get("rtf"))),
              ("max |joint error| [rad]", fmt(metrics.get("max_abs_joint_error"))),
              ("RMS joint error [rad]", fmt(metrics.get("rms_joint_error"))),

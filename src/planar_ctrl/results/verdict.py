@@ -34,7 +34,7 @@ import numpy as np
 
 from ..errors import ConfigError
 
-__all__ = ["VERDICT_PREFIX", "Verdict", "VerdictConfig", "judge", "verdict_line"]
+__all__ = ["VERDICT_PREFIX", "Verdict", "VerdictConfig", "judge", "verdict_cell", "verdict_line"]
 
 #: The ``--set`` prefix of the verdict's thresholds (``verdict.force_tol``, ...).
 VERDICT_PREFIX = "verdict."
@@ -178,3 +178,25 @@ def verdict_line(metrics: Mapping[str, Any]) -> str:
     if metrics["task_achieved"]:
         return "task achieved"
     return "task NOT achieved: " + "; ".join(metrics.get("task_failures") or ())
+
+
+#: A failure's short tag (a table cell) by the words it starts with.
+_TAGS: tuple[tuple[str, str], ...] = (
+    ("simulation stopped", "stopped"), ("non-finite", "non-finite"), ("joint speed", "runaway"),
+    ("no contact", "no contact"), ("contact held", "contact lost"), ("force error", "force"),
+    ("tracking error", "tracking"), ("task window", "too short"))
+
+
+def verdict_cell(achieved: bool | None, failures: Any = ()) -> str:
+    """A table cell: ``yes``, ``no: no contact, tracking`` or ``–`` (no verdict).
+
+    ``failures`` is the list of reasons, or the ``"; "``-joined text of a sweep's column.
+    """
+    if achieved is None:
+        return "–"
+    if achieved:
+        return "yes"
+    reasons = failures.split("; ") if isinstance(failures, str) else list(failures or ())
+    tags = dict.fromkeys(next((tag for head, tag in _TAGS if r.startswith(head)), r[:24])
+                         for r in reasons if r)
+    return "no: " + ", ".join(tags) if tags else "no"

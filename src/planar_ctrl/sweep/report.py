@@ -145,12 +145,16 @@ def _fmt(v: object) -> str:
 
 
 def summary_markdown(df: pd.DataFrame, x: str, metrics: Sequence[str], hue: str | None) -> str:
-    """A markdown table: runs and statuses, and the median and max of each metric, per
-    ``hue`` (and per ``x`` when it takes at most 12 values)."""
+    """A markdown table: runs, statuses and runs that did their task (``task achieved``,
+    the verdict), and the median and max of each metric, per ``hue`` (and per ``x`` when it
+    takes at most 12 values)."""
     by = [c for c in (hue, x) if c is not None]
     if df[x].nunique() > _MAX_X_GROUPS:
         by = [c for c in by if c != x]
     head = [*by, "runs", "completed", "diverged", "failed"]
+    verdict = "task_achieved" in df.columns  # tables from before the verdict have none
+    if verdict:
+        head.append("task achieved")
     for m in metrics:
         head += [f"median {m}", f"max {m}"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -160,6 +164,8 @@ def summary_markdown(df: pd.DataFrame, x: str, metrics: Sequence[str], hue: str 
         ok = sub[sub["status"] == "completed"]
         cells = [f"{k:.6g}" if isinstance(k, float) else str(k) for k in keys] + [str(len(sub))] + [
             str(int((sub["status"] == s).sum())) for s in ("completed", "diverged", "failed")]
+        if verdict:
+            cells.append(str(int((sub["task_achieved"] == True).sum())))  # noqa: E712 (NaN rows)
         for m in metrics:
             cells += [_fmt(ok[m].median()), _fmt(ok[m].max())]
         lines.append("| " + " | ".join(cells) + " |")

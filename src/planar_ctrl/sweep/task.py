@@ -56,7 +56,10 @@ def make_row(point: RunPoint, status: str, *, diverged_at: float | None = None,
                            "recording": recording, "overrides": overrides, "version": version,
                            "worker_seconds": worker_seconds,
                            "worker_cpu_seconds": worker_cpu_seconds, "worker": worker}
-    for key, value in flatten_metrics(metrics or {}).items():
+    metrics = dict(metrics or {})
+    if "task_failures" in metrics:  # one text column, whatever the number of reasons
+        metrics["task_failures"] = "; ".join(metrics["task_failures"])
+    for key, value in flatten_metrics(metrics).items():
         # A metric never shadows an identifying column (a parameter could share its name).
         row[key if key not in row else f"metric.{key}"] = value
     return row
