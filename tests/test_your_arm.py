@@ -176,28 +176,39 @@ def test_no_hint_when_the_bound_is_not_the_cause() -> None:
     assert out.error is not None and "likely cause" not in str(out.error)
 
 
-@pytest.mark.slow
-def test_fuzzy_pid_alone_holds_the_4r_arm_with_gravity() -> None:
-    """fuzzy-pid alone with G(q) (auto's choice) completes the 4R wall and ends at F^d."""
-    out = run(RunSpec("wall", "fuzzy-pid", overrides={"fuzzy-pid.gravity": "true"},
-                      **ARMS["4R"]))
+def _speed_bound(out: Any) -> tuple[np.ndarray, np.ndarray, float]:
+    """(t, max joint speed per row, the verdict's runaway bound) of a run."""
+    d = out.recording.data
+    bound = float(np.abs(d["v_ref"]).max()) + out.plan.verdict.max_speed
+    return d["t"], np.abs(d["v"]).max(axis=1), bound
+
+
+# fuzzy-pid alone on the 4R wall is chaotic once it flails: a 1e-12 rad change of the start
+# moves the run by 1e-9 rad from t = 10.3 s with G(q) and from 1.8 s without it, so whether it
+# later crosses the 200 rad/s guard, and its final force, depend on the CPU's round-off.  The
+# tests stop the runs before that (10 s, 1.5 s) and assert what is decided there.
+def test_fuzzy_pid_alone_with_gravity_holds_the_4r_arm_then_runs_away_at_the_wall() -> None:
+    """With G(q), fuzzy-pid alone holds the 4R arm still through the approach (a force loop
+    does not track the path) and runs away at the touch-down: the verdict says so."""
+    out = run(RunSpec("wall", "fuzzy-pid", duration=10.0,
+                      overrides={"fuzzy-pid.gravity": "true"}, **ARMS["4R"]))
     assert out.completed, out.error
-    f_d = float(out.result.reference.f_n.max())
-    assert float(out.result.f_n.max()) > 0.5 * f_d
-    assert_allclose(out.result.f_n[-1], out.result.reference.f_n[-1], rtol=0.1)
+    t, speed, bound = _speed_bound(out)
+    assert float(speed[t < 8.0].max()) < 1e-6  # held still, far from the wall
+    assert float(speed[t >= 8.0].max()) > 2.0 * bound
+    assert not out.metrics["task_achieved"]
+    assert any(f.startswith("joint speed") for f in out.metrics["task_failures"])
 
 
-@pytest.mark.slow
-def test_fuzzy_pid_alone_loses_the_4r_wall_without_gravity() -> None:
-    """Without G(q) the force loop alone cannot hold the 4R arm: its force error over the
-    run exceeds the desired force itself (a bound; whether the flailing also crosses the
-    speed guard depends on round-off, so the run's fate is not asserted)."""
-    out = run(RunSpec("wall", "fuzzy-pid", overrides={"fuzzy-pid.gravity": "false"},
-                      **ARMS["4R"]))
-    n = out.result.samples
-    f_d = out.result.reference.f_n
-    error = float(np.abs(f_d[:n] - out.result.f_n).max())
-    assert out.error is not None or error > float(f_d.max()), error
+def test_fuzzy_pid_alone_without_gravity_runs_away_on_the_4r_arm() -> None:
+    """Without G(q) the 4R arm falls at once: within 1.5 s a joint passes the verdict's
+    runaway bound several times over, and the run is not achieved."""
+    out = run(RunSpec("wall", "fuzzy-pid", duration=1.5,
+                      overrides={"fuzzy-pid.gravity": "false"}, **ARMS["4R"]))
+    t, speed, bound = _speed_bound(out)
+    assert float(speed[t <= 1.0].max()) > 5.0 * bound
+    assert not out.metrics["task_achieved"]
+    assert any(f.startswith("joint speed") for f in out.metrics["task_failures"])
 
 
 def test_auto_gains_give_fuzzy_pid_alone_gravity_not_proposed() -> None:
