@@ -134,9 +134,8 @@ def run_metrics(data: Mapping[str, np.ndarray], arm: ArmModel, scenario: str,
                 verdict: VerdictConfig | None = None, task_scale: float = 1.0) -> dict[str, Any]:
     """Every summary metric of a run (the ``run --json`` object, minus file paths).
 
-    ``task_achieved`` and ``task_failures`` are the verdict on the run
-    (:func:`~planar_ctrl.results.verdict.judge` with ``verdict``'s thresholds, the
-    tracking bound scaled by ``task_scale``).
+    ``task_achieved`` / ``task_failures``: the verdict (:func:`~planar_ctrl.results.verdict.judge`
+    by ``verdict``'s thresholds, its tracking bound scaled by ``task_scale``).
 
     With the controller (its class or registry name), its ``signals`` and its (JSON)
     config, a gain multiplier's bound occupancy is added under the key its class names
