@@ -33,7 +33,9 @@ __all__ = [
     "SweepError",
     "URDFError",
     "UnreachableError",
+    "mathtext_safe",
     "require_extra",
+    "terminal_safe",
 ]
 
 
@@ -298,3 +300,27 @@ class PlaneMismatchError(ReplayError, ValueError):
 
 class SweepError(PlanarCtrlError, ValueError):
     """A parameter sweep is ill-specified."""
+
+
+# Untrusted text.  A recording (or a results table) is data written by anyone: its names
+# reach a terminal, a page and a figure only through these.
+
+#: C0 controls, DEL, C1 controls and the Unicode line and paragraph separators.
+_CONTROL = {c: f"\\x{c:02x}" for c in [*range(0x20), *range(0x7F, 0xA0)]}
+_CONTROL.update({0x2028: "\\u2028", 0x2029: "\\u2029"})
+
+
+def terminal_safe(text: object, *, keep_lines: bool = False) -> str:
+    r"""``str(text)`` with every control character written out (``ESC`` as ``\x1b``), so
+    that no escape sequence from a recording clears the screen, retitles the terminal or
+    fakes a line.  ``keep_lines`` keeps ``\n`` (for a block of text this package built)."""
+    table = dict(_CONTROL)
+    if keep_lines:
+        del table[0x0A]
+    return str(text).translate(table)
+
+
+def mathtext_safe(text: object) -> str:
+    r"""``str(text)`` as matplotlib shows it literally: ``$`` escaped (``\$``), so that a
+    name such as ``$\frac{$`` is not parsed as mathtext (and cannot crash a figure)."""
+    return str(text).replace("$", r"\$")

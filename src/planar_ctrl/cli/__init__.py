@@ -16,7 +16,7 @@ import warnings
 from collections.abc import Sequence
 from typing import NoReturn, TextIO
 
-from ..errors import ControllerFailedError, PlanarCtrlError
+from ..errors import ControllerFailedError, PlanarCtrlError, terminal_safe
 
 __all__ = ["build_parser", "main"]
 
@@ -59,7 +59,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _one_line_warning(message: Warning | str, category: type[Warning], filename: str,
                       lineno: int, file: TextIO | None = None, line: str | None = None) -> None:
-    print(f"planar-ctrl: warning: {' '.join(str(message).split())}", file=file or sys.stderr)
+    print(f"planar-ctrl: warning: {terminal_safe(' '.join(str(message).split()))}",
+          file=file or sys.stderr)
 
 
 class _FloatingPointWarnings:
@@ -79,7 +80,7 @@ class _FloatingPointWarnings:
 
     def flush(self) -> None:
         for text in self.held:
-            print(f"planar-ctrl: warning: {text}", file=sys.stderr)
+            print(f"planar-ctrl: warning: {terminal_safe(text)}", file=sys.stderr)
         self.held.clear()
 
 
@@ -94,7 +95,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         held.flush()
         return code
     except PlanarCtrlError as err:
-        line = " ".join(str(err).split())  # one line, whatever the message held
+        # One line, whatever the message held; a recording's names in it are data, not
+        # escape sequences for the terminal.
+        line = terminal_safe(" ".join(str(err).split()))
         if isinstance(err, ControllerFailedError) and not args.debug:
             line += " (--debug prints the traceback)"
         print(f"planar-ctrl: error: {line}", file=sys.stderr)

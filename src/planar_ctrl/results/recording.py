@@ -21,9 +21,19 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import RecordingError, RecordingExistsError, RecordingNotFoundError
+from ..errors import RecordingError, RecordingExistsError
 from ..files import folder_refusal, kept_path, write_new
 from ..sim.simulator import SimResult
+from .reading import (
+    check_dataset,
+    check_file,
+    check_link,
+    check_scenario,
+    check_shapes,
+    check_version,
+    open_hdf5,
+    text_attr,
+)
 
 __all__ = [
     "DATASETS",
@@ -260,108 +270,80 @@ def write_or_keep(rec: Recording, path: str | Path, *, force: bool = False) -> P
         raise RecordingError(str(path), f"{err}; the run was kept at {keep}") from err
 
 
-def _text(value: Any) -> str:
-    return value.decode() if isinstance(value, bytes) else str(value)
-
-
 def read_recording(path: str | Path) -> Recording:
-    """Read a recording written by :func:`write_recording`.
+    """Read a recording written by :func:`write_recording`, as untrusted data: the file's
+    kind, every dataset's size and shape and every attribute's type are checked before
+    any dataset is read (:mod:`planar_ctrl.results.reading`).
 
     Raises:
         RecordingNotFoundError: No such file.
-        RecordingError: Not HDF5, not a planar-ctrl recording, or a required
-            dataset or attribute is missing (named in the message).
+        RecordingError: Not a regular file, not HDF5, damaged, not a planar-ctrl
+            recording, too big for its file, or a required dataset or attribute is
+            missing or of the wrong type (named in the message).
     """
-    import h5py
-
     p = Path(path)
-    if not p.is_file():
-        raise RecordingNotFoundError(str(p))
+    size = check_file(p)
+    h5 = open_hdf5(p)
     try:
-        h5 = h5py.File(p, "r")
-    except OSError as err:
-        raise RecordingError(str(p), f"not a readable HDF5 file ({err})") from err
-    with h5:
-        if _text(h5.attrs.get("format", "")) != FORMAT:
-            raise RecordingError(str(p), f"not a planar-ctrl recording (no format={FORMAT!r})")
-        _check_version(h5.attrs.get("format_version"), str(p))
-        missing = [n for n in DATASETS if n not in h5]
-        if missing:
-            raise RecordingError(str(p), f"missing dataset(s) {missing}")
-        for name in DATASETS:
-            _check_dataset(h5[name], name, str(p))
-        need = ("scenario", "urdf", "tip_frame", "payload_mass", "gravity", "dt", "integrator",
-                "status")
-        absent = [a for a in need if a not in h5.attrs]
-        if absent:
-            raise RecordingError(str(p), f"missing attribute(s) {absent}")
-        try:
-            data = {n: np.asarray(h5[n][()], dtype=float) for n in DATASETS}
-            signals: dict[str, np.ndarray] = {}
-            if "controller" in h5:
-                def visit(name: str, obj: Any) -> None:
-                    if isinstance(obj, h5py.Dataset):
-                        _check_dataset(obj, f"controller/{name}", str(p))
-                        signals[name] = np.asarray(obj[()], dtype=float)
-                h5["controller"].visititems(visit)
-            attrs = h5.attrs
-            rec = Recording(
-                data=data, signals=signals, scenario=json.loads(_text(attrs["scenario"])),
-                urdf=_text(attrs["urdf"]), tip_frame=_text(attrs["tip_frame"]),
-                payload_mass=float(attrs["payload_mass"]),
-                gravity=np.asarray(attrs["gravity"], dtype=float), dt=float(attrs["dt"]),
-                integrator=_text(attrs["integrator"]), status=_text(attrs["status"]),
-                metrics=json.loads(_text(attrs.get("metrics", "{}"))),
-                package_versions=json.loads(_text(attrs.get("package_versions", "{}"))),
-                path=str(p))
-        except (OSError, ValueError, KeyError, TypeError) as err:
-            raise RecordingError(str(p), f"corrupt content ({err})") from err
-    for key in ("scenario", "metrics", "package_versions"):
-        value = getattr(rec, key)
-        if not isinstance(value, dict):
-            raise RecordingError(str(p), f"attribute {key!r} is JSON {type(value).__name__}, "
-                                 "not an object")
-    _check_shapes(data, {k: v for k, v in signals.items()}, str(p))
-    return rec
+        with h5:
+            return _read(h5, str(p), size)
+    except RecordingError:
+        raise
+    except Exception as err:  # a damaged file fails anywhere inside h5py, in any type
+        raise RecordingError(str(p), f"corrupt content ({type(err).__name__}: "
+                             f"{' '.join(str(err).split())})") from err
 
 
-def _check_version(value: Any, path: str) -> None:
-    """Refuse a format version this reader does not know, naming both."""
-    if value is None:
-        return  # the first recordings wrote none: version 1
-    if isinstance(value, (bytes, str)) or not float(np.asarray(value)).is_integer():
-        raise RecordingError(path, f"format_version {value!r} is not an integer (this reader "
-                             f"reads format_version {FORMAT_VERSION})")
-    if int(np.asarray(value)) > FORMAT_VERSION:
-        raise RecordingError(path, f"format_version {int(np.asarray(value))} is newer than this "
-                             f"reader's {FORMAT_VERSION}: update planar-ctrl to read it")
+_NEED = ("scenario", "urdf", "tip_frame", "payload_mass", "gravity", "dt", "integrator",
+         "status")
 
 
-def _check_dataset(obj: Any, name: str, path: str) -> None:
+def _read(h5: Any, p: str, size: int) -> Recording:
     import h5py
 
-    if not isinstance(obj, h5py.Dataset):
-        raise RecordingError(path, f"{name!r} is a {type(obj).__name__}, not a dataset")
-    if obj.dtype.names is not None or obj.dtype.kind not in "fiub":
-        raise RecordingError(path, f"dataset {name!r} has dtype {obj.dtype}: a numeric array "
-                             "is needed")
+    attrs = h5.attrs
+    if attrs.get("format") not in (FORMAT, FORMAT.encode()):
+        raise RecordingError(p, f"not a planar-ctrl recording (no format={FORMAT!r})")
+    check_version(attrs.get("format_version"), p, FORMAT_VERSION)
+    missing = [n for n in DATASETS if n not in h5]
+    if missing:
+        raise RecordingError(p, f"missing dataset(s) {missing}")
+    for name in (*DATASETS, "controller"):
+        check_link(h5, name, p)
+    shapes = {name: check_dataset(h5[name], name, p, size) for name in DATASETS}
+    found: dict[str, Any] = {}
+    if "controller" in h5:
+        def visit(name: str, obj: Any) -> None:
+            if isinstance(obj, h5py.Dataset):
+                found[name] = obj
+        h5["controller"].visititems(visit)
+    check_shapes(shapes, {k: check_dataset(v, f"controller/{k}", p, size)
+                          for k, v in found.items()}, p)
+    absent = [a for a in _NEED if a not in attrs]
+    if absent:
+        raise RecordingError(p, f"missing attribute(s) {absent}")
+    data = {n: np.asarray(h5[n][()], dtype=float) for n in DATASETS}
+    signals = {k: np.asarray(v[()], dtype=float) for k, v in found.items()}
+    json_attrs = {key: _json_attr(attrs, key, p) for key in ("scenario", "metrics",
+                                                              "package_versions")}
+    check_scenario(json_attrs["scenario"], p)
+    return Recording(
+        data=data, signals=signals, scenario=json_attrs["scenario"],
+        urdf=text_attr(attrs, "urdf", p), tip_frame=text_attr(attrs, "tip_frame", p),
+        payload_mass=float(attrs["payload_mass"]),
+        gravity=np.asarray(attrs["gravity"], dtype=float), dt=float(attrs["dt"]),
+        integrator=text_attr(attrs, "integrator", p), status=text_attr(attrs, "status", p),
+        metrics=json_attrs["metrics"], package_versions=json_attrs["package_versions"],
+        path=p)
 
 
-def _check_shapes(data: dict[str, np.ndarray], signals: dict[str, np.ndarray], path: str) -> None:
-    """Every array one row per step, with the columns its name implies."""
-    t = data["t"]
-    if t.ndim != 1 or t.shape[0] < 1:
-        raise RecordingError(path, f"dataset 't' has shape {t.shape}: (N,) with N >= 1 is needed")
-    n, nv = t.shape[0], (data["q"].shape[1] if data["q"].ndim == 2 else -1)
-    columns = {"q": nv, "v": nv, "tau": nv, "tau_ext": nv, "q_ref": nv, "v_ref": nv,
-               "a_ref": nv, "x": 3, "xd": 3, "x_ref": 3, "xd_ref": 3, "force": 2,
-               "force_ref": 2, "f_n": None, "f_n_ref": None}
-    for key, cols in columns.items():
-        want = (n,) if cols is None else (n, cols)
-        if data[key].shape != want or (cols is not None and cols < 1):
-            raise RecordingError(path, f"dataset {key!r} has shape {data[key].shape}; {want} is "
-                                 "needed (one row per step)")
-    for key, arr in signals.items():
-        if arr.ndim < 1 or arr.shape[0] != n:
-            raise RecordingError(path, f"signal 'controller/{key}' has shape {arr.shape}: "
-                                 f"{n} rows are needed")
+def _json_attr(attrs: Any, key: str, path: str) -> dict[str, Any]:
+    """JSON attribute ``key`` (``{}`` if absent but optional): an object, or refused."""
+    try:
+        value = json.loads(text_attr(attrs, key, path, default="{}"))
+    except json.JSONDecodeError as err:
+        raise RecordingError(path, f"attribute {key!r} is not JSON ({err})") from None
+    if not isinstance(value, dict):
+        raise RecordingError(path, f"attribute {key!r} is JSON {type(value).__name__}, "
+                             "not an object")
+    return value
