@@ -21,6 +21,7 @@ __all__ = [
     "INTEGRATORS",
     "QUICK_OVERRIDES",
     "REPLAY_MAX_RUNS",
+    "REPLAY_SPEEDS",
     "SCENARIO_NAMES",
     "SWEEP_MAX_RUNS",
 ]
@@ -43,6 +44,9 @@ QUICK_OVERRIDES: dict[str, dict[str, float]] = {
 #: Most recordings one replay scene compares (the frame rate is measured up to this,
 #: bench/).
 REPLAY_MAX_RUNS = 8
+#: Slowest and fastest replay speed: the page's keyframe times stay finite and its
+#: frame count bounded for any recording.
+REPLAY_SPEEDS = (1e-3, 1e3)
 #: Largest sweep run without asking (``max_runs``): about an hour of full wall runs on
 #: two cores.
 SWEEP_MAX_RUNS = 10_000

@@ -29,6 +29,7 @@ __all__ = [
     "RecordingError",
     "RecordingExistsError",
     "RecordingNotFoundError",
+    "ReplayDataError",
     "ReplayError",
     "SweepError",
     "URDFError",
@@ -296,6 +297,11 @@ class PlaneMismatchError(ReplayError, ValueError):
         self.paths, self.planes = paths, planes
         super().__init__(f"cannot compare {paths[1]} with {paths[0]}: their arms move in "
                          f"different planes ({paths[0]}: {planes[0]}; {paths[1]}: {planes[1]})")
+
+
+class ReplayDataError(RecordingError, ReplayError):
+    """A recording's values cannot be drawn: not finite, beyond the page's range, or times
+    that do not increase (a RecordingError for the file, a ReplayError for the replay)."""
 
 
 class SweepError(PlanarCtrlError, ValueError):

@@ -12,8 +12,8 @@ import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..choices import REPLAY_MAX_RUNS
-from ._common import port_number, positive_float, positive_int
+from ..choices import REPLAY_MAX_RUNS, REPLAY_SPEEDS
+from ._common import port_number, positive_int
 
 if TYPE_CHECKING:
     from ..results.recording import Recording
@@ -53,9 +53,26 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fps", type=positive_int, default=None,
                    help="animation keyframes (or clip frames) per second (default 30; 15 for "
                    "a clip)")
-    p.add_argument("--speed", type=positive_float, default=1.0,
-                   help="playback speed, 2 = twice as fast (default 1)")
+    p.add_argument("--speed", type=_speed, default=1.0,
+                   help=f"playback speed, 2 = twice as fast (default 1; "
+                   f"{REPLAY_SPEEDS[0]:g} to {REPLAY_SPEEDS[1]:g})")
+    p.add_argument("--load-meshes", action="store_true",
+                   help="read the mesh files the recording's URDF names (each is named on "
+                   "stderr); by default none is read, a recording being data, and those "
+                   "links are drawn as rods")
     p.set_defaults(func=_replay)
+
+
+def _speed(text: str) -> float:
+    """argparse type: a playback speed within REPLAY_SPEEDS."""
+    lo, hi = REPLAY_SPEEDS
+    try:
+        value = float(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from err
+    if not lo <= value <= hi:  # False for nan
+        raise argparse.ArgumentTypeError(f"{text!r} must be a number in {lo:g}..{hi:g}")
+    return value
 
 
 def _size(n: int) -> str:
@@ -76,7 +93,7 @@ def _replay(args: argparse.Namespace) -> int:
     fps = args.fps or 30
     if args.html:
         out = export_html(recs, args.html, fps=fps, speed=args.speed, highlight=highlight,
-                          force=args.force)
+                          force=args.force, load_meshes=args.load_meshes)
         print(f"wrote {out}: {_size(out.stat().st_size)}")
         return 0
     return _serve(args, recs, fps, highlight)
@@ -126,17 +143,19 @@ def _write_clip(args: argparse.Namespace, recs: list[Recording], clip: str,
 def _serve(args: argparse.Namespace, recs: list[Recording], fps: int,
            highlight: int | None) -> int:
     """Serve the replay until Ctrl-C."""
+    from ..errors import terminal_safe
     from ..replay import replay
     from ..replay.viewer import can_open_browser
 
     viewer = replay(recs, fps=fps, speed=args.speed, host=args.host, port=args.port,
-                    open_browser=not args.no_open, highlight=highlight)
+                    open_browser=not args.no_open, highlight=highlight,
+                    load_meshes=args.load_meshes)
     try:
         info = viewer.info
         what = (f"{Path(args.recordings[0]).name} ({recs[0].scenario.get('name', 'run')}, "
                 f"{info.run_duration:.3g} s)" if len(recs) == 1
                 else f"{len(recs)} runs ({info.run_duration:.3g} s at most)")
-        print(f"replaying {what}: {info.frames} frames at {info.fps:.3g} fps, "
+        print(f"replaying {terminal_safe(what)}: {info.frames} frames at {info.fps:.3g} fps, "
               f"speed {info.speed:g}")
         print(f"Meshcat viewer: {viewer.url()}", flush=True)
         if not args.no_open and not can_open_browser():

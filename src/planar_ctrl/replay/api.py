@@ -54,7 +54,7 @@ def title(recs: Sequence[Recording]) -> str:
     if len(recs) > 1:
         return f"planar-ctrl replay: {len(recs)} runs compared"
     name = rec.scenario.get("name", "run")
-    controller = rec.scenario.get("controller", "")
+    controller = rec.scenario.get("controller", "")  # escaped by the page (html.escape)
     source = Path(rec.path).name if rec.path else "recording"
     return f"planar-ctrl replay: {name} ({controller}) - {source}"
 
@@ -65,7 +65,7 @@ def _panel(recs: Sequence[Recording], scene: Scene) -> dict[str, Any]:
 
 def replay(recordings: Recordings, viewer: Any = None, *, fps: int = 30, speed: float = 1.0,
            host: str = DEFAULT_HOST, port: int | None = None, open_browser: bool = False,
-           highlight: int | None = None) -> Any:
+           highlight: int | None = None, load_meshes: bool = False) -> Any:
     """Draw and animate one recording, or several on one timeline, in a Meshcat viewer.
 
     Args:
@@ -79,6 +79,9 @@ def replay(recordings: Recordings, viewer: Any = None, *, fps: int = 30, speed: 
         port: Its port; None takes the first free one from 7000, 0 any free one.
         open_browser: Open the page in the default browser (skipped without a display).
         highlight: The run drawn opaque, from 0 (default the first).
+        load_meshes: Read the mesh files the recordings' URDFs name, each named in a
+            warning (by default none is read: a recording is data; see
+            :mod:`planar_ctrl.replay.visuals`).
 
     Returns:
         The viewer: a :class:`~planar_ctrl.replay.viewer.ReplayViewer` (a
@@ -93,7 +96,7 @@ def replay(recordings: Recordings, viewer: Any = None, *, fps: int = 30, speed: 
         PlaneMismatchError: The recordings move in different planes.
         ReplayError: The server cannot listen (busy ``port``) or the data do not fit.
     """
-    options = ReplayOptions(fps=fps, speed=speed)
+    options = ReplayOptions(fps=fps, speed=speed, load_meshes=load_meshes)
     recs = load_all(recordings)
     scene = build_scene(recs, options, highlight=highlight,
                         root=ROOT if viewer is None else (*viewer.path.entries, ROOT[-1]))
@@ -123,10 +126,11 @@ def show(viewer: Any, recs: Sequence[Recording], scene: Scene) -> None:
 
 
 def build_page(recordings: Recordings, *, fps: int = 30, speed: float = 1.0,
-               highlight: int | None = None) -> tuple[str, Scene]:
+               highlight: int | None = None, load_meshes: bool = False) -> tuple[str, Scene]:
     """The offline HTML page of one or several recordings and its scene (nothing written)."""
+    options = ReplayOptions(fps=fps, speed=speed, load_meshes=load_meshes)
     recs = load_all(recordings)
-    scene = build_scene(recs, ReplayOptions(fps=fps, speed=speed), highlight=highlight)
+    scene = build_scene(recs, options, highlight=highlight)
     log = SceneLog()
     for command in scene.commands:
         log.apply(*pack(command))
@@ -135,12 +139,14 @@ def build_page(recordings: Recordings, *, fps: int = 30, speed: float = 1.0,
 
 
 def export_html(recordings: Recordings, path: str | Path, *, fps: int = 30, speed: float = 1.0,
-                highlight: int | None = None, force: bool = False) -> Path:
+                highlight: int | None = None, force: bool = False,
+                load_meshes: bool = False) -> Path:
     """Write one self-contained, offline HTML page replaying one or several recordings.
 
     The page inlines meshcat's viewer, the animated scene and the panel (legend,
     scrub bar, plots); opened from disk it makes no network request.  An
-    existing ``path`` is never replaced without ``force``.
+    existing ``path`` is never replaced without ``force``.  ``load_meshes`` as in
+    :func:`replay`.
 
     Raises:
         ReplayError: ``path`` exists (without ``force``), its folder is missing or not
@@ -149,5 +155,6 @@ def export_html(recordings: Recordings, path: str | Path, *, fps: int = 30, spee
             PlaneMismatchError: As :func:`replay`.
     """
     target = check_target(path, force)  # fail before the build; the write re-checks
-    text, _ = build_page(recordings, fps=fps, speed=speed, highlight=highlight)
+    text, _ = build_page(recordings, fps=fps, speed=speed, highlight=highlight,
+                         load_meshes=load_meshes)
     return write_html(text, target, force=force)

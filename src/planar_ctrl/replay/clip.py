@@ -25,7 +25,8 @@ from ..results.recording import Recording
 from .arrow import arrow_scale
 from .clip_figure import ClipFigure, ClipTrack, build_figure, clip_track, draw_frame
 from .html import check_target, write_file
-from .runs import check_count, check_planes, highlight_index, label
+from .runs import check_count, check_planes, check_values, highlight_index, label
+from .timing import check_speed
 
 __all__ = ["CLIP_FORMATS", "DEFAULT_CLIP_FPS", "MAX_CLIP_FRAMES", "ClipInfo", "check_clip_target",
            "write_clip"]
@@ -102,6 +103,8 @@ def write_clip(recs: Sequence[Recording], path: str | Path, *, fps: int = DEFAUL
     target = check_clip_target(path, force)
     _check_rate(fps, speed)
     check_count(len(recs))
+    for rec in recs:
+        check_values(rec)
     check_planes(recs)
     hi_index = highlight_index(highlight, len(recs))
     duration, frames = _frame_count(recs, fps, speed)
@@ -119,8 +122,7 @@ def _check_rate(fps: int, speed: float) -> None:
     """Refuse a frame rate outside 1..60 or a speed that is not a finite positive number."""
     if isinstance(fps, bool) or not isinstance(fps, int) or not 1 <= fps <= 60:
         raise ConfigError("fps", fps, "an integer in 1..60 for a clip")
-    if not (isinstance(speed, (int, float)) and np.isfinite(speed) and speed > 0):
-        raise ConfigError("speed", speed, "a finite number > 0")
+    check_speed(speed)
 
 
 def _frame_count(recs: Sequence[Recording], fps: int, speed: float) -> tuple[float, int]:

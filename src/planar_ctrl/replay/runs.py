@@ -17,11 +17,12 @@ from typing import Any
 import numpy as np
 
 from ..choices import REPLAY_MAX_RUNS
-from ..errors import ConfigError, PlaneMismatchError
+from ..errors import ConfigError, PlaneMismatchError, ReplayDataError
 from ..results.recording import Recording
 
-__all__ = ["DIMMED", "MAX_RUNS", "PALETTE", "SERIES_POINTS", "RunLabel", "check_count",
-           "check_planes", "highlight_index", "label", "panel_data", "plane_of", "series"]
+__all__ = ["DIMMED", "MAX_MAGNITUDE", "MAX_RUNS", "PALETTE", "SERIES_POINTS", "RunLabel",
+           "check_count", "check_planes", "check_values", "highlight_index", "label",
+           "panel_data", "plane_of", "series"]
 
 #: Most recordings one scene compares (the frame rate is measured up to this, bench/).
 MAX_RUNS = REPLAY_MAX_RUNS
@@ -33,6 +34,11 @@ DIMMED = 0.35
 #: Most points per plotted line.
 SERIES_POINTS = 800
 _PLANE_TOL = 1e-9
+#: Largest magnitude a replayed time [s], angle [rad], position [m] or force [N] may
+#: have: the page packs them as 32-bit floats, and its times must stay finite.
+MAX_MAGNITUDE = 1e9
+#: The datasets a replay draws, and whether a non-finite value is allowed (no reference).
+_DRAWN = {"t": False, "q": False, "x": False, "force": False, "x_ref": True, "f_n": True}
 
 
 @dataclass(frozen=True)
@@ -72,6 +78,27 @@ class RunLabel:
     def to_json(self) -> dict[str, Any]:
         """JSON-ready dict, with ``text``."""
         return {**asdict(self), "text": self.text}
+
+
+def check_values(rec: Recording) -> None:
+    """Refuse a recording whose drawn datasets hold values a page cannot show.
+
+    Raises:
+        ReplayDataError: A time, angle, position or force beyond :data:`MAX_MAGNITUDE`
+            (or not finite where it must be), or times that do not increase; named.
+    """
+    where = rec.path or "recording"
+    for key, nan_ok in _DRAWN.items():
+        arr = rec.data[key]
+        finite = np.isfinite(arr)
+        if not nan_ok and not finite.all():
+            raise ReplayDataError(where, f"dataset {key!r} is not finite")
+        peak = float(np.max(np.abs(arr[finite]), initial=0.0))
+        if peak > MAX_MAGNITUDE:
+            raise ReplayDataError(where, f"dataset {key!r} holds {peak:.3g}: at most "
+                                 f"{MAX_MAGNITUDE:g} in magnitude can be replayed")
+    if np.any(np.diff(rec.data["t"]) <= 0):
+        raise ReplayDataError(where, "dataset 't' is not increasing")
 
 
 def check_count(n: int) -> None:

@@ -42,7 +42,16 @@ from .arrow import arrow_scale
 from .environment import EnvironmentMesh, environment_mesh
 from .parts import LINE_Z, MAX_PATH_POINTS, first_keys, mesh, name, translation
 from .run_nodes import PreparedRun, run_commands
-from .runs import DIMMED, PALETTE, RunLabel, check_count, check_planes, highlight_index, label
+from .runs import (
+    DIMMED,
+    PALETTE,
+    RunLabel,
+    check_count,
+    check_planes,
+    check_values,
+    highlight_index,
+    label,
+)
 from .timing import ReplayOptions, frame_rows
 from .visuals import parse_urdf
 
@@ -113,19 +122,16 @@ def check_recording(rec: Recording, arm: ArmModel) -> None:
     """Refuse a recording that does not fit its URDF, or with non-finite or unordered rows.
 
     Raises:
-        ReplayError: Naming the file and the dataset.
+        ReplayError: The rows do not fit the URDF.
+        ReplayDataError: Values the page cannot show (:func:`~.runs.check_values`).
     """
-    q, x = rec.data["q"], rec.data["x"]
+    q = rec.data["q"]
     if rec.samples < 1:
         raise ReplayError(f"{rec.path or 'recording'}: has no steps to replay")
     if q.ndim != 2 or q.shape[1] != arm.nq:
         raise ReplayError(f"{rec.path or 'recording'}: q has shape {q.shape}, its URDF has "
                           f"nq={arm.nq}")
-    for key, arr in (("t", rec.data["t"]), ("q", q), ("x", x), ("force", rec.data["force"])):
-        if not np.all(np.isfinite(arr)):
-            raise ReplayError(f"{rec.path or 'recording'}: dataset {key!r} is not finite")
-    if np.any(np.diff(rec.data["t"]) <= 0):
-        raise ReplayError(f"{rec.path or 'recording'}: dataset 't' is not increasing")
+    check_values(rec)
 
 
 def _bodies(arm: ArmModel, child_of_joint: dict[str, str], root_link: str) -> list[str]:
@@ -141,8 +147,9 @@ def _prepare(rec: Recording, options: ReplayOptions) -> PreparedRun:
                              payload=rec.payload_mass, gravity=tuple(rec.gravity))
     check_recording(rec, arm)
     urdf_path = rec.scenario.get("urdf_path")
-    tree = parse_urdf(rec.urdf, base_dir=FsPath(urdf_path).parent if urdf_path else None,
-                      source=str(urdf_path or "recorded URDF"))
+    base = FsPath(urdf_path).parent if urdf_path and options.load_meshes else None
+    tree = parse_urdf(rec.urdf, base_dir=base, source=str(urdf_path or "recorded URDF"),
+                      load_meshes=options.load_meshes)
     model, data = arm.model, arm.data
     t, q = rec.data["t"], rec.data["q"]
     rows, fps = frame_rows(t, options)

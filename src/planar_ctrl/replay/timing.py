@@ -13,9 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..choices import REPLAY_SPEEDS
 from ..errors import ConfigError
 
-__all__ = ["MAX_FPS", "MAX_FRAMES", "ReplayOptions", "frame_rows"]
+__all__ = ["MAX_FPS", "MAX_FRAMES", "ReplayOptions", "check_speed", "frame_rows"]
 
 #: Most keyframes an animation holds (10 minutes of playback at 30 fps).
 MAX_FRAMES = 18_000
@@ -29,28 +30,37 @@ class ReplayOptions:
 
     Attributes:
         fps: Keyframes per second of playback, 1..MAX_FPS.
-        speed: Playback speed; 2 plays twice as fast as the run, 0.5 in slow motion.
+        speed: Playback speed; 2 plays twice as fast as the run, 0.5 in slow motion
+            (within :data:`~planar_ctrl.choices.REPLAY_SPEEDS`).
         max_frames: Cap on the keyframe count (the frame rate is lowered past it).
         arrow_length: Length of the force arrow at the run's largest force [m].
+        load_meshes: Read the mesh files a recording's URDF names (each named in a
+            warning); by default none is read, a recording being data.
     """
 
     fps: int = 30
     speed: float = 1.0
     max_frames: int = MAX_FRAMES
     arrow_length: float = 0.3
+    load_meshes: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.fps, bool) or not isinstance(self.fps, int) or not (
                 1 <= self.fps <= MAX_FPS):
             raise ConfigError("fps", self.fps, f"an integer in 1..{MAX_FPS}")
-        if not (isinstance(self.speed, (int, float)) and math.isfinite(self.speed)
-                and self.speed > 0):
-            raise ConfigError("speed", self.speed, "a finite number > 0")
+        check_speed(self.speed)
         if isinstance(self.max_frames, bool) or not isinstance(self.max_frames, int) or (
                 self.max_frames < 2):
             raise ConfigError("max_frames", self.max_frames, "an integer >= 2")
         if not (math.isfinite(self.arrow_length) and self.arrow_length > 0):
             raise ConfigError("arrow_length", self.arrow_length, "a finite length > 0 [m]")
+
+
+def check_speed(speed: float) -> None:
+    """Refuse a replay speed that is not a number within :data:`REPLAY_SPEEDS`."""
+    lo, hi = REPLAY_SPEEDS
+    if isinstance(speed, bool) or not (isinstance(speed, (int, float)) and lo <= speed <= hi):
+        raise ConfigError("speed", speed, f"a number in {lo:g}..{hi:g}")
 
 
 def frame_rows(t: np.ndarray, options: ReplayOptions) -> tuple[np.ndarray, float]:

@@ -1,16 +1,19 @@
 """The visual geometry of a URDF as Meshcat objects, placed in each link's frame.
 
 Only the URDF text is available at replay time (a recording stores the text,
-not the folder it came from), so primitives are always drawn and meshes only
-when their file can still be found; a missing mesh is skipped with a warning
-rather than failing the whole replay.
+not the folder it came from).  A recording is data, so the mesh files its URDF
+names are never read unless the user asks (``load_meshes``, ``replay
+--load-meshes``): a link drawn with meshes gets a simple stand-in (a rod to its
+child joint, or a ball), and one warning says the meshes were skipped.  When
+asked, each file read is named in a warning, and a missing mesh is skipped with
+a warning rather than failing the whole replay.
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import meshcat.geometry as mg
@@ -22,6 +25,7 @@ from ..errors import PlanarCtrlWarning, URDFError
 __all__ = ["UrdfTree", "Visual", "parse_urdf", "rpy_matrix"]
 
 _DEFAULT_RGBA = (0.6, 0.6, 0.6, 1.0)
+_STAND_IN_RADIUS = 0.02  # of the rod drawn for a link whose meshes are not read [m]
 # three.js cylinders run along y, URDF cylinders along z.
 _CYLINDER_FIX = np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
 
@@ -121,8 +125,21 @@ def _package_path(name: str, base_dir: Path | None) -> Path | None:
     return None
 
 
-def _mesh(elem: etree._Element, base_dir: Path | None) -> tuple[mg.Geometry, np.ndarray] | None:
+@dataclass
+class _Meshes:
+    """Whether mesh files may be read, where relative names start, and those skipped."""
+
+    load: bool
+    base_dir: Path | None
+    skipped: list[str] = field(default_factory=list)
+
+
+def _mesh(elem: etree._Element, meshes: _Meshes) -> tuple[mg.Geometry, np.ndarray] | None:
     name = elem.get("filename", "")
+    if not meshes.load:
+        meshes.skipped.append(name)
+        return None
+    base_dir = meshes.base_dir
     path = Path(name.removeprefix("file://"))
     if name.startswith("package://"):
         found = _package_path(name, base_dir)
@@ -137,11 +154,12 @@ def _mesh(elem: etree._Element, base_dir: Path | None) -> tuple[mg.Geometry, np.
                       PlanarCtrlWarning, stacklevel=4)
         return None
     scale = _floats(elem.get("scale"), 3, 1.0)
+    warnings.warn(f"replay: reading mesh file {str(path)!r}, named by the recording's URDF "
+                  "(load_meshes)", PlanarCtrlWarning, stacklevel=4)
     return loader.from_file(str(path)), np.diag([*scale, 1.0])
 
 
-def _geometry(elem: etree._Element, base_dir: Path | None
-              ) -> tuple[mg.Geometry, np.ndarray] | None:
+def _geometry(elem: etree._Element, meshes: _Meshes) -> tuple[mg.Geometry, np.ndarray] | None:
     """Meshcat geometry and its intrinsic fix-up transform, or None if not drawable."""
     shape = next((c for c in elem if isinstance(c.tag, str)), None)
     if shape is None:
@@ -154,19 +172,22 @@ def _geometry(elem: etree._Element, base_dir: Path | None
         return (mg.Cylinder(float(shape.get("length", "0")), float(shape.get("radius", "0"))),
                 _CYLINDER_FIX)
     if shape.tag == "mesh":
-        return _mesh(shape, base_dir)
+        return _mesh(shape, meshes)
     warnings.warn(f"replay: URDF geometry <{shape.tag}> is not drawn", PlanarCtrlWarning,
                   stacklevel=3)
     return None
 
 
-def parse_urdf(text: str, *, base_dir: Path | None = None, source: str = "<urdf>") -> UrdfTree:
+def parse_urdf(text: str, *, base_dir: Path | None = None, source: str = "<urdf>",
+               load_meshes: bool = False) -> UrdfTree:
     """Read links, joints and visuals of ``text``.
 
     Args:
         text: URDF XML.
         base_dir: Folder relative mesh file names are resolved against.
         source: Name of the URDF in error messages.
+        load_meshes: Read the mesh files the URDF names (each named in a warning); by
+            default none is read, and a link drawn with meshes gets a stand-in.
 
     Raises:
         URDFError: Not XML, or a number in an origin, size or colour is malformed.
@@ -176,28 +197,67 @@ def parse_urdf(text: str, *, base_dir: Path | None = None, source: str = "<urdf>
         robot = etree.fromstring(text.encode(), parser)
     except etree.XMLSyntaxError as err:
         raise URDFError(source, f"not well-formed XML: {err}") from err
+    meshes = _Meshes(load_meshes, base_dir)
     try:
-        named = {m.get("name", ""): _floats(rgba, 4) for m in robot.findall("material")
-                 if (rgba := _child_attr(m, "color", "rgba"))}
         child_of_joint = {j.get("name", ""): child for j in robot.findall("joint")
                           if (child := _child_attr(j, "child", "link"))}
-        links = [link.get("name", "") for link in robot.findall("link")]
-        children = set(child_of_joint.values())
-        roots = [name for name in links if name not in children]
-        visuals: list[Visual] = []
-        for link in robot.findall("link"):
-            for vis in link.findall("visual"):
-                geom_elem = vis.find("geometry")
-                made = _geometry(geom_elem, base_dir) if geom_elem is not None else None
-                if made is None:
-                    continue
-                geometry, fix = made
-                visuals.append(Visual(link=link.get("name", ""),
-                                      origin=_origin(vis.find("origin")) @ fix,
-                                      geometry=geometry,
-                                      rgba=_rgba(vis.find("material"), named)))
+        visuals = _visuals(robot, meshes)
     except ValueError as err:
         raise URDFError(source, f"malformed visual data: {err}") from err
+    if meshes.skipped:
+        shown = ", ".join(repr(n) for n in meshes.skipped[:3])
+        more = f" and {len(meshes.skipped) - 3} more" if len(meshes.skipped) > 3 else ""
+        warnings.warn(f"replay: meshes skipped: the recording's URDF names {shown}{more}; a "
+                      "recording is data, so no file it names is read (--load-meshes, "
+                      "load_meshes=True, reads them): those links are drawn as rods",
+                      PlanarCtrlWarning, stacklevel=2)
+    links = [link.get("name", "") for link in robot.findall("link")]
+    children = set(child_of_joint.values())
+    roots = [name for name in links if name not in children]
     if len(roots) != 1:
         raise URDFError(source, f"expected one root link, found {roots}")
     return UrdfTree(root=roots[0], child_of_joint=child_of_joint, visuals=tuple(visuals))
+
+
+def _visuals(robot: etree._Element, meshes: _Meshes) -> list[Visual]:
+    """Every drawable visual; a stand-in for each link whose meshes were not read."""
+    named = {m.get("name", ""): _floats(rgba, 4) for m in robot.findall("material")
+             if (rgba := _child_attr(m, "color", "rgba"))}
+    visuals: list[Visual] = []
+    for link in robot.findall("link"):
+        name, skipped, rgba = link.get("name", ""), len(meshes.skipped), _DEFAULT_RGBA
+        drawn = False
+        for vis in link.findall("visual"):
+            geom_elem = vis.find("geometry")
+            made = _geometry(geom_elem, meshes) if geom_elem is not None else None
+            if made is None:
+                if len(meshes.skipped) > skipped and rgba is _DEFAULT_RGBA:
+                    rgba = _rgba(vis.find("material"), named)
+                continue
+            geometry, fix = made
+            drawn = True
+            visuals.append(Visual(link=name, origin=_origin(vis.find("origin")) @ fix,
+                                  geometry=geometry, rgba=_rgba(vis.find("material"), named)))
+        if len(meshes.skipped) > skipped and not drawn:
+            visuals.append(_stand_in(robot, name, rgba))
+    return visuals
+
+
+def _stand_in(robot: etree._Element, link: str, rgba: tuple[float, float, float, float]
+              ) -> Visual:
+    """A rod from ``link``'s frame to its first child joint (a ball if it has none)."""
+    offsets = [_floats(origin.get("xyz"), 3) for j in robot.findall("joint")
+               if _child_attr(j, "parent", "link") == link
+               and (origin := j.find("origin")) is not None]
+    d = np.array(offsets[0] if offsets else (0.0, 0.0, 0.0), dtype=float)
+    length = float(np.linalg.norm(d))
+    if not (math.isfinite(length) and length > 1e-6):
+        return Visual(link, np.eye(4), mg.Sphere(1.5 * _STAND_IN_RADIUS), rgba)
+    z = d / length
+    helper = np.array([1.0, 0, 0]) if abs(z[0]) < 0.9 else np.array([0, 1.0, 0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    placement = np.eye(4)
+    placement[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    placement[:3, 3] = d / 2
+    return Visual(link, placement @ _CYLINDER_FIX, mg.Cylinder(length, _STAND_IN_RADIUS), rgba)
