@@ -328,5 +328,6 @@ def terminal_safe(text: object, *, keep_lines: bool = False) -> str:
 
 def mathtext_safe(text: object) -> str:
     r"""``str(text)`` as matplotlib shows it literally: ``$`` escaped (``\$``), so that a
-    name such as ``$\frac{$`` is not parsed as mathtext (and cannot crash a figure)."""
-    return str(text).replace("$", r"\$")
+    name such as ``$\frac{$`` is not parsed as mathtext (and cannot crash a figure), and
+    control characters written out as for :func:`terminal_safe`."""
+    return terminal_safe(text).replace("$", r"\$")

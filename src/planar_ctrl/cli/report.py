@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from ._common import print_json
 
@@ -33,6 +34,7 @@ def default_figures_dir(recording: Path) -> Path:
 
 
 def _report(args: argparse.Namespace) -> int:
+    from ..errors import terminal_safe
     from ..figures.plots import render_figures
     from ..results.metrics import recording_metrics
     from ..results.recording import read_recording
@@ -52,10 +54,25 @@ def _report(args: argparse.Namespace) -> int:
                          "paper_match": bool(f.paper and f.paper.exact), "note": f.note}
                         for f in files]})
         return 0
-    print(run_summary_markdown(metrics, rec.scenario))
+    # A recording's names are data: no escape sequence of theirs reaches the terminal.
+    print(terminal_safe(run_summary_markdown(_shown(metrics), _shown(rec.scenario)),
+                        keep_lines=True))
     if files:
         print("\n### Figures\n")
         for f in files:
             line = f"- `{f.path}`: {f.title.splitlines()[0]}"
-            print(line + (f" ({f.note})" if f.note else ""))
+            print(terminal_safe(line + (f" ({f.note})" if f.note else "")))
     return 0
+
+
+def _shown(obj: Any) -> Any:
+    """``obj`` with every string in it escaped for the terminal (new lines too)."""
+    from ..errors import terminal_safe
+
+    if isinstance(obj, str):
+        return terminal_safe(obj)
+    if isinstance(obj, dict):
+        return {k: _shown(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(_shown(v) for v in obj)
+    return obj

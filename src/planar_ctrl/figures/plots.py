@@ -19,7 +19,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from ..errors import RecordingError
+from ..errors import RecordingError, mathtext_safe
 from ..results.recording import Recording
 from ._common import ACTUAL, DESIRED, ERROR, find_signal, mark_events, save_figure, thin
 
@@ -280,10 +280,11 @@ def render_figures(rec: Recording, out_dir: str | Path,
         raise RecordingError(str(out), f"cannot create the figures folder: {err}") from err
     scen = rec.scenario
     surface = scen.get("environment")
-    ctx = _Ctx(rec.data, rec.signals, str(scen.get("name", "?")),
-               str(scen.get("controller", "?")),
-               {str(k): float(v) for k, v in (scen.get("events") or {}).items()}, rec.status,
-               surface if isinstance(surface, dict) else {})
+    # The recording's names are shown literally: a `$` in one is not mathtext.
+    ctx = _Ctx(rec.data, rec.signals, mathtext_safe(scen.get("name", "?")),
+               mathtext_safe(scen.get("controller", "?")),
+               {mathtext_safe(k): float(v) for k, v in (scen.get("events") or {}).items()},
+               rec.status, surface if isinstance(surface, dict) else {})
     files = []
     for key in keys or figure_keys(rec.data["q"].shape[1]):
         fig, title, ref, note = _draw(key, ctx)

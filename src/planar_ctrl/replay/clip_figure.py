@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..arm.model import ArmModel
+from ..errors import mathtext_safe
 from ..results.recording import Recording
 from .arrow import ARROW_COLOR, FORCE_EPS
 from .runs import DIMMED, PALETTE, RunLabel
@@ -92,7 +93,7 @@ def build_figure(recs: Sequence[Recording], tracks: Sequence[ClipTrack],
     artists = _draw_runs(ax, tracks, labels, hi_index)
     clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=10)
     single = len(recs) == 1
-    ax.set_title(labels[0].text if single else "", fontsize=9)
+    ax.set_title(mathtext_safe(labels[0].text) if single else "", fontsize=9)
     if not single:
         ax.legend(loc="lower left", fontsize=7, frameon=True)
     return ClipFigure(fig, _DPI, artists, clock)
@@ -171,7 +172,7 @@ def _draw_runs(ax: Any, tracks: Sequence[ClipTrack], labels: Sequence[RunLabel],
         ax.plot(tr.ref[:, 0], tr.ref[:, 1], "--", color=ref_c, lw=1, alpha=0.6, zorder=2)
         trace, = ax.plot([], [], "-", color=path_c, lw=1.2, alpha=alpha, zorder=3)
         arm, = ax.plot([], [], "-o", color=arm_c, lw=4, ms=5, alpha=alpha, zorder=4,
-                       label=labels[i].text if not single else None)
+                       label=mathtext_safe(labels[i].text) if not single else None)
         arrow = ax.quiver([0.0], [0.0], [0.0], [0.0], color=arrow_c, angles="xy",
                           scale_units="xy", scale=1.0, width=0.006, zorder=5, alpha=alpha)
         artists.append((trace, arm, arrow))

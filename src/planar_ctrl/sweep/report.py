@@ -18,7 +18,7 @@ import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from ..errors import SweepError
+from ..errors import SweepError, mathtext_safe, terminal_safe
 from ..files import write_new
 from .table import read_results
 
@@ -109,8 +109,8 @@ def plot_metric(df: pd.DataFrame, x: str, y: str, hue: str | None, path: Path) -
         color = f"C{i % 10}"
         ok = sub[(sub["status"] == "completed") & sub[y].notna()].sort_values(x)
         bad = sub[sub["status"] == "diverged"]
-        label = "all runs" if hue is None else (str(value) if hue == "controller"
-                                                else f"{hue}={value}")
+        label = "all runs" if hue is None else mathtext_safe(
+            str(value) if hue == "controller" else f"{hue}={value}")
         if len(bad):
             label += f" ({len(bad)} diverged)"
         ax.scatter(ok[x], ok[y], s=12, alpha=0.35, color=color)
@@ -124,9 +124,10 @@ def plot_metric(df: pd.DataFrame, x: str, y: str, hue: str | None, path: Path) -
     done = df.loc[df["status"] == "completed", y]
     if _log_scale(done):
         ax.set_yscale("log")
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
-    ax.set_title(f"{y} vs {x} ({', '.join(sorted(map(str, df['scenario'].unique())))})")
+    ax.set_xlabel(mathtext_safe(x))
+    ax.set_ylabel(mathtext_safe(y))
+    ax.set_title(mathtext_safe(f"{y} vs {x} "
+                               f"({', '.join(sorted(map(str, df['scenario'].unique())))})"))
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
     try:
@@ -153,13 +154,14 @@ def summary_markdown(df: pd.DataFrame, x: str, metrics: Sequence[str], hue: str 
     head = [*by, "runs", "completed", "diverged", "failed"]
     for m in metrics:
         head += [f"median {m}", f"max {m}"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines = ["| " + " | ".join(map(terminal_safe, head)) + " |", "|" + "---|" * len(head)]
     grouped = df.groupby(by, dropna=False, sort=True) if by else [((), df)]
     for key, sub in grouped:
         keys = key if isinstance(key, tuple) else (key,)
         ok = sub[sub["status"] == "completed"]
-        cells = [f"{k:.6g}" if isinstance(k, float) else str(k) for k in keys] + [str(len(sub))] + [
-            str(int((sub["status"] == s).sum())) for s in ("completed", "diverged", "failed")]
+        cells = [f"{k:.6g}" if isinstance(k, float) else terminal_safe(k) for k in keys] + [
+            str(len(sub))] + [str(int((sub["status"] == s).sum()))
+                              for s in ("completed", "diverged", "failed")]
         for m in metrics:
             cells += [_fmt(ok[m].median()), _fmt(ok[m].max())]
         lines.append("| " + " | ".join(cells) + " |")
