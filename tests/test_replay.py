@@ -562,7 +562,7 @@ endsolid t
 
 
 def test_urdf_visuals_meshes_and_materials(tmp_path: Path) -> None:
-    """Meshes load relative to the URDF's folder; a missing one warns; colours resolve."""
+    """Meshes load (if asked) relative to the URDF's folder; a missing one warns; colours too."""
     from planar_ctrl.replay.visuals import parse_urdf
 
     (tmp_path / "part.stl").write_text(_STL)
@@ -579,7 +579,7 @@ def test_urdf_visuals_meshes_and_materials(tmp_path: Path) -> None:
       <joint name="j" type="revolute"><parent link="a"/><child link="b"/></joint>
     </robot>"""
     with pytest.warns(PlanarCtrlWarning, match="package://gone/part.stl"):
-        tree = parse_urdf(urdf, base_dir=tmp_path)
+        tree = parse_urdf(urdf, base_dir=tmp_path, load_meshes=True)
     assert tree.root == "a" and tree.child_of_joint == {"j": "b"}
     assert [type(v.geometry).__name__ for v in tree.visuals] == ["MeshGeometry", "Sphere"]
     assert np.allclose(np.diag(tree.visuals[0].origin)[:3], 2.0)

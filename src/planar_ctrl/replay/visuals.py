@@ -225,21 +225,21 @@ def _visuals(robot: etree._Element, meshes: _Meshes) -> list[Visual]:
              if (rgba := _child_attr(m, "color", "rgba"))}
     visuals: list[Visual] = []
     for link in robot.findall("link"):
-        name, skipped, rgba = link.get("name", ""), len(meshes.skipped), _DEFAULT_RGBA
+        name, skipped, colour = link.get("name", ""), len(meshes.skipped), _DEFAULT_RGBA
         drawn = False
         for vis in link.findall("visual"):
             geom_elem = vis.find("geometry")
             made = _geometry(geom_elem, meshes) if geom_elem is not None else None
             if made is None:
-                if len(meshes.skipped) > skipped and rgba is _DEFAULT_RGBA:
-                    rgba = _rgba(vis.find("material"), named)
+                if len(meshes.skipped) > skipped and colour is _DEFAULT_RGBA:
+                    colour = _rgba(vis.find("material"), named)
                 continue
             geometry, fix = made
             drawn = True
             visuals.append(Visual(link=name, origin=_origin(vis.find("origin")) @ fix,
                                   geometry=geometry, rgba=_rgba(vis.find("material"), named)))
         if len(meshes.skipped) > skipped and not drawn:
-            visuals.append(_stand_in(robot, name, rgba))
+            visuals.append(_stand_in(robot, name, colour))
     return visuals
 
 

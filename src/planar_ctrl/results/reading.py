@@ -167,7 +167,7 @@ def check_scenario(scenario: Mapping[str, Any], path: str) -> None:
     for key, types in _SCENARIO_TYPES.items():
         if key in scenario and not isinstance(scenario[key], types):
             want = " or ".join("null" if t is type(None) else
-                               {str: "a string", dict: "an object"}[t] for t in types)
+                               "a string" if t is str else "an object" for t in types)
             raise RecordingError(path, f"scenario key {key!r} is JSON "
                                  f"{type(scenario[key]).__name__}: {want} is needed")
     events = scenario.get("events") or {}
