@@ -176,15 +176,18 @@ def test_wrong_length_keys_are_reported_at_once() -> None:
 
 
 def test_pendulum_replay_finds_its_package_meshes() -> None:
-    """The replay of a robot's run draws its package:// meshes, found beside its URDF."""
+    """Asked to (load_meshes), a robot's replay draws its package:// meshes, each named."""
     import warnings
 
     from planar_ctrl.errors import PlanarCtrlWarning
     from planar_ctrl.replay.scene import build_scene
+    from planar_ctrl.replay.timing import ReplayOptions
 
     out = run(RunSpec("free", "pd-gravity", robot="double_pendulum", duration=0.2))
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", PlanarCtrlWarning)
-        scene = build_scene(out.recording)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always", PlanarCtrlWarning)
+        scene = build_scene(out.recording, ReplayOptions(load_meshes=True))
+    notes = [str(w.message) for w in seen if issubclass(w.category, PlanarCtrlWarning)]
+    assert notes and all(n.startswith("replay: reading mesh file") for n in notes), notes
     meshes = [c for c in scene.commands if hasattr(c, "object") and "visuals" in c.path.lower()]
     assert meshes, "no visual was drawn"
