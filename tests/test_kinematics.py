@@ -128,3 +128,31 @@ def test_ik_cli_refuses_angles_beyond_the_urdf_limits(tmp_path: Path) -> None:
     path = tmp_path / "tight.urdf"
     path.write_text(text)
     assert main(["ik", "1.95", "0.05", "0", "--urdf", str(path)]) == 2
+
+
+_X_TOOL0 = Path(__file__).parent / "data" / "planar_3r_x_tool0.urdf"
+_FOUR_R = Path(__file__).parent / "data" / "planar_4r.urdf"
+
+
+@pytest.mark.parametrize(("path", "target", "annulus"), [
+    (_X_TOOL0, (0.1, 0.1, 0.5), r"annulus 0\.2 m <= r <= 1\.2 m \(wrist radius 0\.121"),
+    (_X_TOOL0, (1.6, 0.0, 0.0), r"annulus 0\.2 m <= r <= 1\.2 m \(wrist radius 1\.35 m\)"),
+    (_FOUR_R, (1.8, 0.0, 0.0), r"annulus 0 m <= r <= 1\.5 m \(wrist radius 1\.6 m\)"),
+])
+def test_unreachable_message_states_the_wrists_true_annulus(
+        path: Path, target: tuple[float, float, float], annulus: str) -> None:
+    """Out of reach, the message gives the wrist's annulus (|l1-l2|..l1+l2), not the arm's reach."""
+    arm = ArmModel.from_urdf(path, tip_frame="auto", payload=0.0)
+    with pytest.raises(UnreachableError, match=annulus) as info:
+        inverse_kinematics(arm, target)
+    assert info.value.r_max < sum(arm.geometry.lengths)
+
+
+@pytest.mark.parametrize("target", [(0.9, 0.6, 0.5), (0.2, 1.3, 1.5708), (1.0, -0.4, -0.7),
+                                    (0.45, 0.0, 0.0)])
+def test_ik_reaches_every_pose_in_the_wrist_annulus_on_the_x_axis_arm(
+        target: tuple[float, float, float]) -> None:
+    """On the arm with joints about x, a pose whose wrist is in reach is solved, phi honoured."""
+    arm = ArmModel.from_urdf(_X_TOOL0, tip_frame="auto", payload=0.0)
+    q = inverse_kinematics(arm, target)
+    assert_allclose(arm.tip_pose(q), target, atol=1e-8)

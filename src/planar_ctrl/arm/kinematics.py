@@ -26,6 +26,7 @@ __all__ = [
     "jacobian_transpose_corrected",
     "jacobian_transpose_printed",
     "wrist_annulus",
+    "wrist_reach",
 ]
 
 Elbow = Literal["up", "down"]
@@ -36,6 +37,36 @@ _EDGE_TOL = 1e-12
 def wrist_annulus(a1: float, a2: float) -> tuple[float, float]:
     """Radii ``(r_min, r_max)`` [m] the wrist can reach with links a1, a2."""
     return abs(a1 - a2), a1 + a2
+
+
+def _annulus(lengths: Sequence[float]) -> tuple[float, float]:
+    """Radii ``(r_min, r_max)`` [m] the end of a chain of ``lengths`` reaches from its base."""
+    total = float(sum(lengths))
+    return max(0.0, 2.0 * float(max(lengths)) - total), total
+
+
+def wrist_reach(arm: ArmModel, target: Sequence[float] | np.ndarray
+                ) -> tuple[str, float, float, float]:
+    """(point, r_min, r_max, r): the point whose reach decides ``target`` = (x, y[, phi]),
+    ``"wrist"`` (the last joint's axis, placed from the tip by phi, from three joints on)
+    or ``"tip"`` (2R), its annulus about the base over the links before it, and its radius [m].
+
+    The wrist's annulus is ``|l1 - l2| .. l1 + l2`` on a 3R arm (in general
+    ``max(0, 2 max l - sum l) .. sum l`` over the links before the wrist), not the whole
+    arm's reach: a target outside it is out of reach whatever the joint angles.
+    """
+    t = np.asarray(target, dtype=float).ravel()
+    geo = arm.geometry
+    point, chain = np.array(t[:2]), geo.lengths
+    if arm.nq >= 3:
+        phi = float(t[2]) if t.size == 3 else 0.0
+        zero = arm.tip_pose(np.zeros(arm.nq))  # also places the joints (data.oMi)
+        d0 = zero[:2] - np.asarray(arm.data.oMi[arm.nq].translation[:2])
+        c, s = math.cos(phi - zero[2]), math.sin(phi - zero[2])  # the last link turned rigidly
+        point = point - np.array((c * d0[0] - s * d0[1], s * d0[0] + c * d0[1]))
+        chain = geo.lengths[:-1]
+    r = float(np.hypot(point[0] - geo.base[0], point[1] - geo.base[1]))
+    return ("wrist" if arm.nq >= 3 else "tip", *_annulus(chain), r)
 
 
 def ik_geometric(
@@ -112,6 +143,9 @@ def inverse_kinematics(arm: ArmModel, target: Sequence[float], elbow: Elbow = "u
         t = t.copy()
         t[2] = math.remainder(float(t[2]), 2.0 * math.pi)
     geo = arm.geometry
+    point, r_min, r_max, r = wrist_reach(arm, t)
+    if not r_min - 1e-9 <= r <= r_max + 1e-9:
+        raise UnreachableError(tuple(t), r_min, r_max, detail=f"{point} radius {r:.6g} m")
     x, y = t[0] - geo.base[0], t[1] - geo.base[1]
     phi = float(t[2]) if t.size == 3 else 0.0
     n = arm.nq
@@ -123,9 +157,8 @@ def inverse_kinematics(arm: ArmModel, target: Sequence[float], elbow: Elbow = "u
     if q_num is None and seed is not None:  # the seed may sit across a singularity
         q_num = ik_numeric(arm, t, elbow=elbow)
     if q_num is None:
-        r_max = float(sum(geo.lengths))
-        raise UnreachableError(tuple(t), 0.0, r_max,
-                               detail="no joint angles reach it (damped least squares)")
+        raise UnreachableError(tuple(t), r_min, r_max, detail=f"{point} radius {r:.6g} m in it, "
+                               "but no joint angles reach it (damped least squares)")
     return q_num
 
 

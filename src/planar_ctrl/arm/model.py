@@ -18,7 +18,7 @@ import pinocchio as pin
 from ..errors import ConfigError, URDFError
 from .model_check import checked_model
 from .plane import Plane, planarize
-from .rules import AUTO_FRAME, AUTO_TIP, add_auto_tip, default_gravity
+from .rules import AUTO_FRAME, AUTO_TIP, add_auto_tip, check_tip_axis, default_gravity
 from .urdf_file import BUNDLED_URDFS, MAX_URDF_BYTES, bundled_urdf_path, read_urdf
 
 __all__ = ["AUTO_TIP", "BUNDLED_URDFS", "MAX_URDF_BYTES", "ArmModel", "LinkGeometry",
@@ -75,6 +75,8 @@ def _add_tip_and_payload(model: pin.Model, tip_frame: str, payload: float, sourc
         add_auto_tip(model, source)
     elif not model.existFrame(tip_frame):
         raise URDFError(source, f"Pinocchio has no frame {tip_frame!r}", element=tip_frame)
+    elif model.frames[model.getFrameId(tip_frame)].parentJoint == model.njoints - 1:
+        check_tip_axis(model, tip_frame, source)  # (elsewhere: _read_geometry says why not)
     tip_name = AUTO_FRAME if tip_frame == AUTO_TIP else tip_frame
     if payload > 0.0:
         frame = model.frames[model.getFrameId(tip_name)]

@@ -54,18 +54,22 @@ def robot_urdf(name: str) -> Path:
 
 def robot_source(urdf: str | None, robot: str | None, tip_frame: str = "tip"
                  ) -> tuple[str | None, str]:
-    """The (URDF path, tip frame) an arm source names: ``robot`` is its URDF file, and its
-    default tip ``"tip"`` means ``"auto"`` (a robot's tip frame is rarely called ``tip``);
-    without a robot, ``urdf`` and ``tip_frame`` as given (``None``: the bundled arm).
+    """The (URDF path, tip frame) an arm source names: ``robot`` is its URDF file; for a
+    robot or a URDF other than the bundled arm, the default tip ``"tip"`` means ``"auto"``
+    (which takes a frame named ``tip`` first, and a user's tip frame is often called
+    otherwise); for the bundled arm (``urdf`` ``None`` or its file), ``tip_frame`` as given.
 
     Raises:
         ConfigError: Both ``urdf`` and ``robot``, or an unknown robot.
     """
+    from .rules import AUTO_TIP  # here: the rules import Pinocchio, the names need not
+
+    auto = AUTO_TIP if tip_frame == "tip" else tip_frame
     if robot is None:
-        return urdf, tip_frame
+        from .urdf_file import is_bundled
+
+        return urdf, (tip_frame if urdf is None or is_bundled(urdf) else auto)
     if urdf is not None:
         raise ConfigError("robot", robot, "a robot or a URDF, not both",
                           detail=f"urdf={urdf!r} given too")
-    from .rules import AUTO_TIP  # here: the rules import Pinocchio, the names need not
-
-    return str(robot_urdf(robot)), (AUTO_TIP if tip_frame == "tip" else tip_frame)
+    return str(robot_urdf(robot)), auto

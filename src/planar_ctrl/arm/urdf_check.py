@@ -127,13 +127,24 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
         _check_inertial(source, links[name])
     _check_chain(moving, children, joints, source)
     if tip_frame is not None and tip_frame not in links and tip_frame not in joints:
-        raise URDFError(
-            source,
-            f"has no link or joint named {tip_frame!r} for the tip frame; links: {sorted(links)}",
-            element=tip_frame,
-        )
+        raise URDFError(source, f"has no link or joint named {tip_frame!r} for the tip frame; "
+                        f"its frames, closest first: {_closest(tip_frame, [*links, *joints])}; "
+                        "or tip_frame='auto' (--tip-frame auto) to pick one by rule",
+                        element=tip_frame)
     ordered = _order_chain(root, children, joints)
     return UrdfSummary(robot.name, tuple(j for j in ordered if j in moving), tuple(links), robot)
+
+
+def _closest(name: str, names: list[str], most: int = 8) -> str:
+    """``names`` (links and joints), the closest to ``name`` first, at most ``most`` of them."""
+    import difflib
+
+    def score(other: str) -> tuple[float, str]:
+        return (-difflib.SequenceMatcher(None, name.lower(), other.lower()).ratio(), other)
+
+    ranked = sorted(dict.fromkeys(names), key=score)
+    more = f", ... ({len(ranked) - most} more)" if len(ranked) > most else ""
+    return ", ".join(repr(n) for n in ranked[:most]) + more
 
 
 def _links_and_children(robot: Any, source: str) -> tuple[dict[str, Any], dict[str, list[str]]]:

@@ -41,7 +41,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                      help="an example-robot-data robot by name, e.g. double_pendulum")
     p.add_argument("--tip-frame", default="tip",
                    help="tip frame name, or auto (a frame named tip, ee, ..., else the last "
-                   "link's far end; the default for --robot) (default tip)")
+                   "link's far end); the default tip means auto with --urdf or --robot "
+                   "(default tip)")
     p.add_argument("--out", help="recording path (default: a new file under runs/)")
     p.add_argument("--integrator", choices=INTEGRATORS, default="rk4")
     p.add_argument("--dt", type=positive_float, default=1e-3, help="step [s] (default 0.001)")

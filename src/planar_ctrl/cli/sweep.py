@@ -59,7 +59,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     arm.add_argument("--robot", metavar="NAME",
                      help="an example-robot-data robot by name, e.g. double_pendulum")
     p.add_argument("--tip-frame", default="tip",
-                   help="tip frame name, or auto (the default for --robot) (default tip)")
+                   help="tip frame name, or auto; the default tip means auto with --urdf "
+                   "or --robot (default tip)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_sweep)
 

@@ -57,8 +57,8 @@ class RunSpec:
         robot: An example-robot-data robot by name (:func:`planar_ctrl.arm.robots.robot_urdf`),
             instead of ``urdf``.
         tip_frame: Tip frame name, or ``"auto"`` (:meth:`ArmModel.from_urdf`); for a
-            ``robot``, ``"tip"`` (the default) means ``"auto"``, which prefers a frame
-            named ``tip``.
+            ``robot`` or a ``urdf`` other than the bundled arm, ``"tip"`` (the default)
+            means ``"auto"``, which prefers a frame named ``tip``.
         payload: Tip payload [kg].
         dt: Step [s].
         integrator: ``rk4`` or ``euler``.
