@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import URDFError
+from .spatial import check_not_spatial
 
 __all__ = ["MAX_JOINTS", "UrdfSummary", "validate_urdf"]
 
@@ -121,6 +122,7 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
     links, children = _links_and_children(robot, source)
     _check_no_loop(robot, source)
     root = _root_link(robot, links, source)
+    check_not_spatial(robot, root, source)
     joints = {j.name: j for j in robot.joints}
     moving = [joint.name for joint in robot.joints if _is_moving(joint, source)]
     for name in sorted(_moving_links(moving, children, joints)):
