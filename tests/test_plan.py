@@ -144,3 +144,45 @@ def test_a_bad_plan_dict_is_a_config_error() -> None:
     """A dict that is not a plan's is refused naming what is missing."""
     with pytest.raises(ConfigError, match=r"RunPlan\.to_dict"):
         RunPlan.from_dict({"scenario": "wall"})
+
+
+_MINE = '''
+from planar_ctrl.controllers.pd import PD
+
+
+class Mine(PD):
+    """A PD under its own name."""
+
+    name = "mine"
+'''
+
+
+def test_a_controller_from_a_file_is_named_by_its_class_name(tmp_path: Path, capfd: Any) -> None:
+    """Summary, progress, recording and file name say ``mine``, not ``path/file.py:Mine``."""
+    from planar_ctrl.results.recording import read_recording
+
+    (tmp_path / "mine.py").write_text(_MINE)
+    source = f"{tmp_path / 'mine.py'}:Mine"
+    plan = RunPlan.from_spec(RunSpec("free", source, duration=0.05))
+    assert (plan.controller_label, plan.controller) == ("mine", source)
+    out = tmp_path / "r.h5"
+    res = cli(capfd, "run", "free", "--controller", source, "--duration", "0.05", "--out", out)
+    assert res.code == 0 and res.out.startswith("free with mine: completed")
+    assert "mine.py" not in res.out.split("recording")[0]
+    scenario = read_recording(out).scenario
+    assert (scenario["controller"], scenario["controller_source"]) == ("mine", source)
+
+
+def test_a_diverging_sum_is_reported_by_the_name_it_is_recorded_under() -> None:
+    """A Sum's divergence names ``pd+wild``, as its recording does, not ``sum``."""
+    from planar_ctrl.controllers.base import Sum
+    from planar_ctrl.controllers.pd import PD, PDConfig
+
+    class Wild(PD):
+        name = "wild"
+
+    total = Sum([PD(), Wild(PDConfig(kp=(1e9,) * 3, kd=(0.0,) * 3))])
+    out = run(RunSpec("free", total, duration=0.5))
+    assert out.error is not None and "'pd+wild'" in str(out.error)
+    assert "'sum'" not in str(out.error)
+    assert out.recording.scenario["controller"] == "pd+wild"

@@ -103,9 +103,9 @@ def _run(args: argparse.Namespace) -> int:
                    backend=args.backend, kernels=args.kernels,
                    overrides=parse_assignments(args.set))
     plan = RunPlan.from_spec(spec)  # bad keys refused before touching the file system
-    output = Output.open(args.out, force=args.force,
-                         stem=default_stem(args.scenario, args.controller))
-    progress = Progress(f"{args.scenario}/{args.controller}", quiet=args.quiet)
+    name = plan.controller_label  # a file's class by its name, not its path
+    output = Output.open(args.out, force=args.force, stem=default_stem(args.scenario, name))
+    progress = Progress(f"{args.scenario}/{name}", quiet=args.quiet)
     viewer, live = None, None
     try:
         if args.live:
@@ -125,7 +125,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
     else:
-        _print_summary(args.scenario, args.controller, summary)
+        _print_summary(args.scenario, name, summary)
     if outcome.error is not None:
         print(f"planar-ctrl: run stopped: {outcome.error}", file=sys.stderr)
     if viewer is not None and live is not None:

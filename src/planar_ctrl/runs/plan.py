@@ -137,6 +137,14 @@ class RunPlan:
                    keys=table, instance=instance, controller_cls=klass)
 
     @property
+    def controller_label(self) -> str:
+        """The controller's name as summaries, progress and recordings give it: its class's
+        ``name`` (not the ``path/to/file.py:Class`` it was loaded from), an instance's label."""
+        if self.instance is not None:
+            return self.instance.label
+        return self.controller_cls.name if self.controller_cls is not None else self.controller
+
+    @property
     def gain_rule(self) -> str:
         """``auto`` or ``paper``: ``default`` is ``paper`` on the paper's arm, else ``auto``."""
         if self.gains != "default":

@@ -21,7 +21,8 @@ def scenario_metadata(plan: RunPlan, arm: ArmModel, task: Task) -> dict[str, Any
     plane = arm.plane
     return {
         "name": plan.scenario,
-        "controller": plan.controller,
+        "controller": plan.controller_label,
+        "controller_source": plan.controller,  # the registry name or class path it ran from
         "controller_config": to_jsonable(plan.controller_config),
         "task": to_jsonable(plan.task),
         "env": to_jsonable(plan.env),

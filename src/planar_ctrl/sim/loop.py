@@ -63,7 +63,7 @@ def drive(plant: Plant, controller: Controller, *, use_kernel: bool = True,
     """
     spec = controller.native_kernel() if use_kernel and plant.runs_kernels else None
     path = "python" if spec is None else "kernel"
-    signals = SignalLog(controller.name, plant.n, controller.signal_specs(plant.nv))
+    signals = SignalLog(controller.label, plant.n, controller.signal_specs(plant.nv))
     start = time.perf_counter()
     try:
         if spec is None:
@@ -79,7 +79,7 @@ def drive(plant: Plant, controller: Controller, *, use_kernel: bool = True,
 def _python_steps(plant: Plant, controller: Controller, signals: SignalLog,
                   progress: Callable[[int, int], None] | None,
                   on_chunk: ChunkHook | None = None) -> None:
-    name, n, nv = controller.name, plant.n, plant.nv
+    name, n, nv = controller.label, plant.n, plant.nv
     inp, scalars, compute, step = plant.inp, plant.scalars, controller.compute, plant.stepper()
     record = signals.record
     bad, recording = int(StepCode.BAD_TAU), False  # locals: this loop is the hot path
@@ -147,10 +147,10 @@ def _kernel_steps(plant: Plant, controller: Controller, spec: KernelSpec, signal
         cause = (part.error(int(fail["code"]), fail["info"]) if part.error is not None
                  else RuntimeError(f"kernel {part.kind!r} failed with code {fail['code']}"))
         k = plant.status().k
-        err = DivergenceError(float(plant.ref.t[k]), k, f"controller {controller.name!r}: {cause}")
+        err = DivergenceError(float(plant.ref.t[k]), k, f"controller {controller.label!r}: {cause}")
         raise err from cause
     if code:
-        raise plant.divergence(plant.status(), controller.name)
+        raise plant.divergence(plant.status(), controller.label)
 
 
 def _as_torque(tau: Any, name: str, k: int, nv: int) -> np.ndarray:

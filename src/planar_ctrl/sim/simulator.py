@@ -91,5 +91,5 @@ def simulate(
     except PlanarCtrlError:
         raise
     except Exception as err:  # a bug in a user's reset: the controller's, in one line
-        raise ControllerFailedError(controller.name, 0.0, 0, err) from err
+        raise ControllerFailedError(controller.label, 0.0, 0, err) from err
     return drive(plant, controller, use_kernel=cfg.kernels, progress=progress, on_chunk=on_chunk)
