@@ -273,3 +273,15 @@ def test_cli_broken_file_exits_2_with_one_line(text: str, match: str, tmp_path: 
     assert lines[0].startswith("planar-ctrl: error: invalid controller='broken.py:MyPD'")
     assert re.search(match, lines[0])
     assert not (tmp_path / "x.h5").exists()
+
+
+@pytest.mark.parametrize("name", ["pd+fuzzy-pid", "impedance+pd-gravity"])
+def test_a_plus_of_registry_names_says_how_to_compose(name: str) -> None:
+    """``pd+fuzzy-pid`` is refused with the Python composition that works, and that one runs."""
+    from planar_ctrl.controllers.registry import controller_class, make_controller
+
+    with pytest.raises(ConfigError, match=r"'\+' does not compose at the CLI: compose in "
+                       r"Python, RunSpec\(controller=make_controller\("):
+        controller_class(name)
+    total = make_controller(name.split("+")[0]) + make_controller(name.split("+")[1])
+    assert total.label == name

@@ -115,6 +115,12 @@ def controller_class(name: str) -> type[Controller]:
 
 
 def _unknown_name_hint(name: str) -> str:
+    parts = name.split("+")
+    if len(parts) > 1 and all(p in REGISTRY for p in parts):
+        made = " + ".join(f"make_controller({p!r})" for p in parts)
+        return (f"'+' does not compose at the CLI: compose in Python, RunSpec(controller={made}), "
+                "or declare a Composition class (docs/controllers.md) and pass "
+                "path/to/file.py:ClassName")
     if name.endswith(".py") or "/" in name or "." in name:
         return f"no ':ClassName' after the file or module: {name}:ClassName"
     close = difflib.get_close_matches(name, list(REGISTRY), n=1)
