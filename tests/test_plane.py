@@ -159,8 +159,8 @@ def test_unknown_robot_lists_the_names() -> None:
 
 
 def test_non_planar_robot_is_refused_naming_the_joint() -> None:
-    """A robot that is not a planar serial arm (the panda) is refused naming a joint."""
-    with pytest.raises(URDFError, match=r"\[panda_finger_joint1\].*'prismatic'"):
+    """The panda is refused as not planar, naming the joints that break it (issue 20)."""
+    with pytest.raises(URDFError, match=r"not a planar arm: .*panda_joint2.*panda_finger_joint1"):
         ArmModel.from_urdf(robot_urdf("panda"), tip_frame="auto")
 
 

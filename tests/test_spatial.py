@@ -29,8 +29,8 @@ def _chain(axes: list[str], finger: bool = False) -> str:
 
 @pytest.mark.parametrize(("axes", "finger", "named"), [
     (["0 0 1", "0 1 0", "0 1 0", "0 0 1"], False, r"2 of its 4 turning joints \(j1, j2\)"),
-    (["0 0 1", "1 0 0", "0 0 -1"], True, r"1 of its 3 turning joints \(j1\).*slide or float: "
-     r"slide"),
+    (["0 0 1", "1 0 0", "0 0 -1", "0 1 0"], True, r"2 of its 4 turning joints \(j1, j3\).*"
+     r"slide or float: slide"),
 ])
 def test_a_spatial_chain_is_refused_as_not_planar(axes: list[str], finger: bool,
                                                   named: str) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -52,6 +53,18 @@ def robot_urdf(name: str) -> Path:
     return path
 
 
+def _bundled_file(urdf: str) -> bool:
+    """``urdf`` is a regular file of a URDF's size holding the bundled arm (never reads a
+    device, a FIFO or a huge file: loading refuses those, naming why)."""
+    from .urdf_file import MAX_URDF_BYTES, is_bundled
+
+    try:
+        st = Path(urdf).stat()
+    except (OSError, ValueError):
+        return False
+    return stat.S_ISREG(st.st_mode) and st.st_size <= MAX_URDF_BYTES and is_bundled(urdf)
+
+
 def robot_source(urdf: str | None, robot: str | None, tip_frame: str = "tip"
                  ) -> tuple[str | None, str]:
     """The (URDF path, tip frame) an arm source names: ``robot`` is its URDF file; for a
@@ -66,9 +79,7 @@ def robot_source(urdf: str | None, robot: str | None, tip_frame: str = "tip"
 
     auto = AUTO_TIP if tip_frame == "tip" else tip_frame
     if robot is None:
-        from .urdf_file import is_bundled
-
-        return urdf, (tip_frame if urdf is None or is_bundled(urdf) else auto)
+        return urdf, (tip_frame if urdf is None or _bundled_file(urdf) else auto)
     if urdf is not None:
         raise ConfigError("robot", robot, "a robot or a URDF, not both",
                           detail=f"urdf={urdf!r} given too")

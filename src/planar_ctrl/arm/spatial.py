@@ -55,8 +55,8 @@ def check_not_spatial(robot: Any, root: str, source: str) -> None:
         return
     first, n = axes[0]
     off = [name for name, a in axes[1:] if float(np.linalg.norm(np.cross(a, n))) > _PARALLEL_TOL]
-    if not off:
-        return
+    if len(off) < 2:
+        return  # none, or one (a typo, most likely): planarize names it with both axes
     sliding = [j.name for j in robot.joints if j.type in ("prismatic", "planar", "floating")]
     also = f"; it also has joints that slide or float: {', '.join(sliding)}" if sliding else ""
     raise URDFError(source, f"is not a planar arm: {len(off)} of its {len(axes)} turning joints "
