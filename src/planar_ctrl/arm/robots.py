@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -52,20 +53,34 @@ def robot_urdf(name: str) -> Path:
     return path
 
 
+def _bundled_file(urdf: str) -> bool:
+    """``urdf`` is a regular file of a URDF's size holding the bundled arm (never reads a
+    device, a FIFO or a huge file: loading refuses those, naming why)."""
+    from .urdf_file import MAX_URDF_BYTES, is_bundled
+
+    try:
+        st = Path(urdf).stat()
+    except (OSError, ValueError):
+        return False
+    return stat.S_ISREG(st.st_mode) and st.st_size <= MAX_URDF_BYTES and is_bundled(urdf)
+
+
 def robot_source(urdf: str | None, robot: str | None, tip_frame: str = "tip"
                  ) -> tuple[str | None, str]:
-    """The (URDF path, tip frame) an arm source names: ``robot`` is its URDF file, and its
-    default tip ``"tip"`` means ``"auto"`` (a robot's tip frame is rarely called ``tip``);
-    without a robot, ``urdf`` and ``tip_frame`` as given (``None``: the bundled arm).
+    """The (URDF path, tip frame) an arm source names: ``robot`` is its URDF file; for a
+    robot or a URDF other than the bundled arm, the default tip ``"tip"`` means ``"auto"``
+    (which takes a frame named ``tip`` first, and a user's tip frame is often called
+    otherwise); for the bundled arm (``urdf`` ``None`` or its file), ``tip_frame`` as given.
 
     Raises:
         ConfigError: Both ``urdf`` and ``robot``, or an unknown robot.
     """
+    from .rules import AUTO_TIP  # here: the rules import Pinocchio, the names need not
+
+    auto = AUTO_TIP if tip_frame == "tip" else tip_frame
     if robot is None:
-        return urdf, tip_frame
+        return urdf, (tip_frame if urdf is None or _bundled_file(urdf) else auto)
     if urdf is not None:
         raise ConfigError("robot", robot, "a robot or a URDF, not both",
                           detail=f"urdf={urdf!r} given too")
-    from .rules import AUTO_TIP  # here: the rules import Pinocchio, the names need not
-
-    return str(robot_urdf(robot)), (AUTO_TIP if tip_frame == "tip" else tip_frame)
+    return str(robot_urdf(robot)), auto

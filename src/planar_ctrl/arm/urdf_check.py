@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import URDFError
+from .spatial import check_not_spatial
 
 __all__ = ["MAX_JOINTS", "UrdfSummary", "validate_urdf"]
 
@@ -121,19 +122,31 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
     links, children = _links_and_children(robot, source)
     _check_no_loop(robot, source)
     root = _root_link(robot, links, source)
+    check_not_spatial(robot, root, source)
     joints = {j.name: j for j in robot.joints}
     moving = [joint.name for joint in robot.joints if _is_moving(joint, source)]
     for name in sorted(_moving_links(moving, children, joints)):
         _check_inertial(source, links[name])
     _check_chain(moving, children, joints, source)
     if tip_frame is not None and tip_frame not in links and tip_frame not in joints:
-        raise URDFError(
-            source,
-            f"has no link or joint named {tip_frame!r} for the tip frame; links: {sorted(links)}",
-            element=tip_frame,
-        )
+        raise URDFError(source, f"has no link or joint named {tip_frame!r} for the tip frame; "
+                        f"its frames, closest first: {_closest(tip_frame, [*links, *joints])}; "
+                        "or tip_frame='auto' (--tip-frame auto) to pick one by rule",
+                        element=tip_frame)
     ordered = _order_chain(root, children, joints)
     return UrdfSummary(robot.name, tuple(j for j in ordered if j in moving), tuple(links), robot)
+
+
+def _closest(name: str, names: list[str], most: int = 8) -> str:
+    """``names`` (links and joints), the closest to ``name`` first, at most ``most`` of them."""
+    import difflib
+
+    def score(other: str) -> tuple[float, str]:
+        return (-difflib.SequenceMatcher(None, name.lower(), other.lower()).ratio(), other)
+
+    ranked = sorted(dict.fromkeys(names), key=score)
+    more = f", ... ({len(ranked) - most} more)" if len(ranked) > most else ""
+    return ", ".join(repr(n) for n in ranked[:most]) + more
 
 
 def _links_and_children(robot: Any, source: str) -> tuple[dict[str, Any], dict[str, list[str]]]:

@@ -41,7 +41,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                      help="an example-robot-data robot by name, e.g. double_pendulum")
     p.add_argument("--tip-frame", default="tip",
                    help="tip frame name, or auto (a frame named tip, ee, ..., else the last "
-                   "link's far end; the default for --robot) (default tip)")
+                   "link's far end); the default tip means auto with --urdf or --robot "
+                   "(default tip)")
     p.add_argument("--out", help="recording path (default: a new file under runs/)")
     p.add_argument("--integrator", choices=INTEGRATORS, default="rk4")
     p.add_argument("--dt", type=positive_float, default=1e-3, help="step [s] (default 0.001)")
@@ -104,9 +105,9 @@ def _run(args: argparse.Namespace) -> int:
                    overrides=parse_assignments(args.set))
     plan = RunPlan.from_spec(spec)  # bad keys refused before touching the file system
     refuse_input(args.out, [args.urdf, args.controller.rpartition(":")[0] or None], "--out")
-    output = Output.open(args.out, force=args.force,
-                         stem=default_stem(args.scenario, args.controller))
-    progress = Progress(f"{args.scenario}/{args.controller}", quiet=args.quiet)
+    name = plan.controller_label  # a file's class by its name, not its path
+    output = Output.open(args.out, force=args.force, stem=default_stem(args.scenario, name))
+    progress = Progress(f"{args.scenario}/{name}", quiet=args.quiet)
     viewer, live = None, None
     try:
         if args.live:
@@ -126,7 +127,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
     else:
-        _print_summary(args.scenario, args.controller, summary)
+        _print_summary(args.scenario, name, summary)
     if outcome.error is not None:
         print(f"planar-ctrl: run stopped: {outcome.error}", file=sys.stderr)
     if viewer is not None and live is not None:
