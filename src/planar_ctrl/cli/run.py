@@ -208,6 +208,9 @@ def _print_summary(scenario: str, controller: str, m: dict) -> None:
     print(f"  payload {m.get('payload', 0.0):g} kg at the tip, gains {m.get('gains', 'paper')}"
           f"{placed}")
     print(f"  max |joint error| [rad]   {_fmt(m['max_abs_joint_error'])}")
+    if not m.get("joint_errors_meaningful", True):
+        print(f"    (not a measure of this run: {controller} acts on the tip, and this redundant "
+              "arm's joints move freely in its null space; judge it by the tip and force errors)")
     print(f"  max tip error [m]         {_num(m['max_tip_error'])}")
     print(f"  max |force error| [N]     {_num(m['max_abs_force_error'])}")
     print(f"  peak |tau| [N m]          {_fmt(m['peak_abs_tau'])}")

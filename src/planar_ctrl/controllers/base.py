@@ -108,7 +108,15 @@ class Controller(ABC):
     #: Config groups that are parts with registry names of their own, (group, name):
     #: their fields' ``--set`` keys are ``<name>.<field>`` (:mod:`planar_ctrl.runs.keys`).
     KEY_PARTS: ClassVar[tuple[tuple[str, str], ...]] = ()
+    #: Whether the torque follows the joint reference (q_ref, v_ref). A controller that
+    #: acts on the tip pose or the force only sets ``False``: on a redundant arm its joints
+    #: drift in the null space and their "errors" against the IK reference mean nothing.
+    TRACKS_JOINTS: ClassVar[bool] = True
     _signal_names: ClassVar[tuple[str, ...]] = ()
+
+    def tracks_joints(self) -> bool:
+        """Whether this controller follows the joint reference (:attr:`TRACKS_JOINTS`)."""
+        return self.TRACKS_JOINTS
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -245,6 +253,10 @@ class Sum(Controller):
         self.parts = tuple(parts)
         self.publish_tau = publish_tau
         self._keys: dict[str, list[tuple[str, str]]] = {}
+
+    def tracks_joints(self) -> bool:
+        """True if any part follows the joint reference (see :attr:`TRACKS_JOINTS`)."""
+        return any(part.tracks_joints() for part in self.parts)
 
     def reset(self, arm: ArmModel, dt: float) -> None:
         super().reset(arm, dt)

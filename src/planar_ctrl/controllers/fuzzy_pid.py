@@ -121,6 +121,7 @@ class FuzzyPID(Controller):
     ``tau_f`` the joint torque [N m] (nv,).
     """
 
+    TRACKS_JOINTS = False  # it acts on the contact force only
     name = "fuzzy-pid"
     Config = FuzzyPIDConfig
     SIGNALS = (*(Signal(k) for k in ("e_f", "de_f", "u_F", "gain", "int_e_f", "e_f_int", "U")),

@@ -95,6 +95,7 @@ class Hybrid(Controller):
     ``tau_p`` joint torque of the position-controlled axes [N m] (nv,).
     """
 
+    TRACKS_JOINTS = False  # it acts on the tip pose and the normal force, not on q
     name = "hybrid"
     Config = HybridConfig
     SIGNALS = (Signal("e_x", 3), Signal("S", 3), Signal("e_f"), Signal("e_f_int"),

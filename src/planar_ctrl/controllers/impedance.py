@@ -94,6 +94,7 @@ class Impedance(Controller):
     wrench [N m] (nv,): the part that presses on the surface.
     """
 
+    TRACKS_JOINTS = False  # it acts on the tip pose (x, y, phi), not on q
     name = "impedance"
     Config = ImpedanceConfig
     SIGNALS = (Signal("e_x", 3), Signal("F_imp", 3), Signal("F_n"), Signal("e_f"),

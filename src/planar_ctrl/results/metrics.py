@@ -198,8 +198,12 @@ def recording_metrics(rec: Any) -> dict[str, Any]:
     scen = rec.scenario
     wall = float(rec.metrics.get("wall_seconds", 0.0)) if rec.metrics else 0.0
     scale = float((scen.get("placement") or {}).get("scale", 1.0))
-    return run_metrics(rec.data, arm, scen.get("name", ""), scen.get("events", {}),
-                       wall_seconds=wall, status=rec.status, signals=rec.signals,
-                       controller_config=scen.get("controller_config"),
-                       controller=scen.get("controller"),
-                       verdict=VerdictConfig.from_dict(scen.get("verdict")), task_scale=scale)
+    metrics = run_metrics(rec.data, arm, scen.get("name", ""), scen.get("events", {}),
+                          wall_seconds=wall, status=rec.status, signals=rec.signals,
+                          controller_config=scen.get("controller_config"),
+                          controller=scen.get("controller"),
+                          verdict=VerdictConfig.from_dict(scen.get("verdict")),
+                          task_scale=scale)
+    if rec.metrics and "joint_errors_meaningful" in rec.metrics:  # the run knew its controller
+        metrics["joint_errors_meaningful"] = bool(rec.metrics["joint_errors_meaningful"])
+    return metrics

@@ -255,7 +255,9 @@ def run_summary_markdown(metrics: Mapping[str, Any], scenario: Mapping[str, Any]
     items = [("status", metrics.get("status")), ("verdict", verdict_line(metrics)),
              ("steps", metrics.get("steps")),
              ("real-time factor", fmt(metrics.get("rtf"))),
-             ("max |joint error| [rad]", fmt(metrics.get("max_abs_joint_error"))),
+             ("max |joint error| [rad]", fmt(metrics.get("max_abs_joint_error"))
+              + ("" if metrics.get("joint_errors_meaningful", True) else
+                 " (no measure of this run: a tip-space controller on a redundant arm)")),
              ("RMS joint error [rad]", fmt(metrics.get("rms_joint_error"))),
              ("max tip error [m]", fmt(metrics.get("max_tip_error"))),
              ("max |force error| [N]", fmt(metrics.get("max_abs_force_error"))),

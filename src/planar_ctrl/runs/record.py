@@ -46,7 +46,7 @@ def scenario_metadata(plan: RunPlan, arm: ArmModel, task: Task) -> dict[str, Any
 
 
 def record(plan: RunPlan, arm: ArmModel, task: Task, result: SimResult,
-           controller: type[Controller]) -> Recording:
+           controller: Controller) -> Recording:
     """The recording of ``result`` with its metadata and summary metrics (``run --json``);
     ``controller`` (the class that ran) adds the metrics its class declares."""
     n = result.samples
@@ -59,8 +59,11 @@ def record(plan: RunPlan, arm: ArmModel, task: Task, result: SimResult,
     metrics = run_metrics(rec.data, arm, plan.scenario, task.events,
                           wall_seconds=result.wall_seconds, status=result.status,
                           signals=rec.signals, controller_config=scenario["controller_config"],
-                          controller=controller, verdict=plan.verdict,
+                          controller=type(controller), verdict=plan.verdict,
                           task_scale=plan.task_scale)
+    # A task-space controller on a redundant arm leaves the joints free in the null space:
+    # their errors against the IK reference are then no measure of the run.
+    metrics["joint_errors_meaningful"] = controller.tracks_joints() or arm.nv <= 3
     metrics["backend"] = result.backend  # which plant produced the numbers (and the rtf)
     metrics["controller_path"] = result.controller_path  # kernel or per-step Python
     metrics.update(gains=plan.gain_rule, task_scale=plan.task_scale, payload=arm.payload)

@@ -179,10 +179,10 @@ def _execute(plan: RunPlan, output: Output | None, clock: _Clock, hooks: _Hooks)
     try:
         result, error = _simulate(plan, arm, task, controller, hooks)
     except (ControllerFailedError, ControllerOutputError) as err:
-        _keep_partial(plan, arm, task, type(controller), output, err)
+        _keep_partial(plan, arm, task, controller, output, err)
         raise
     clock.lap("loop")
-    rec = record(plan, arm, task, result, type(controller))
+    rec = record(plan, arm, task, result, controller)
     clock.lap("record")
     path = output.write(rec) if output is not None else None
     clock.lap("write")
@@ -190,7 +190,7 @@ def _execute(plan: RunPlan, output: Output | None, clock: _Clock, hooks: _Hooks)
                       RunTimings(**clock.laps), plan)
 
 
-def _keep_partial(plan: RunPlan, arm: ArmModel, task: Task, cls: type[Controller],
+def _keep_partial(plan: RunPlan, arm: ArmModel, task: Task, controller: Controller,
                   output: Output | None,
                   err: ControllerFailedError | ControllerOutputError) -> None:
     """The rows before a controller's failure recorded, as a divergence's are, and written
@@ -198,7 +198,7 @@ def _keep_partial(plan: RunPlan, arm: ArmModel, task: Task, cls: type[Controller
     result = err.result
     if result is None or result.samples == 0:
         return  # it failed on its first step: nothing to keep
-    err.recording = rec = record(plan, arm, task, result, cls)
+    err.recording = rec = record(plan, arm, task, result, controller)
     if output is None:
         return
     try:
