@@ -225,3 +225,28 @@ def test_a_bad_value_is_named_by_the_key_typed(tmp_path: Path, controller: str, 
     line = _one_line_refusal(cli(capfd, "run", "wall", "--controller", controller,
                                  "--set", f"{key}={value}", "--duration", "0.1", cwd=tmp_path))
     assert line.startswith(f"planar-ctrl: error: invalid {key}={value!r}: allowed "), line
+
+
+# Issue 20, classes 5-7 (numbers at the edges, work thrown away, misleading messages).
+
+@pytest.mark.parametrize("args,message", [
+    (["run", "wall", "--duration", "1e308"],
+     r"invalid sim.duration=1e\+308: .*more steps than a float can count"),
+    (["run", "wall", "--dt", "0.05", "--duration", "0.05"],
+     r"invalid sim.dt=0.05: allowed a step short enough for 2 steps \(3 samples\) in "
+     r"sim.duration=0.05 s; this one makes 1"),
+    (["run", "wall", "--set", "scenario.t_approach=1e300"],
+     r"invalid scenario.t_approach=1e\+300: allowed a finite duration > 0 and <= 1e\+06"),
+    (["run", "wall", "--live", "--no-open", "--live-wait", "1e308"],
+     r"argument --live-wait: '1e308' must be a number in 0..86400 s"),
+    (["sweep", "wall", "--grid", "sim.dt=1e-300", "--out", "s.csv"],
+     r"invalid sim.duration=20.0: allowed a run that fits in memory: .*sim.dt=1e-300"),
+    (["sweep", "wall", "--grid", "sim.duration=1e308", "--out", "s.csv"],
+     r"invalid sim.duration=1e\+308: .*more steps than a float can count"),
+])
+def test_numbers_at_the_edges_are_refused_before_any_work(
+        tmp_path: Path, args: list[str], message: str, capfd: pytest.CaptureFixture[str]) -> None:
+    """Huge durations and waits, a two-sample run and a 1e-300 step: one line, exit 2."""
+    line = _one_line_refusal(cli(capfd, *args, cwd=tmp_path))
+    assert re.search(message, line), line
+    assert list(tmp_path.iterdir()) == []  # no cluster started, no table, no runs/ folder

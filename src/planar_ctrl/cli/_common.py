@@ -10,7 +10,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["Progress", "finite_float", "nonneg_float", "nonneg_int", "port_number",
+__all__ = ["Progress", "bounded_float", "finite_float", "nonneg_float", "nonneg_int", "port_number",
            "positive_float", "positive_int", "print_json"]
 
 
@@ -32,6 +32,17 @@ def positive_float(text: str) -> float:
 def nonneg_float(text: str) -> float:
     """argparse type: a finite number >= 0."""
     return _number(text, lambda v: v >= 0, "a finite number >= 0")
+
+
+def bounded_float(lo: float, hi: float, unit: str = "") -> Callable[[str], float]:
+    """argparse type: a number in [lo, hi] (``unit`` shown after the bounds)."""
+    what = f"a number in {lo:g}..{hi:g}{' ' + unit if unit else ''}"
+
+    def parse(text: str) -> float:
+        return _number(text, lambda v: lo <= v <= hi, what)
+
+    parse.__name__ = "number"  # argparse names the type in its messages
+    return parse
 
 
 def finite_float(text: str) -> float:

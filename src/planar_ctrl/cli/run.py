@@ -15,6 +15,7 @@ from typing import Any
 from ..choices import BACKENDS, DEFAULT_CONTROLLER, INTEGRATORS, SCENARIO_NAMES
 from ._common import (
     Progress,
+    bounded_float,
     nonneg_float,
     port_number,
     positive_float,
@@ -23,6 +24,9 @@ from ._common import (
 )
 
 __all__ = ["add_parser", "default_output"]
+
+#: Longest --live-wait [s]: a day (a longer wait is a typo, and threading's limit is near).
+_MAX_WAIT = 86400.0
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -73,9 +77,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                       help="its port (default: first free from 7000; 0: any free port)")
     live.add_argument("--live-fps", type=positive_int, default=30, metavar="N",
                       help="most pose updates per second (default 30)")
-    live.add_argument("--live-wait", type=nonneg_float, default=None, metavar="S",
-                      help="seconds to wait for a browser before the run starts (default 10 "
-                      "when a tab is opened, else 0)")
+    live.add_argument("--live-wait", type=bounded_float(0, _MAX_WAIT, "s"), default=None,
+                      metavar="S", help="seconds to wait for a browser before the run starts, "
+                      "at most a day (default 10 when a tab is opened, else 0)")
     live.add_argument("--live-exit", action="store_true",
                       help="exit when the run ends instead of serving its replay")
     live.add_argument("--no-open", action="store_true", help="do not open a browser tab")

@@ -25,6 +25,7 @@ from ..controllers.registry import controller_class
 from ..errors import ConfigError
 from ..overrides import apply_overrides, flatten, to_jsonable
 from ..sim.simulator import SimConfig
+from ..task.scenarios import run_samples
 from .keys import KeyTable
 from .spec import SIM_KEYS, RunSpec, key_table_of, resolve_groups, split_keys
 
@@ -129,6 +130,9 @@ class RunPlan:
         done, task, env, ctrl = resolve_groups(spec, table, groups, klass)
         chosen = frozenset((g, f) for g, keys in zip(("scenario", "env", "controller"),
                                                       groups[1:], strict=True) for f in keys)
+        # Steps and memory checked before any work (the arm's joints: when it is loaded).
+        run_samples(done.duration if done.duration is not None else task.path().duration,
+                    done.dt)
         return cls(done.scenario, done.controller_name,
                    ArmSource(done.urdf, done.robot, done.tip_frame, done.payload,
                              done.gravity_scale),

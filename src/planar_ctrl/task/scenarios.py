@@ -28,9 +28,24 @@ __all__ = [
     "Task",
     "WallTaskConfig",
     "build_task",
+    "check_run_size",
+    "run_samples",
 ]
 
 Pose = tuple[float, float, float]
+
+#: Longest duration of a task's segment [s] (11.6 days; the quintic time law's T^5 stays
+#: finite, and a run that long at any step is refused by :func:`check_run_size`).
+MAX_SEGMENT_SECONDS = 1e6
+#: Fewest samples of a run: the reference's derivatives (second-order differences) need 3.
+MIN_SAMPLES = 3
+
+
+def _check_duration(key: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value)
+            and 0 < value <= MAX_SEGMENT_SECONDS):
+        raise ConfigError(f"scenario.{key}", value,
+                          f"a finite duration > 0 and <= {MAX_SEGMENT_SECONDS:g} [s]")
 
 
 def _check_common(cfg: Any) -> None:
@@ -70,9 +85,7 @@ class WallTaskConfig:
     def __post_init__(self) -> None:
         _check_common(self)
         for key in ("t_approach", "t_wall"):
-            value = getattr(self, key)
-            if not (math.isfinite(value) and value > 0):
-                raise ConfigError(f"scenario.{key}", value, "a finite duration > 0 [s]")
+            _check_duration(key, getattr(self, key))
 
     def path(self) -> CartesianPath:
         """Home -> start -> stop."""
@@ -118,10 +131,10 @@ class CircleTaskConfig:
 
     def __post_init__(self) -> None:
         _check_common(self)
-        for key in ("t_approach", "t_circle", "radius"):
-            value = getattr(self, key)
-            if not (math.isfinite(value) and value > 0):
-                raise ConfigError(f"scenario.{key}", value, "a finite number > 0")
+        for key in ("t_approach", "t_circle"):
+            _check_duration(key, getattr(self, key))
+        if not (math.isfinite(self.radius) and self.radius > 0):
+            raise ConfigError("scenario.radius", self.radius, "a finite number > 0")
         if not (math.isfinite(self.turns) and self.turns != 0):
             raise ConfigError("scenario.turns", self.turns, "a finite non-zero number")
 
@@ -167,16 +180,31 @@ def _bytes_per_row(nv: int) -> int:
     return 8 * 2 * (7 * nv + 20)
 
 
+def run_samples(duration: float, dt: float, nv: int = 1) -> int:
+    """The samples of a run of ``duration`` [s] at step ``dt`` [s] (both ends), refused by
+    :func:`check_run_size` before any work; ``nv`` joints (1 when the arm is not loaded yet:
+    what no arm can run is refused before one is)."""
+    steps = duration / dt
+    if not math.isfinite(steps):  # 1e308 / 1e-3
+        raise ConfigError("sim.duration", duration,
+                          f"a run that fits in memory: sim.duration={duration:g} s at "
+                          f"sim.dt={dt:g} s is more steps than a float can count")
+    n = round(steps) + 1
+    check_run_size(n, nv, duration, dt)
+    return n
+
+
 def check_run_size(n: int, nv: int, duration: float, dt: float) -> None:
-    """Refuse, before any work, a run of fewer than 2 samples or one that would not fit in
-    half of this machine's memory.
+    """Refuse, before any work, a run of fewer than :data:`MIN_SAMPLES` samples (2 steps)
+    or one that would not fit in half of this machine's memory.
 
     Raises:
         ConfigError: Naming ``sim.duration`` / ``sim.dt``, the steps and the limit.
     """
-    if n < 2:
-        raise ConfigError("sim.dt", dt, f"a step that fits at least once in sim.duration="
-                          f"{duration:g} s (it gives {n} sample)")
+    if n < MIN_SAMPLES:
+        raise ConfigError("sim.dt", dt, f"a step short enough for {MIN_SAMPLES - 1} steps "
+                          f"({MIN_SAMPLES} samples) in sim.duration={duration:g} s; this one "
+                          f"makes {max(n - 1, 0)}")
     try:
         limit = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 2
     except (OSError, ValueError):
@@ -217,8 +245,7 @@ def build_task(
     total = path.duration if duration is None else float(duration)
     if not (math.isfinite(total) and total > 0):
         raise ConfigError("duration", duration, "a finite duration > 0 [s]")
-    n = round(total / dt) + 1
-    check_run_size(n, arm.nv, total, dt)
+    n = run_samples(total, dt, arm.nv)
     t = np.arange(n) * dt  # (N,)
     cart = path.sample(t)
     waypoints = [("home", cfg.home)] + [
