@@ -36,6 +36,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from planar_ctrl import PlanarCtrlError
+from planar_ctrl.cli._common import nonneg_int, positive_int
 from planar_ctrl.paper.envelope import (
     ENTRIES3,
     ENTRIES4,
@@ -47,7 +48,7 @@ from planar_ctrl.paper.envelope import (
     paper_value,
     sensitivity,
 )
-from planar_ctrl.paper.reproduce import update_doc
+from planar_ctrl.paper.reproduce import check_doc, update_doc
 from planar_ctrl.results.tables import fmt, md_table
 from planar_ctrl.sweep import local_cluster, sweep
 
@@ -346,16 +347,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the study (resuming its tables), write its figures, summary and doc block."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="12 points on 2 s tasks (CI)")
-    parser.add_argument("--samples", type=int, help="design points (default 600; quick 12)")
-    parser.add_argument("--circle", type=int, help="of them on the circle (default 200; quick 3)")
-    parser.add_argument("--rods", type=int, help="of them on the rods URDF (default 24; quick 2)")
-    parser.add_argument("--seed", type=int, default=0, help="Latin hypercube seed (default 0)")
+    parser.add_argument("--samples", type=positive_int,
+                        help="design points (default 600; quick 12)")
+    parser.add_argument("--circle", type=positive_int,
+                        help="of them on the circle (default 200; quick 3)")
+    parser.add_argument("--rods", type=positive_int,
+                        help="of them on the rods URDF (default 24; quick 2)")
+    parser.add_argument("--seed", type=nonneg_int, default=0,
+                        help="Latin hypercube seed (default 0)")
     parser.add_argument("--out", type=Path, help="raw tables folder (default out/envelope)")
     parser.add_argument("--docs", type=Path, help="figures and summary.json folder (default "
                         "docs/reproduction/envelope; quick: under --out)")
     parser.add_argument("--doc", type=Path, help="Markdown file with the envelope markers "
                         "(default docs/reproduction.md; quick: none)")
-    parser.add_argument("--workers", type=int, help="local workers (default: one per core)")
+    parser.add_argument("--workers", type=positive_int,
+                        help="local workers (default: one per core)")
     parser.add_argument("--fresh", action="store_true", help="overwrite the tables, no resume")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
@@ -368,6 +374,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     doc = args.doc or (None if args.quick else ROOT / "docs" / "reproduction.md")
     start = time.perf_counter()
     try:
+        if doc is not None:
+            check_doc(doc, ("envelope",))  # before the study, not after it
         points = design(n, args.seed)
         out.mkdir(parents=True, exist_ok=True)
         # One cluster for the four sweeps: its workers start and warm up once.

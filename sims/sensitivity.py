@@ -17,12 +17,14 @@ inside the spread.
 from __future__ import annotations
 
 import argparse
-from collections.abc import Iterator, Mapping
+import sys
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from planar_ctrl import RunSpec, build_task, load_arm, run
+from planar_ctrl import PlanarCtrlError, RunPlan, RunSpec, build_task, load_arm, run
+from planar_ctrl.cli._common import nonneg_float, nonneg_int, positive_int
 
 
 def flat(metrics: Mapping[str, Any]) -> Iterator[tuple[str, float]]:
@@ -38,18 +40,30 @@ def flat(metrics: Mapping[str, Any]) -> Iterator[tuple[str, float]]:
             yield (f"{name}[{i}]" if np.ndim(val) else name), float(x)
 
 
-def main() -> None:
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print the spread of the metrics; 0 (2: a bad argument, refused before any run)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="circle", choices=("wall", "circle"))
     parser.add_argument("--controller", default="proposed")
-    parser.add_argument("--runs", type=int, default=8, help="perturbed runs (default 8)")
-    parser.add_argument("--eps", type=float, default=1e-13, help="perturbation scale [rad]")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--runs", type=positive_int, default=8, help="perturbed runs (default 8)")
+    parser.add_argument("--eps", type=nonneg_float, default=1e-13,
+                        help="perturbation scale [rad], finite, >= 0")
+    parser.add_argument("--seed", type=nonneg_int, default=0)
     parser.add_argument("--quick", action="store_true", help="3 s of the task, 2 runs")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     duration = 3.0 if args.quick else None
     runs = 2 if args.quick else max(2, args.runs)
     spec = RunSpec(scenario=args.scenario, controller=args.controller, duration=duration)
+    try:
+        RunPlan.from_spec(spec)  # an unknown controller: one line, before any run
+    except PlanarCtrlError as err:
+        print(f"sensitivity: error: {err}", file=sys.stderr)
+        return 2
+    _report(args, spec, runs, duration)
+    return 0
+
+
+def _report(args: argparse.Namespace, spec: RunSpec, runs: int, duration: float | None) -> None:
     arm = load_arm(None)
     q_start = build_task(args.scenario, arm, spec.dt, duration=duration).reference.q[0]
     base = run(spec)
@@ -93,4 +107,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

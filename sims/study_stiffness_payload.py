@@ -29,6 +29,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from planar_ctrl import PlanarCtrlError, PlanarCtrlWarning, controller_names
+from planar_ctrl.cli._common import positive_int
 from planar_ctrl.sweep import sweep
 from planar_ctrl.sweep.report import summary_markdown
 
@@ -108,7 +109,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--figure", type=Path,
                         help="PNG (default docs/img/study_stiffness_payload.png; with "
                         "--quick out/study_stiffness_payload_quick.png)")
-    parser.add_argument("--workers", type=int, help="local workers (default: one per core)")
+    parser.add_argument("--workers", type=positive_int,
+                        help="local workers (default: one per core)")
     parser.add_argument("--scheduler", help="tcp://host:port of a running Dask scheduler")
     parser.add_argument("--fresh", action="store_true", help="overwrite --out, do not resume")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")

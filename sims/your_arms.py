@@ -15,11 +15,14 @@ task scale.
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from planar_ctrl import PlanarCtrlError, RunSpec, controller_names, run
+from planar_ctrl import PlanarCtrlError, RunPlan, RunSpec, controller_names, run
 from planar_ctrl.overrides import parse_assignments
+from planar_ctrl.runs.spec import valid_keys
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
 ARMS: dict[str, dict[str, Any]] = {
@@ -30,10 +33,35 @@ ARMS: dict[str, dict[str, Any]] = {
     "2R x-z": {"urdf": str(DATA / "planar_2r_xz.urdf")},
 }
 CONTROLLERS = tuple(controller_names())
+TASKS = ("wall", "circle")
+
+
+def keys_for(scenario: str, controller: str, overrides: Mapping[str, str]) -> dict[str, str]:
+    """The keys of ``overrides`` that ``controller`` has on ``scenario`` (a ``fuzzy-pid.*``
+    key is not pd's)."""
+    known = valid_keys(scenario, controller, aliases=True)
+    return {k: v for k, v in overrides.items() if k in known}
+
+
+def check_set(overrides: Mapping[str, str], controllers: list[str]) -> None:
+    """Refuse, before any run, a key no chosen controller has, or a bad value.
+
+    Raises:
+        PlanarCtrlError: The first such key, named.
+    """
+    for key, value in overrides.items():
+        if not any(key in keys_for(s, c, {key: value}) for s in TASKS for c in controllers):
+            raise PlanarCtrlError(f"--set {key}={value}: no chosen controller has the key "
+                                  f"{key!r} (planar-ctrl run --set {key}=... lists the valid "
+                                  "ones)")
+    for scenario in TASKS:
+        for controller in controllers:
+            RunPlan.from_spec(RunSpec(scenario, controller,
+                                      overrides=keys_for(scenario, controller, overrides)))
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Print one line per arm, task and controller; 0."""
+    """Print one line per arm, task and controller; 0 (2: a bad argument, before any run)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="3 s of each task")
     parser.add_argument("--arm", action="append", choices=sorted(ARMS), help="only these arms")
@@ -43,19 +71,24 @@ def main(argv: list[str] | None = None) -> int:
                         help="a key for every run, e.g. fuzzy-pid.gravity=false to see "
                         "fuzzy-pid alone without G(q)")
     args = parser.parse_args(argv)
-    overrides = parse_assignments(args.set)
+    controllers = [c for c in CONTROLLERS if not args.controller or c in args.controller]
+    try:
+        overrides = parse_assignments(args.set)
+        check_set(overrides, controllers)
+    except PlanarCtrlError as err:
+        print(f"your_arms: error: {err}", file=sys.stderr)
+        return 2
     duration = 3.0 if args.quick else None
     print(f"{'arm':16s} {'task':6s} {'controller':16s} {'status':10s} {'contact':7s} "
           f"{'peak f [N]':>10s} {'max|F^d-f| [N]':>14s} {'end|F^d-f| [N]':>14s} {'scale':>6s}")
     for name, keys in ARMS.items():
         if args.arm and name not in args.arm:
             continue
-        for scenario in ("wall", "circle"):
-            for controller in CONTROLLERS:
-                if args.controller and controller not in args.controller:
-                    continue
+        for scenario in TASKS:
+            for controller in controllers:
                 try:
-                    out = run(RunSpec(scenario, controller, duration=duration, overrides=overrides,
+                    out = run(RunSpec(scenario, controller, duration=duration,
+                                      overrides=keys_for(scenario, controller, overrides),
                                       **keys))
                 except PlanarCtrlError as err:
                     print(f"{name:16s} {scenario:6s} {controller:16s} error: {err}")

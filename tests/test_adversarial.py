@@ -7,7 +7,7 @@ import re
 from pathlib import Path
 
 import pytest
-from helpers import Result, cli
+from helpers import Result, cli, script
 
 from planar_ctrl.arm.model import bundled_urdf_path
 from planar_ctrl.arm.model_check import _compare_frame_names
@@ -17,6 +17,7 @@ from planar_ctrl.sweep.grid import ParameterSpace
 from planar_ctrl.sweep.quiet import NOISE, install
 
 GOOD = bundled_urdf_path().read_text()
+SIMS = Path(__file__).resolve().parents[1] / "sims"
 
 
 def _one_line_refusal(res: Result, code: int = 2) -> str:
@@ -250,3 +251,43 @@ def test_numbers_at_the_edges_are_refused_before_any_work(
     line = _one_line_refusal(cli(capfd, *args, cwd=tmp_path))
     assert re.search(message, line), line
     assert list(tmp_path.iterdir()) == []  # no cluster started, no table, no runs/ folder
+
+
+@pytest.mark.parametrize("doc,message", [
+    ("missing.md", r"invalid doc='missing.md': allowed a readable Markdown file"),
+    ("plain.md", r"invalid doc='plain.md': allowed a Markdown file with the markers "
+                 r"<!-- BEGIN GENERATED: tables -->"),
+])
+def test_reproduce_checks_its_doc_before_the_runs(
+        tmp_path: Path, doc: str, message: str, capfd: pytest.CaptureFixture[str]) -> None:
+    """A --doc that is missing or has no markers is refused before the first run."""
+    (tmp_path / "plain.md").write_text("no markers\n")
+    line = _one_line_refusal(cli(capfd, "reproduce", "--quick", "--quiet", "--out", "rep",
+                                 "--doc", doc, cwd=tmp_path))
+    assert re.search(message, line), line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plain.md"]  # no rep/ folder
+
+
+@pytest.mark.parametrize("name,args,message", [
+    ("envelope.py", ["--quick", "--quiet", "--out", "env", "--doc", "missing.md"],
+     r"^envelope: invalid doc='missing.md': allowed a readable Markdown file"),
+    ("envelope.py", ["--quick", "--samples", "0"], r"argument --samples: '0' must be"),
+    ("your_arms.py", ["--quick", "--set", "foo.bar=1"],
+     r"^your_arms: error: --set foo.bar=1: no chosen controller has the key 'foo.bar'"),
+    ("your_arms.py", ["--quick", "--set", "fuzzy-pid.gravity=maybe"],
+     r"^your_arms: error: invalid fuzzy-pid.gravity='maybe': allowed true or false"),
+    ("sensitivity.py", ["--quick", "--controller", "nope"],
+     r"^sensitivity: error: invalid controller='nope'"),
+    ("sensitivity.py", ["--quick", "--eps", "nan"], r"argument --eps: 'nan' must be a finite"),
+    ("study_stiffness_payload.py", ["--quick", "--workers", "0"],
+     r"argument --workers: '0' must be an integer >= 1"),
+])
+def test_a_study_refuses_a_bad_argument_before_any_run(
+        tmp_path: Path, name: str, args: list[str], message: str,
+        capfd: pytest.CaptureFixture[str]) -> None:
+    """sims/*.py check every argument first: one line, exit 2, no row printed, no file."""
+    res = script(capfd, SIMS / name, *args, cwd=tmp_path)
+    lines = res.err.strip().splitlines()
+    assert res.code == 2 and "Traceback" not in res.err, res.err
+    assert re.search(message, lines[-1]), res.err
+    assert res.out == "" and list(tmp_path.iterdir()) == []

@@ -20,10 +20,11 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 import sys
 import time
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -50,6 +51,7 @@ __all__ = [
     "ReproduceResult",
     "RunItem",
     "RunRecord",
+    "check_doc",
     "default_doc",
     "plan",
     "reproduce",
@@ -177,22 +179,38 @@ def default_doc(out: Path) -> Path | None:
     return None
 
 
-def update_doc(doc: Path, blocks: Mapping[str, str]) -> Path:
-    """Replace the text between each block's BEGIN/END GENERATED markers in ``doc``.
+def check_doc(doc: Path, names: Iterable[str]) -> str:
+    """``doc``'s text, checked before any work: readable, writable, and holding the
+    BEGIN/END GENERATED markers of every block in ``names``.
 
     Raises:
-        ConfigError: ``doc`` is missing or lacks a block's markers.
+        ConfigError: ``doc`` is missing, unreadable or not writable, or lacks a block's markers.
     """
     try:
         text = doc.read_text()
-    except OSError as err:
+    except (OSError, UnicodeDecodeError) as err:
         raise ConfigError("doc", str(doc), "a readable Markdown file", detail=str(err)) from err
-    for name, body in blocks.items():
+    if not os.access(doc, os.W_OK):
+        raise ConfigError("doc", str(doc), "a Markdown file this user can write")
+    for name in names:
         begin, end = _MARK.format("BEGIN", name), _MARK.format("END", name)
         i, j = text.find(begin), text.find(end)
         if i < 0 or j < i:
             raise ConfigError("doc", str(doc), f"a Markdown file with the markers {begin} ... "
                               f"{end}")
+    return text
+
+
+def update_doc(doc: Path, blocks: Mapping[str, str]) -> Path:
+    """Replace the text between each block's BEGIN/END GENERATED markers in ``doc``.
+
+    Raises:
+        ConfigError: ``doc`` is missing or lacks a block's markers (:func:`check_doc`).
+    """
+    text = check_doc(doc, blocks)
+    for name, body in blocks.items():
+        begin, end = _MARK.format("BEGIN", name), _MARK.format("END", name)
+        i, j = text.find(begin), text.find(end)
         text = text[:i + len(begin)] + "\n" + body.strip() + "\n" + text[j:]
     doc.write_text(text)
     return doc
@@ -262,6 +280,8 @@ def reproduce(cfg: ReproduceConfig) -> ReproduceResult:
     items = plan(cfg.controllers)
     runs_dir = cfg.runs_dir or cfg.out / "runs"
     doc = cfg.doc or (default_doc(cfg.out) if cfg.auto_doc else None)
+    if doc is not None:
+        check_doc(doc, ("tables",))  # before the runs, not after them
     paths = [runs_dir / f"{item.stem}.h5" for item in items]
     if not cfg.force:
         taken = [str(p) for p in paths if p.exists()]
