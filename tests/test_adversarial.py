@@ -291,3 +291,54 @@ def test_a_study_refuses_a_bad_argument_before_any_run(
     assert res.code == 2 and "Traceback" not in res.err, res.err
     assert re.search(message, lines[-1]), res.err
     assert res.out == "" and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("address", ["http://127.0.0.1:8786", "127.0.0.1", "tcp://h:0",
+                                     "tcp://h:99999", "inproc://x", "tcp://h:8786/path"])
+def test_a_scheduler_address_that_is_not_tcp_host_port_is_refused(
+        tmp_path: Path, address: str, capfd: pytest.CaptureFixture[str]) -> None:
+    """--scheduler takes tcp://HOST:PORT or HOST:PORT; anything else is one line, exit 2."""
+    line = _one_line_refusal(cli(capfd, "sweep", "free", "--grid", "sim.duration=0.01",
+                                 "--out", "s.csv", "--scheduler", address, cwd=tmp_path))
+    assert "scheduler must be an address tcp://HOST:PORT or HOST:PORT" in line, line
+    assert repr(address) in line and list(tmp_path.iterdir()) == []
+
+
+def test_a_busy_live_port_names_the_live_port_flag(
+        tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    """`run --live --live-port N`, N taken: the message says --live-port, not --port."""
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        res = cli(capfd, "run", "free", "--duration", "0.01", "--live", "--no-open",
+                  "--live-port", str(port), "--out", "r.h5", cwd=tmp_path)
+    line = _one_line_refusal(res)
+    assert f"port {port} on 127.0.0.1 is already in use (pick another --live-port," in line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_controller_configs_own_reason_is_kept(
+        tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    """A ValueError of the config's __post_init__ reaches the user word for word."""
+    (tmp_path / "mine.py").write_text(
+        "from dataclasses import dataclass\n"
+        "import numpy as np\n"
+        "from planar_ctrl.controllers.base import Controller\n"
+        "@dataclass(frozen=True)\n"
+        "class Cfg:\n"
+        "    gain: float = 1.0\n"
+        "    def __post_init__(self):\n"
+        "        if self.gain > 3:\n"
+        "            raise ValueError('gain must be at most 3: above it the loop rings')\n"
+        "class Mine(Controller):\n"
+        "    name = 'mine'\n"
+        "    Config = Cfg\n"
+        "    def compute(self, inp):\n"
+        "        return np.zeros(inp.q.shape[0])\n")
+    line = _one_line_refusal(cli(capfd, "run", "free", "--controller", "mine.py:Mine",
+                                 "--set", "mine.gain=5", "--out", "r.h5", cwd=tmp_path))
+    assert line == ("planar-ctrl: error: invalid mine.gain=5.0: allowed what Cfg accepts: "
+                    "gain must be at most 3: above it the loop rings"), line

@@ -64,11 +64,26 @@ def test_recordings_follow_the_umask(tmp_path: Path, capfd: pytest.CaptureFixtur
 
 def test_a_name_too_long_is_refused_before_the_run(tmp_path: Path,
                                                    capfd: pytest.CaptureFixture[str]) -> None:
-    """A name whose temporary twin would not fit is refused up front: exit 2, nothing run."""
-    out = tmp_path / ("a" * 250 + ".h5")
+    """A name over NAME_MAX (256 bytes) is refused up front: exit 2, nothing run."""
+    out = tmp_path / ("a" * 253 + ".h5")
     res = cli(capfd, "run", "wall", "--controller", "pd", "--quiet", "--out", out, cwd=tmp_path)
     assert res.code == 2 and "the name is too long" in res.err
     assert len(res.err.strip().splitlines()) == 1 and not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("length", [200, 241, 252])
+def test_a_legal_long_name_is_written(tmp_path: Path, length: int,
+                                      capfd: pytest.CaptureFixture[str]) -> None:
+    """Any name that fits NAME_MAX is written: a long one's temporary twin is named by a hash."""
+    from planar_ctrl.files import write_new
+
+    out = tmp_path / ("a" * (length - 3) + ".h5")
+    res = cli(capfd, "run", "free", "--controller", "pd", "--duration", "0.01", "--quiet",
+              "--out", out, cwd=tmp_path)
+    assert res.code == 0, res.err
+    assert [p.name for p in tmp_path.iterdir()] == [out.name] and out.stat().st_size > 1000
+    write_new(out, lambda tmp: tmp.write_text("x"), force=True, suffix=".html")
+    assert out.read_text() == "x" and [p.name for p in tmp_path.iterdir()] == [out.name]
 
 
 def test_a_write_that_fails_after_the_run_keeps_the_result(tmp_path: Path,
@@ -106,7 +121,8 @@ def test_runs_that_cannot_fit_are_refused_before_any_work() -> None:
     from planar_ctrl.errors import ConfigError
     from planar_ctrl.runs.run import RunSpec, run
 
-    with pytest.raises(ConfigError, match=r"sim.dt=100.0.*gives 1 sample"):
+    with pytest.raises(ConfigError, match=r"sim.dt=100.0: allowed a step short enough for 2 "
+                                          r"steps \(3 samples\).*makes 0"):
         run(RunSpec("wall", "pd", dt=100.0))
     with pytest.raises(ConfigError, match=r"sim.duration=1e\+08 s at sim.dt=0.001 s is "
                                           r"1e\+11 steps.*half of this machine's memory"):

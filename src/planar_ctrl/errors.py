@@ -26,6 +26,7 @@ __all__ = [
     "PlanarCtrlError",
     "PlanarCtrlWarning",
     "PlaneMismatchError",
+    "PortInUseError",
     "RecordingError",
     "RecordingExistsError",
     "RecordingNotFoundError",
@@ -280,6 +281,21 @@ def require_extra(extra: str, feature: str) -> None:
 
 class ReplayError(PlanarCtrlError, RuntimeError):
     """The Meshcat replay could not be served or exported."""
+
+
+class PortInUseError(ReplayError):
+    """The port asked for is taken; the message names the option that chose it.
+
+    Attributes:
+        host: The address.
+        port: The port.
+        flag: The command-line option that set the port (``--port``, ``--live-port``).
+    """
+
+    def __init__(self, host: str, port: int, flag: str = "--port") -> None:
+        self.host, self.port, self.flag = host, port, flag
+        super().__init__(f"port {port} on {host} is already in use (pick another {flag}, or "
+                         "omit it to use the first free one)")
 
 
 class PlaneMismatchError(ReplayError, ValueError):

@@ -1,21 +1,37 @@
 """Writing a file so that it is never half-written, never silently overwritten.
 
-The content goes to a temporary twin beside the target (named with the writer's
-pid, so that a later write can tell a stale twin, its writer killed, from one
-being written), is flushed to disk, given the permissions any file the user
-writes gets (``0666 & ~umask``; ``mkstemp`` makes 0600), then renamed over the
-target (``force``) or linked to it, which fails if the target exists.
+The content goes to a temporary twin beside the target (named after it, a long name
+by its hash, and with the writer's pid, so that a later write can tell a stale twin,
+its writer killed, from one being written), is flushed to disk, given the
+permissions any file the user writes gets (``0666 & ~umask``; ``mkstemp`` makes
+0600), then renamed over the target (``force``) or linked to it, which fails if the target exists.
 """
 
 from __future__ import annotations
 
 import glob
+import hashlib
 import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["folder_refusal", "kept_path", "remove_stale_twins", "write_new"]
+__all__ = ["TWIN_EXTRA", "folder_refusal", "kept_path", "remove_stale_twins", "twin_stem",
+           "write_new"]
+
+#: Longest target name carried whole in its twin's name ``.NAME.<pid>.<8 random><suffix>``;
+#: a longer one is carried as ``.<sha1 16 hex>~.<pid>...``, so the twin of any name that
+#: fits NAME_MAX (255) fits too.
+_WHOLE_NAME_MAX = 200
+#: Bytes a twin adds to a hashed name at most: dots, a 7-digit pid, 8 random, a suffix of 16.
+TWIN_EXTRA = len(".~...") + 16 + 7 + 8 + 16
+
+
+def twin_stem(name: str) -> str:
+    """What a twin of the file ``name`` is named after: ``name``, or its hash when long."""
+    if len(name.encode()) <= _WHOLE_NAME_MAX:
+        return name
+    return hashlib.sha1(name.encode(errors="surrogateescape")).hexdigest()[:16] + "~"
 
 
 def kept_path(target: str | Path) -> Path:
@@ -46,7 +62,7 @@ def folder_refusal(folder: Path) -> str | None:
 
 def remove_stale_twins(target: Path) -> None:
     """Remove ``.NAME.<pid>.*`` twins left beside ``target`` by writers that no longer run."""
-    prefix = f".{target.name}."
+    prefix = f".{twin_stem(target.name)}."
     for tmp in target.parent.glob(f"{glob.escape(prefix)}*"):
         pid_text = tmp.name[len(prefix):].split(".", 1)[0]
         if not pid_text.isdigit():
@@ -68,7 +84,8 @@ def write_new(target: Path, write: Callable[[Path], None], *, force: bool = Fals
         OSError: The twin could not be made or written; nothing is left behind.
     """
     remove_stale_twins(target)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.{os.getpid()}.", suffix=suffix,
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{twin_stem(target.name)}.{os.getpid()}.",
+                                    suffix=suffix[-16:],
                                     dir=target.parent if str(target.parent) else ".")
     os.close(fd)
     tmp = Path(tmp_name)

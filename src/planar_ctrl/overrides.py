@@ -206,8 +206,13 @@ def apply_overrides(obj: Any, overrides: Mapping[str, Any], prefix: str = "") ->
             raise ConfigError(prefix + err.key.split(".")[-1], err.value, err.allowed) from err
         raise
     except (TypeError, ValueError) as err:
-        raise ConfigError(prefix + ",".join(changes), list(changes.values()),
-                          "values of the right type", detail=str(err)) from err
+        # The config's own reason (its __post_init__'s message) is what the user needs.
+        key, value = ((prefix + next(iter(changes)), next(iter(changes.values())))
+                      if len(changes) == 1 else (prefix + ",".join(changes),
+                                                 list(changes.values())))
+        reason = " ".join(str(err).split()) or type(err).__name__
+        raise ConfigError(key, value, f"what {type(obj).__qualname__} accepts: {reason}"
+                          ) from err
 
 
 def parse_assignments(items: list[str] | None) -> dict[str, str]:

@@ -140,7 +140,7 @@ def _start_live(args: argparse.Namespace) -> tuple[Any, Any]:
     """The live viewer's server (and tab), waited on as ``--live-wait`` says."""
     import warnings
 
-    from ..errors import ConfigError, PlanarCtrlWarning
+    from ..errors import ConfigError, PlanarCtrlWarning, PortInUseError
     from ..replay.live import LiveView
     from ..replay.timing import MAX_FPS
     from ..replay.viewer import ReplayViewer, ServerWindow, can_open_browser
@@ -148,7 +148,10 @@ def _start_live(args: argparse.Namespace) -> tuple[Any, Any]:
     warnings.simplefilter("always", PlanarCtrlWarning)
     if not 1 <= args.live_fps <= MAX_FPS:  # before any server starts
         raise ConfigError("--live-fps", args.live_fps, f"an integer in 1..{MAX_FPS}")
-    viewer = ReplayViewer(window=ServerWindow(args.live_host, args.live_port))
+    try:
+        viewer = ReplayViewer(window=ServerWindow(args.live_host, args.live_port))
+    except PortInUseError as err:  # the server says --port: here it is --live-port
+        raise PortInUseError(err.host, err.port, "--live-port") from err
     try:
         live = LiveView(viewer, fps=args.live_fps, label=f"{args.controller} on {args.scenario}")
         # With --json, stdout holds the summary alone.

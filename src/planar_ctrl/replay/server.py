@@ -32,7 +32,7 @@ import tornado.netutil
 import tornado.web
 import tornado.websocket
 
-from ..errors import PlanarCtrlWarning, ReplayError
+from ..errors import PlanarCtrlWarning, PortInUseError, ReplayError
 from .handlers import FRAME_SHOWN, PageHandler, SocketHandler, StaticHandler, viewer_root, write
 from .log import SceneLog
 
@@ -83,8 +83,7 @@ def bind(host: str, port: int | None) -> tuple[list[socket.socket], int]:
             if err.errno == errno.EADDRINUSE and port is None:
                 continue
             if err.errno == errno.EADDRINUSE:
-                raise ReplayError(f"port {port} on {host} is already in use (pick another "
-                                  "--port, or omit it to use the first free one)") from err
+                raise PortInUseError(host, candidate) from err
             raise ReplayError(f"cannot listen on {host}:{candidate}: {err}") from err
         return sockets, int(sockets[0].getsockname()[1])
     last = DEFAULT_PORT + PORT_ATTEMPTS - 1

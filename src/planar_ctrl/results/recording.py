@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import RecordingError, RecordingExistsError, RecordingNotFoundError
-from ..files import folder_refusal, kept_path, write_new
+from ..files import folder_refusal, kept_path, twin_stem, write_new
 from ..sim.simulator import SimResult
 
 __all__ = [
@@ -166,7 +166,7 @@ class RecordingHeader:
 
 
 #: What the temporary name adds to a recording's name, besides the pid:
-#: ``.NAME.<pid>.<8 random>.tmp`` (:func:`planar_ctrl.files.write_new`).
+#: ``.NAME.<pid>.<8 random>.tmp``, a long NAME hashed (:func:`planar_ctrl.files.twin_stem`).
 _TMP_EXTRA = len("...xxxxxxxx.tmp")
 
 
@@ -174,8 +174,6 @@ def check_writable(path: str | Path, force: bool = False) -> Path:
     """Fail early, before a run, if ``path`` could not be written: it exists and ``force`` is
     off, its folder is missing or not writable, or its (temporary) name is too long."""
     target = Path(path)
-    if target.exists() and not force:
-        raise RecordingExistsError(str(target))
     folder = target.parent
     if not folder.exists():
         raise RecordingError(str(target), f"folder {folder} does not exist")
@@ -186,11 +184,13 @@ def check_writable(path: str | Path, force: bool = False) -> Path:
         name_max = os.pathconf(folder, "PC_NAME_MAX")
     except (OSError, ValueError):
         name_max = 255
-    extra = _TMP_EXTRA + len(str(os.getpid()))
-    if len(target.name.encode()) + extra > name_max:
+    twin = len(twin_stem(target.name).encode()) + _TMP_EXTRA + len(str(os.getpid()))
+    if max(len(target.name.encode()), twin) > name_max:
         raise RecordingError(str(target), f"the name is too long for this file system: at most "
-                             f"{name_max - extra} bytes (the write goes through a "
-                             "temporary name beside it)")
+                             f"{name_max} bytes (the write goes through a temporary name "
+                             "beside it, which must fit too)")
+    if target.exists() and not force:  # after the length check: stat fails on a long name
+        raise RecordingExistsError(str(target))
     return target
 
 

@@ -11,6 +11,7 @@ the client (and the local cluster) are closed when the sweep returns.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import threading
 import warnings
@@ -21,7 +22,23 @@ from typing import Any
 
 from ..errors import SweepError
 
-__all__ = ["ClusterConfig", "default_workers", "local_cluster", "open_client"]
+__all__ = ["ClusterConfig", "check_address", "default_workers", "local_cluster", "open_client"]
+
+#: A scheduler's address: ``tcp://HOST:PORT`` or ``HOST:PORT`` (an IPv6 host in brackets).
+_ADDRESS = re.compile(r"(?:tcp://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})")
+
+
+def check_address(address: str) -> str:
+    """``address`` if it is ``tcp://HOST:PORT`` or ``HOST:PORT`` with a port in 1..65535.
+
+    Raises:
+        SweepError: Anything else (``http://...``, no port, a path), in one line.
+    """
+    match = _ADDRESS.fullmatch(address) if isinstance(address, str) else None
+    if match is None or not 1 <= int(match.group(1)) <= 65535:
+        raise SweepError(f"scheduler must be an address tcp://HOST:PORT or HOST:PORT (e.g. "
+                         f"tcp://127.0.0.1:8786), got {address!r}")
+    return address
 
 
 def default_workers() -> int:
@@ -57,9 +74,8 @@ class ClusterConfig:
             raise SweepError(f"workers must be an integer >= 1, got {self.workers!r}")
         if not isinstance(self.retries, int) or self.retries < 0:
             raise SweepError(f"retries must be an integer >= 0, got {self.retries!r}")
-        if self.scheduler is not None and "://" not in self.scheduler:
-            raise SweepError(f"scheduler must be an address like tcp://127.0.0.1:8786, "
-                             f"got {self.scheduler!r}")
+        if self.scheduler is not None:
+            check_address(self.scheduler)
         if self.scheduler is not None and self.workers is not None:
             raise SweepError("workers applies to the local cluster; an external scheduler "
                              "uses the workers started for it")
