@@ -342,3 +342,31 @@ def test_a_controller_configs_own_reason_is_kept(
                                  "--set", "mine.gain=5", "--out", "r.h5", cwd=tmp_path))
     assert line == ("planar-ctrl: error: invalid mine.gain=5.0: allowed what Cfg accepts: "
                     "gain must be at most 3: above it the loop rings"), line
+
+
+_MINE = ("import numpy as np\n"
+         "from planar_ctrl.controllers.base import Controller\n"
+         "class MyCtrl(Controller):\n"
+         "    name = 'mine'\n"
+         "    def compute(self, inp):\n"
+         "        return np.zeros(inp.q.shape[0])\n")
+
+
+@pytest.mark.parametrize("module,controller,message", [
+    ("random", "random:MyCtrl", r"module random: the module named 'random' is \S+random.py, "
+     r"not your \S+/random.py: .*shadows it; rename your file, or name the file by path "
+     r"\(./random.py:MyCtrl\)"),
+    ("calendar", "calendar:MyCtrl", r"the module named 'calendar' is \S+calendar.py, not your "),
+    ("random", "uses.py:Uses", r"cannot import name 'MyCtrl' from 'random' .*: the module named "
+     r"'random' is \S+random.py, not your \S+/random.py"),
+])
+def test_a_local_module_shadowed_by_the_standard_library_is_named(
+        tmp_path: Path, module: str, controller: str, message: str,
+        capfd: pytest.CaptureFixture[str]) -> None:
+    """random.py or calendar.py beside the user: the refusal says the stdlib's was imported."""
+    (tmp_path / f"{module}.py").write_text(_MINE)
+    (tmp_path / "uses.py").write_text(f"from {module} import MyCtrl\n"
+                                      "class Uses(MyCtrl):\n    name = 'uses'\n")
+    line = _one_line_refusal(cli(capfd, "run", "free", "--controller", controller,
+                                 "--duration", "0.01", "--out", "r.h5", cwd=tmp_path))
+    assert re.search(message, line), line

@@ -189,7 +189,7 @@ def _import_module(name: str, target: str) -> ModuleType:
     # A package written since the last import (a notebook, a test) must be seen.
     importlib.invalidate_caches()
     try:
-        return importlib.import_module(target)
+        module = importlib.import_module(target)
     except ModuleNotFoundError as err:
         missing = err.name or ""
         if missing and (target == missing or target.startswith(missing + ".")):
@@ -199,11 +199,43 @@ def _import_module(name: str, target: str) -> ModuleType:
         raise _error(name, _import_failure(f"importing module {target}", err, cwd)) from err
     except (Exception, SystemExit) as err:
         raise _error(name, _import_failure(f"importing module {target}", err, cwd)) from err
+    shadowed = _shadow_note(target.partition(".")[0], cwd)
+    if shadowed:
+        raise _error(name, f"module {target}: {shadowed}, or name the file by path "
+                     f"(./{target.replace('.', '/')}.py:{name.rpartition(':')[2]})")
+    return module
+
+
+def _local_file(top: str, folder: str) -> Path | None:
+    """``folder``'s own module or package ``top``, if it has one."""
+    for candidate in (Path(folder, f"{top}.py"), Path(folder, top, "__init__.py")):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def _shadow_note(top: str, folder: str) -> str:
+    """Why the module ``top`` imported is not the one in ``folder`` (the standard library's
+    ``random`` or ``calendar``, imported first or earlier on sys.path), or ``""``."""
+    local = _local_file(top, folder) if folder else None
+    module = sys.modules.get(top)
+    found = getattr(module, "__file__", None)
+    if local is None or module is None:
+        return ""
+    if found is not None and Path(found).resolve() == local.resolve():
+        return ""
+    where = found or "built into Python"
+    return (f"the module named {top!r} is {where}, not your {local}: a module of the "
+            "standard library or an installed package shadows it; rename your file")
 
 
 def _import_failure(what: str, err: BaseException, folder: str) -> str:
     if isinstance(err, SyntaxError):
         return f"{what}: syntax error in {err.filename} line {err.lineno}: {err.msg}"
+    if isinstance(err, ImportError) and err.name and folder:
+        shadowed = _shadow_note(err.name.partition(".")[0], folder)
+        if shadowed:  # `from random import helper` with a random.py beside the file
+            return f"{what} raised {type(err).__name__}: {err}: {shadowed}"
     # The innermost line of the user's own code (in ``folder``), not of importlib's
     # machinery or of a library it called (numpy's __getattr__, say).
     frames = [f for f in traceback.extract_tb(err.__traceback__)
