@@ -370,3 +370,23 @@ def test_a_local_module_shadowed_by_the_standard_library_is_named(
     line = _one_line_refusal(cli(capfd, "run", "free", "--controller", controller,
                                  "--duration", "0.01", "--out", "r.h5", cwd=tmp_path))
     assert re.search(message, line), line
+
+
+@pytest.mark.parametrize("mass", [None, "0"])
+def test_a_urdf_with_no_mass_anywhere_is_refused_naming_it(
+        tmp_path: Path, mass: str | None, capfd: pytest.CaptureFixture[str]) -> None:
+    """No <inertial> at all (or every mass 0): a URDFError line, not a LinAlgError traceback."""
+    if mass is None:
+        text = re.sub(r"<inertial>.*?</inertial>", "", GOOD, flags=re.S)
+    else:
+        text = re.sub(r'<inertia [^>]*/>', '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" '
+                      'izz="0"/>', re.sub(r'mass value="[^"]+"', 'mass value="0"', GOOD))
+    (tmp_path / "arm.urdf").write_text(text)
+    for payload in ("0", "0.1"):
+        line = _one_line_refusal(cli(capfd, "run", "free", "--urdf", "arm.urdf", "--payload",
+                                     payload, "--duration", "0.01", "--out", "r.h5",
+                                     cwd=tmp_path))
+        assert line.endswith("arm.urdf: the chain has zero mass: no moving link has an "
+                             "<inertial> with mass > 0; every moving link needs its mass and "
+                             "inertia"), line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.urdf"]

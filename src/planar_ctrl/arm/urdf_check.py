@@ -126,6 +126,7 @@ def validate_urdf(text: str, source: str = "<urdf>", tip_frame: str | None = Non
     for name in sorted(_moving_links(moving, children, joints)):
         _check_inertial(source, links[name])
     _check_chain(moving, children, joints, source)
+    _check_mass(moving, children, joints, links, source)
     if tip_frame is not None and tip_frame not in links and tip_frame not in joints:
         raise URDFError(
             source,
@@ -220,6 +221,21 @@ def _check_chain(moving: list[str], children: dict[str, list[str]], joints: dict
     if len(moving) > MAX_JOINTS:
         raise URDFError(source, f"has {len(moving)} moving joints: planar-ctrl simulates chains "
                         f"of at most {MAX_JOINTS}")
+
+
+def _has_mass(link: Any) -> bool:
+    inertial = link.inertial
+    return inertial is not None and inertial.mass is not None and inertial.mass > 0.0
+
+
+def _check_mass(moving: list[str], children: dict[str, list[str]], joints: dict[str, Any],
+                links: dict[str, Any], source: str) -> None:
+    """Refuse a chain with no mass at all: its joint-space inertia M(q) is zero (singular; a
+    LinAlgError later).  A massless last link is left alone: a tip payload may carry it."""
+    carried = _moving_links(moving, children, joints)
+    if not any(_has_mass(links[name]) for name in carried):
+        raise URDFError(source, "the chain has zero mass: no moving link has an <inertial> "
+                        "with mass > 0; every moving link needs its mass and inertia")
 
 
 def _check_inertial(source: str, link) -> None:  # link: yourdfpy.Link
