@@ -584,3 +584,26 @@ def test_urdf_visuals_meshes_and_materials(tmp_path: Path) -> None:
     assert [type(v.geometry).__name__ for v in tree.visuals] == ["MeshGeometry", "Sphere"]
     assert np.allclose(np.diag(tree.visuals[0].origin)[:3], 2.0)
     assert [v.rgba for v in tree.visuals] == [(1.0, 0.0, 0.0, 1.0), (0.0, 0.0, 1.0, 0.5)]
+
+
+def test_stray_requests_leave_the_terminal_quiet(capfd: pytest.CaptureFixture[str],
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    """A 404, a path outside the bundle and a foreign Host: refused, and tornado says nothing."""
+    import http.client
+    import logging
+
+    from planar_ctrl.replay.server import ReplayServer
+
+    monkeypatch.setattr(logging.root, "handlers", [])  # as in a user's process: no handler
+    server = ReplayServer("127.0.0.1", 0)
+    capfd.readouterr()
+    try:
+        for path, host in (("/nope", None), ("/static/../../etc/passwd", None),
+                           ("/planar-ctrl/", "evil.example")):
+            conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=5)
+            conn.request("GET", path, headers={"Host": host} if host else {})
+            assert conn.getresponse().status in (403, 404)
+            conn.close()
+    finally:
+        server.close()
+    assert capfd.readouterr().err == ""

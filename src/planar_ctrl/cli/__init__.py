@@ -89,6 +89,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     warnings.showwarning = held.show  # the CLI's warnings are one line each
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.debug:  # third-party libraries' logs (tornado, Dask) are shown with --debug only
+        import logging
+
+        logging.basicConfig(level=logging.INFO, format="%(name)s: %(levelname)s: %(message)s")
     try:
         code = int(args.func(args))
         held.flush()

@@ -18,6 +18,7 @@ import atexit
 import errno
 import ipaddress
 import json
+import logging
 import os
 import socket
 import threading
@@ -38,6 +39,12 @@ from .log import SceneLog
 
 __all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "FRAME_SHOWN", "PORT_ATTEMPTS", "ReplayServer", "bind",
            "is_loopback"]
+
+# tornado logs every refused or stray request ("404 GET /x", "host 'evil.com' not served")
+# at WARNING; with no handler configured, Python's last-resort handler prints them on the
+# user's terminal.  A NullHandler keeps them off it; a program (or `planar-ctrl --debug`)
+# that configures logging still gets them.
+logging.getLogger("tornado").addHandler(logging.NullHandler())
 
 DEFAULT_HOST = "127.0.0.1"
 #: First port tried when none is given (meshcat's own default).
