@@ -7,7 +7,7 @@ import re
 from pathlib import Path
 
 import pytest
-from helpers import Result, cli
+from helpers import Result, cli, script
 
 from planar_ctrl.arm.model import bundled_urdf_path
 from planar_ctrl.arm.model_check import _compare_frame_names
@@ -17,6 +17,7 @@ from planar_ctrl.sweep.grid import ParameterSpace
 from planar_ctrl.sweep.quiet import NOISE, install
 
 GOOD = bundled_urdf_path().read_text()
+SIMS = Path(__file__).resolve().parents[1] / "sims"
 
 
 def _one_line_refusal(res: Result, code: int = 2) -> str:
@@ -225,3 +226,167 @@ def test_a_bad_value_is_named_by_the_key_typed(tmp_path: Path, controller: str, 
     line = _one_line_refusal(cli(capfd, "run", "wall", "--controller", controller,
                                  "--set", f"{key}={value}", "--duration", "0.1", cwd=tmp_path))
     assert line.startswith(f"planar-ctrl: error: invalid {key}={value!r}: allowed "), line
+
+
+# Issue 20, classes 5-7 (numbers at the edges, work thrown away, misleading messages).
+
+@pytest.mark.parametrize("args,message", [
+    (["run", "wall", "--duration", "1e308"],
+     r"invalid sim.duration=1e\+308: .*more steps than a float can count"),
+    (["run", "wall", "--dt", "0.05", "--duration", "0.05"],
+     r"invalid sim.dt=0.05: allowed a step short enough for 2 steps \(3 samples\) in "
+     r"sim.duration=0.05 s; this one makes 1"),
+    (["run", "wall", "--set", "scenario.t_approach=1e300"],
+     r"invalid scenario.t_approach=1e\+300: allowed a finite duration > 0 and <= 1e\+06"),
+    (["run", "wall", "--live", "--no-open", "--live-wait", "1e308"],
+     r"argument --live-wait: '1e308' must be a number in 0..86400 s"),
+    (["sweep", "wall", "--grid", "sim.dt=1e-300", "--out", "s.csv"],
+     r"invalid sim.duration=20.0: allowed a run that fits in memory: .*sim.dt=1e-300"),
+    (["sweep", "wall", "--grid", "sim.duration=1e308", "--out", "s.csv"],
+     r"invalid sim.duration=1e\+308: .*more steps than a float can count"),
+])
+def test_numbers_at_the_edges_are_refused_before_any_work(
+        tmp_path: Path, args: list[str], message: str, capfd: pytest.CaptureFixture[str]) -> None:
+    """Huge durations and waits, a two-sample run and a 1e-300 step: one line, exit 2."""
+    line = _one_line_refusal(cli(capfd, *args, cwd=tmp_path))
+    assert re.search(message, line), line
+    assert list(tmp_path.iterdir()) == []  # no cluster started, no table, no runs/ folder
+
+
+@pytest.mark.parametrize("doc,message", [
+    ("missing.md", r"invalid doc='missing.md': allowed a readable Markdown file"),
+    ("plain.md", r"invalid doc='plain.md': allowed a Markdown file with the markers "
+                 r"<!-- BEGIN GENERATED: tables -->"),
+])
+def test_reproduce_checks_its_doc_before_the_runs(
+        tmp_path: Path, doc: str, message: str, capfd: pytest.CaptureFixture[str]) -> None:
+    """A --doc that is missing or has no markers is refused before the first run."""
+    (tmp_path / "plain.md").write_text("no markers\n")
+    line = _one_line_refusal(cli(capfd, "reproduce", "--quick", "--quiet", "--out", "rep",
+                                 "--doc", doc, cwd=tmp_path))
+    assert re.search(message, line), line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plain.md"]  # no rep/ folder
+
+
+@pytest.mark.parametrize("name,args,message", [
+    ("envelope.py", ["--quick", "--quiet", "--out", "env", "--doc", "missing.md"],
+     r"^envelope: invalid doc='missing.md': allowed a readable Markdown file"),
+    ("envelope.py", ["--quick", "--samples", "0"], r"argument --samples: '0' must be"),
+    ("your_arms.py", ["--quick", "--set", "foo.bar=1"],
+     r"^your_arms: error: --set foo.bar=1: no chosen controller has the key 'foo.bar'"),
+    ("your_arms.py", ["--quick", "--set", "fuzzy-pid.gravity=maybe"],
+     r"^your_arms: error: invalid fuzzy-pid.gravity='maybe': allowed true or false"),
+    ("sensitivity.py", ["--quick", "--controller", "nope"],
+     r"^sensitivity: error: invalid controller='nope'"),
+    ("sensitivity.py", ["--quick", "--eps", "nan"], r"argument --eps: 'nan' must be a finite"),
+    ("study_stiffness_payload.py", ["--quick", "--workers", "0"],
+     r"argument --workers: '0' must be an integer >= 1"),
+])
+def test_a_study_refuses_a_bad_argument_before_any_run(
+        tmp_path: Path, name: str, args: list[str], message: str,
+        capfd: pytest.CaptureFixture[str]) -> None:
+    """sims/*.py check every argument first: one line, exit 2, no row printed, no file."""
+    res = script(capfd, SIMS / name, *args, cwd=tmp_path)
+    lines = res.err.strip().splitlines()
+    assert res.code == 2 and "Traceback" not in res.err, res.err
+    assert re.search(message, lines[-1]), res.err
+    assert res.out == "" and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("address", ["http://127.0.0.1:8786", "127.0.0.1", "tcp://h:0",
+                                     "tcp://h:99999", "inproc://x", "tcp://h:8786/path"])
+def test_a_scheduler_address_that_is_not_tcp_host_port_is_refused(
+        tmp_path: Path, address: str, capfd: pytest.CaptureFixture[str]) -> None:
+    """--scheduler takes tcp://HOST:PORT or HOST:PORT; anything else is one line, exit 2."""
+    line = _one_line_refusal(cli(capfd, "sweep", "free", "--grid", "sim.duration=0.01",
+                                 "--out", "s.csv", "--scheduler", address, cwd=tmp_path))
+    assert "scheduler must be an address tcp://HOST:PORT or HOST:PORT" in line, line
+    assert repr(address) in line and list(tmp_path.iterdir()) == []
+
+
+def test_a_busy_live_port_names_the_live_port_flag(
+        tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    """`run --live --live-port N`, N taken: the message says --live-port, not --port."""
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        res = cli(capfd, "run", "free", "--duration", "0.01", "--live", "--no-open",
+                  "--live-port", str(port), "--out", "r.h5", cwd=tmp_path)
+    line = _one_line_refusal(res)
+    assert f"port {port} on 127.0.0.1 is already in use (pick another --live-port," in line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_controller_configs_own_reason_is_kept(
+        tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    """A ValueError of the config's __post_init__ reaches the user word for word."""
+    (tmp_path / "mine.py").write_text(
+        "from dataclasses import dataclass\n"
+        "import numpy as np\n"
+        "from planar_ctrl.controllers.base import Controller\n"
+        "@dataclass(frozen=True)\n"
+        "class Cfg:\n"
+        "    gain: float = 1.0\n"
+        "    def __post_init__(self):\n"
+        "        if self.gain > 3:\n"
+        "            raise ValueError('gain must be at most 3: above it the loop rings')\n"
+        "class Mine(Controller):\n"
+        "    name = 'mine'\n"
+        "    Config = Cfg\n"
+        "    def compute(self, inp):\n"
+        "        return np.zeros(inp.q.shape[0])\n")
+    line = _one_line_refusal(cli(capfd, "run", "free", "--controller", "mine.py:Mine",
+                                 "--set", "mine.gain=5", "--out", "r.h5", cwd=tmp_path))
+    assert line == ("planar-ctrl: error: invalid mine.gain=5.0: allowed what Cfg accepts: "
+                    "gain must be at most 3: above it the loop rings"), line
+
+
+_MINE = ("import numpy as np\n"
+         "from planar_ctrl.controllers.base import Controller\n"
+         "class MyCtrl(Controller):\n"
+         "    name = 'mine'\n"
+         "    def compute(self, inp):\n"
+         "        return np.zeros(inp.q.shape[0])\n")
+
+
+@pytest.mark.parametrize("module,controller,message", [
+    ("random", "random:MyCtrl", r"module random: the module named 'random' is \S+random.py, "
+     r"not your \S+/random.py: .*shadows it; rename your file, or name the file by path "
+     r"\(./random.py:MyCtrl\)"),
+    ("calendar", "calendar:MyCtrl", r"the module named 'calendar' is \S+calendar.py, not your "),
+    ("random", "uses.py:Uses", r"cannot import name 'MyCtrl' from 'random' .*: the module named "
+     r"'random' is \S+random.py, not your \S+/random.py"),
+])
+def test_a_local_module_shadowed_by_the_standard_library_is_named(
+        tmp_path: Path, module: str, controller: str, message: str,
+        capfd: pytest.CaptureFixture[str]) -> None:
+    """random.py or calendar.py beside the user: the refusal says the stdlib's was imported."""
+    (tmp_path / f"{module}.py").write_text(_MINE)
+    (tmp_path / "uses.py").write_text(f"from {module} import MyCtrl\n"
+                                      "class Uses(MyCtrl):\n    name = 'uses'\n")
+    line = _one_line_refusal(cli(capfd, "run", "free", "--controller", controller,
+                                 "--duration", "0.01", "--out", "r.h5", cwd=tmp_path))
+    assert re.search(message, line), line
+
+
+@pytest.mark.parametrize("mass", [None, "0"])
+def test_a_urdf_with_no_mass_anywhere_is_refused_naming_it(
+        tmp_path: Path, mass: str | None, capfd: pytest.CaptureFixture[str]) -> None:
+    """No <inertial> at all (or every mass 0): a URDFError line, not a LinAlgError traceback."""
+    if mass is None:
+        text = re.sub(r"<inertial>.*?</inertial>", "", GOOD, flags=re.S)
+    else:
+        text = re.sub(r'<inertia [^>]*/>', '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" '
+                      'izz="0"/>', re.sub(r'mass value="[^"]+"', 'mass value="0"', GOOD))
+    (tmp_path / "arm.urdf").write_text(text)
+    for payload in ("0", "0.1"):
+        line = _one_line_refusal(cli(capfd, "run", "free", "--urdf", "arm.urdf", "--payload",
+                                     payload, "--duration", "0.01", "--out", "r.h5",
+                                     cwd=tmp_path))
+        assert line.endswith("arm.urdf: the chain has zero mass: no moving link has an "
+                             "<inertial> with mass > 0; every moving link needs its mass and "
+                             "inertia"), line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.urdf"]

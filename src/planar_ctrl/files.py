@@ -1,10 +1,11 @@
 """Writing a file so that it is never half-written, never silently overwritten.
 
-The content goes to a temporary twin beside the target (named with the writer's
-pid, so that a later write can tell a stale twin, its writer killed, from one
-being written), is flushed to disk, given the permissions any file the user
-writes gets (``0666 & ~umask``; ``mkstemp`` makes 0600), then renamed over the
-target (``force``) or linked to it, which fails if the target exists.
+The content goes to a temporary twin beside the target (named after it, a long name
+by its hash, and with the writer's pid, so that a later write can tell a stale twin,
+its writer killed, from one being written), is flushed to disk, given the
+permissions any file the user writes gets (``0666 & ~umask``; ``mkstemp`` makes
+0600), then renamed over the target (``force``) or linked to it, which fails if the
+target exists.
 
 A twin whose writer is gone (killed, even by SIGKILL) is removed by the next write to
 its folder.  :class:`WriterLock` is the one-writer-per-output rule: an advisory lock
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import hashlib
 import os
 import re
 import tempfile
@@ -25,8 +27,22 @@ from pathlib import Path
 
 from .errors import ConfigError
 
-__all__ = ["WriterLock", "folder_refusal", "kept_path", "refuse_input", "remove_stale_twins",
-           "same_file", "try_lock", "write_new"]
+__all__ = ["TWIN_EXTRA", "WriterLock", "folder_refusal", "kept_path", "refuse_input",
+           "remove_stale_twins", "same_file", "try_lock", "twin_stem", "write_new"]
+
+#: Longest target name carried whole in its twin's name ``.NAME.<pid>.<8 random><suffix>``;
+#: a longer one is carried as ``.<sha1 16 hex>~.<pid>...``, so the twin of any name that
+#: fits NAME_MAX (255) fits too.
+_WHOLE_NAME_MAX = 200
+#: Bytes a twin adds to a hashed name at most: dots, a 7-digit pid, 8 random, a suffix of 16.
+TWIN_EXTRA = len(".~...") + 16 + 7 + 8 + 16
+
+
+def twin_stem(name: str) -> str:
+    """What a twin of the file ``name`` is named after: ``name``, or its hash when long."""
+    if len(name.encode()) <= _WHOLE_NAME_MAX:
+        return name
+    return hashlib.sha1(name.encode(errors="surrogateescape")).hexdigest()[:16] + "~"
 
 #: A twin of ours: ``.NAME.<pid>.<8 random><suffix>`` (write_new), ``.NAME.<pid>.tmp``
 #: (results tables) or ``.planar-ctrl-probe.<pid>`` (folder_refusal).
@@ -97,7 +113,8 @@ def write_new(target: Path, write: Callable[[Path], None], *, force: bool = Fals
         OSError: The twin could not be made or written; nothing is left behind.
     """
     remove_stale_twins(target)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.{os.getpid()}.", suffix=suffix,
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{twin_stem(target.name)}.{os.getpid()}.",
+                                    suffix=suffix[-16:],
                                     dir=target.parent if str(target.parent) else ".")
     os.close(fd)
     tmp = Path(tmp_name)

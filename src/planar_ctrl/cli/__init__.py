@@ -115,6 +115,10 @@ def _main(argv: Sequence[str] | None) -> int:
     warnings.showwarning = held.show  # the CLI's warnings are one line each
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.debug:  # third-party libraries' logs (tornado, Dask) are shown with --debug only
+        import logging
+
+        logging.basicConfig(level=logging.INFO, format="%(name)s: %(levelname)s: %(message)s")
     try:
         code = int(args.func(args))
         held.flush()

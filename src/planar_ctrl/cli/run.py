@@ -15,6 +15,7 @@ from typing import Any
 from ..choices import BACKENDS, DEFAULT_CONTROLLER, INTEGRATORS, SCENARIO_NAMES
 from ._common import (
     Progress,
+    bounded_float,
     nonneg_float,
     port_number,
     positive_float,
@@ -23,6 +24,9 @@ from ._common import (
 )
 
 __all__ = ["add_parser", "default_output"]
+
+#: Longest --live-wait [s]: a day (a longer wait is a typo, and threading's limit is near).
+_MAX_WAIT = 86400.0
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -74,9 +78,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                       help="its port (default: first free from 7000; 0: any free port)")
     live.add_argument("--live-fps", type=positive_int, default=30, metavar="N",
                       help="most pose updates per second (default 30)")
-    live.add_argument("--live-wait", type=nonneg_float, default=None, metavar="S",
-                      help="seconds to wait for a browser before the run starts (default 10 "
-                      "when a tab is opened, else 0)")
+    live.add_argument("--live-wait", type=bounded_float(0, _MAX_WAIT, "s"), default=None,
+                      metavar="S", help="seconds to wait for a browser before the run starts, "
+                      "at most a day (default 10 when a tab is opened, else 0)")
     live.add_argument("--live-exit", action="store_true",
                       help="exit when the run ends instead of serving its replay")
     live.add_argument("--no-open", action="store_true", help="do not open a browser tab")
@@ -139,7 +143,7 @@ def _start_live(args: argparse.Namespace) -> tuple[Any, Any]:
     """The live viewer's server (and tab), waited on as ``--live-wait`` says."""
     import warnings
 
-    from ..errors import ConfigError, PlanarCtrlWarning
+    from ..errors import ConfigError, PlanarCtrlWarning, PortInUseError
     from ..replay.live import LiveView
     from ..replay.timing import MAX_FPS
     from ..replay.viewer import ReplayViewer, ServerWindow, can_open_browser
@@ -147,7 +151,10 @@ def _start_live(args: argparse.Namespace) -> tuple[Any, Any]:
     warnings.simplefilter("always", PlanarCtrlWarning)
     if not 1 <= args.live_fps <= MAX_FPS:  # before any server starts
         raise ConfigError("--live-fps", args.live_fps, f"an integer in 1..{MAX_FPS}")
-    viewer = ReplayViewer(window=ServerWindow(args.live_host, args.live_port))
+    try:
+        viewer = ReplayViewer(window=ServerWindow(args.live_host, args.live_port))
+    except PortInUseError as err:  # the server says --port: here it is --live-port
+        raise PortInUseError(err.host, err.port, "--live-port") from err
     try:
         live = LiveView(viewer, fps=args.live_fps, label=f"{args.controller} on {args.scenario}")
         # With --json, stdout holds the summary alone.

@@ -18,6 +18,7 @@ import atexit
 import errno
 import ipaddress
 import json
+import logging
 import os
 import socket
 import threading
@@ -32,12 +33,18 @@ import tornado.netutil
 import tornado.web
 import tornado.websocket
 
-from ..errors import PlanarCtrlWarning, ReplayError
+from ..errors import PlanarCtrlWarning, PortInUseError, ReplayError
 from .handlers import FRAME_SHOWN, PageHandler, SocketHandler, StaticHandler, viewer_root, write
 from .log import SceneLog
 
 __all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "FRAME_SHOWN", "PORT_ATTEMPTS", "ReplayServer", "bind",
            "is_loopback"]
+
+# tornado logs every refused or stray request ("404 GET /x", "host 'evil.com' not served")
+# at WARNING; with no handler configured, Python's last-resort handler prints them on the
+# user's terminal.  A NullHandler keeps them off it; a program (or `planar-ctrl --debug`)
+# that configures logging still gets them.
+logging.getLogger("tornado").addHandler(logging.NullHandler())
 
 DEFAULT_HOST = "127.0.0.1"
 #: First port tried when none is given (meshcat's own default).
@@ -83,8 +90,7 @@ def bind(host: str, port: int | None) -> tuple[list[socket.socket], int]:
             if err.errno == errno.EADDRINUSE and port is None:
                 continue
             if err.errno == errno.EADDRINUSE:
-                raise ReplayError(f"port {port} on {host} is already in use (pick another "
-                                  "--port, or omit it to use the first free one)") from err
+                raise PortInUseError(host, candidate) from err
             raise ReplayError(f"cannot listen on {host}:{candidate}: {err}") from err
         return sockets, int(sockets[0].getsockname()[1])
     last = DEFAULT_PORT + PORT_ATTEMPTS - 1

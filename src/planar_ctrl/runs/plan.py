@@ -26,6 +26,7 @@ from ..errors import ConfigError
 from ..overrides import apply_overrides, flatten, to_jsonable
 from ..results.verdict import VERDICT_PREFIX, VerdictConfig
 from ..sim.simulator import SimConfig
+from ..task.scenarios import run_samples
 from .keys import KeyTable
 from .spec import SIM_KEYS, RunSpec, key_table_of, resolve_groups, split_keys
 
@@ -133,6 +134,9 @@ class RunPlan:
         chosen = frozenset((g, f) for g, keys in zip(("scenario", "env", "controller"),
                                                       groups[1:4], strict=True) for f in keys)
         verdict = apply_overrides(VerdictConfig(), groups.verdict, VERDICT_PREFIX)
+        # Steps and memory checked before any work (the arm's joints: when it is loaded).
+        run_samples(done.duration if done.duration is not None else task.path().duration,
+                    done.dt)
         return cls(done.scenario, done.controller_name,
                    ArmSource(done.urdf, done.robot, done.tip_frame, done.payload,
                              done.gravity_scale),

@@ -31,7 +31,7 @@ from typing import Any
 import pandas as pd
 
 from ..errors import RecordingError, SweepError
-from ..files import WriterLock, kept_path
+from ..files import WriterLock, kept_path, twin_stem
 from ..runs.output import make_folder
 
 __all__ = ["FINAL_STATUSES", "FORMATS", "ResultsTable", "read_results"]
@@ -210,7 +210,7 @@ class ResultsTable:
             if self.path is None or self._pending == 0:
                 self._pending = 0
                 return
-            tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+            tmp = self.path.with_name(f".{twin_stem(self.path.name)}.{os.getpid()}.tmp")
             df = self.frame()
             try:
                 self._write(df, tmp)
