@@ -123,3 +123,16 @@ def test_energy_functions_are_consistent(arm: ArmModel) -> None:
     """Kinetic energy equals v^T M v / 2."""
     q, v = np.array([0.1, 0.2, 0.3]), np.array([0.5, -1.0, 2.0])
     assert_allclose(arm.kinetic_energy(q, v), 0.5 * v @ arm.mass_matrix(q) @ v, rtol=1e-12)
+
+
+@pytest.mark.parametrize("payload", [0.0, 1e-15])
+def test_a_joint_that_moves_no_mass_is_refused(tmp_path: Path, payload: float) -> None:
+    """The bundled arm without link3's inertial and no payload: joint3 has no dynamics."""
+    text = bundled_urdf_path().read_text()
+    start = text.index('<link name="link3">')
+    inertial = text[text.index("<inertial>", start):text.index("</inertial>", start) + 11]
+    path = tmp_path / "no_last_inertial.urdf"
+    path.write_text(text.replace(inertial, "", 1))
+    with pytest.raises(URDFError, match="'joint3' move no mass"):
+        ArmModel.from_urdf(path, payload=payload)
+    assert ArmModel.from_urdf(path, payload=0.1).nv == 3  # a payload gives it its dynamics

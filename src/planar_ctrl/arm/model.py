@@ -82,6 +82,22 @@ def _add_tip_and_payload(model: pin.Model, tip_frame: str, payload: float, sourc
         frame = model.frames[model.getFrameId(tip_name)]
         point = pin.Inertia(float(payload), np.zeros(3), np.zeros((3, 3)))
         model.appendBodyToJoint(frame.parentJoint, point, frame.placement)
+    _check_moves_mass(model, source)
+
+
+def _check_moves_mass(model: pin.Model, source: str) -> None:
+    """Refuse a chain whose mass matrix is singular: a joint that moves no mass or inertia
+    (its links and the payload beyond it all massless) has no dynamics to simulate."""
+    q = pin.neutral(model)  # (nq,)
+    M = pin.crba(model, model.createData(), q)  # (nv, nv) [kg m^2]
+    M = np.triu(M) + np.triu(M, 1).T
+    scale = max(float(np.max(np.abs(np.diag(M)))), 1e-300)
+    idle = [model.names[j + 1] for j in range(model.nv) if M[j, j] <= 1e-12 * scale]
+    if idle or float(np.linalg.eigvalsh(M)[0]) <= 1e-12 * scale:
+        what = (f"joint(s) {', '.join(map(repr, idle))} move no mass" if idle
+                else "the mass matrix is singular")
+        raise URDFError(source, f"{what}: every joint needs a link with an <inertial> (mass "
+                        "and inertia) beyond it, or a payload at the tip (--payload > 0)")
 
 
 class ArmModel:
