@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from helpers import cli
 
-from planar_ctrl.errors import RecordingError, RecordingExistsError
+from planar_ctrl.errors import ConfigError, RecordingError, RecordingExistsError
 from planar_ctrl.results.recording import read_recording
 from planar_ctrl.runs.output import Output, default_stem, make_folder
 from planar_ctrl.runs.run import RunSpec, run
@@ -93,3 +93,16 @@ def test_an_output_needs_a_file_name() -> None:
     """An empty path is no output."""
     with pytest.raises(RecordingError, match="file name"):
         Output(Path(""))
+
+
+def test_run_from_python_never_writes_over_its_urdf(tmp_path: Path) -> None:
+    """run(spec, out=<its own URDF>, force=True) is refused and the URDF is left as it was."""
+    from planar_ctrl.arm.model import bundled_urdf_path
+
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(bundled_urdf_path().read_text())
+    before = urdf.read_bytes()
+    with pytest.raises(ConfigError, match="not one of the command's inputs"):
+        run(RunSpec("free", "pd", urdf=str(urdf), overrides={"sim.duration": "0.1"}),
+            out=urdf, force=True)
+    assert urdf.read_bytes() == before

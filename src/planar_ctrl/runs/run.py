@@ -30,6 +30,7 @@ from ..errors import (
     DivergenceError,
     RecordingError,
 )
+from ..files import refuse_input
 from ..results.recording import Recording
 from ..sim.loop import ChunkHook
 from ..sim.simulator import SimResult, simulate
@@ -148,6 +149,8 @@ def run(
     """
     clock = _Clock()
     plan = spec if isinstance(spec, RunPlan) else RunPlan.from_spec(spec)
+    if isinstance(out, (str, Path)):  # as the CLI: the recording never replaces an input
+        refuse_input(out, [plan.arm.urdf, plan.controller.rpartition(":")[0] or None], "out")
     output = Output.open(out, force=force) if isinstance(out, (str, Path)) else out
     clock.lap("resolve")
     try:
