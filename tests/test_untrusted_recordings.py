@@ -325,3 +325,14 @@ def test_the_escaping_helpers(text: str, terminal: str, math: str) -> None:
     assert terminal_safe(text) == terminal
     assert mathtext_safe(text) == math
     assert terminal_safe("a\nb", keep_lines=True) == "a\nb"
+
+
+def test_comparison_figures_draw_mathtext_names_literally(tmp_path: Path) -> None:
+    """figures.compare draws a run named like mathtext (``$\\frac{$``) without crashing."""
+    from planar_ctrl import RunSpec, run
+    from planar_ctrl.figures.compare import ablation_figure, controllers_figure
+
+    rec = run(RunSpec("wall", "pd", overrides={"sim.duration": "0.2"})).recording
+    recs = {r"$\frac{$": rec, "a$b": rec}
+    assert controllers_figure(recs, "wall", "force", tmp_path / "f.png").is_file()
+    assert ablation_figure(recs, tmp_path / "a.png").is_file()

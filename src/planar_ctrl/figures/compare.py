@@ -10,7 +10,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from ..errors import ConfigError
+from ..errors import ConfigError, mathtext_safe
 from ..results.recording import Recording
 from ._common import DESIRED, mark_events, save_figure, thin
 
@@ -37,7 +37,7 @@ def ablation_figure(recs: Mapping[str, Recording], path: str | Path) -> Path:
             # Variants (K_I = 0) dashed, in the colour of their default.
             style = "-" if i < 2 else "--"
             ax.semilogy(*thin(t, np.maximum(err, 1e-9)), color=f"C{i % 2 + 1}",
-                        linestyle=style, linewidth=1.0, label=label)
+                        linestyle=style, linewidth=1.0, label=mathtext_safe(label))
         ax.set_ylabel(f"joint {j + 1} |error| [rad]")
         mark_events(ax, _events(first), first.data["t"])
     axes[0].legend(loc="lower left", fontsize=8, ncol=2)
@@ -65,10 +65,10 @@ def controllers_figure(recs: Mapping[str, Recording], task: str, quantity: str,
         style: dict[str, Any] = {"color": f"C{i % 10}", "linewidth": 1.0,
                  "linestyle": "-" if i < 10 else ":"}
         if quantity == "force":
-            ax.plot(*thin(t, d["f_n"]), label=name, **style)
+            ax.plot(*thin(t, d["f_n"]), label=mathtext_safe(name), **style)
         else:
             err = np.hypot(*(d["x_ref"][:, :2] - d["x"][:, :2]).T) * 1e3
-            ax.semilogy(*thin(t, np.maximum(err, 1e-6)), label=name, **style)
+            ax.semilogy(*thin(t, np.maximum(err, 1e-6)), label=mathtext_safe(name), **style)
     if first is not None:
         t = first.data["t"]
         if quantity == "force":
@@ -86,6 +86,6 @@ def controllers_figure(recs: Mapping[str, Recording], task: str, quantity: str,
     ax.legend(loc="best", fontsize=8, ncol=2)
     ref = {"wall": "Figs. 9, 14", "circle": "Figs. 15-17"}.get(task, "")
     what = "normal contact force" if quantity == "force" else "tip position error"
-    fig.suptitle(f"All controllers, {task} task: {what}" + (f" (cf. the paper's {ref})"
-                                                             if ref else ""), fontsize=10)
+    cf = f" (cf. the paper's {ref})" if ref else ""
+    fig.suptitle(f"All controllers, {mathtext_safe(task)} task: {what}{cf}", fontsize=10)
     return save_figure(fig, Path(path))
