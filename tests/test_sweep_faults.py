@@ -86,6 +86,8 @@ def test_ctrl_c_keeps_finished_rows_and_resume_completes(
     finally:
         proc.kill()
     assert proc.returncode == 130, err
+    # One line: no worker's log of the runs the interrupt cancelled, no traceback.
+    assert err.strip().splitlines() == ["planar-ctrl: interrupted"], err
     first = read_results(out)
     assert 0 < len(first) < 32 and first["run_id"].is_unique
     # The resume needs no new process, nor a cluster of its own: the session's.

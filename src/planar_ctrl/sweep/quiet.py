@@ -1,10 +1,12 @@
-"""Keep distributed's shutdown chatter off the user's terminal.
+"""Keep distributed's shutdown and cancellation chatter off the user's terminal.
 
 When a sweep ends, the local cluster closes its scheduler and its workers; a worker
 whose heartbeat is in flight at that moment logs "Failed to communicate with
 scheduler during heartbeat" at ERROR level with a traceback, although nothing
-went wrong.  A filter on the worker's logger drops exactly those records; any
-other error a worker logs still shows.
+went wrong; and on Ctrl-C every run in flight is cancelled, which a worker logs as
+"Async instruction ... ended with CancelledError" at WARNING.  A filter on the
+worker's loggers drops exactly those records; any other error a worker logs still
+shows.
 """
 
 from __future__ import annotations
@@ -17,8 +19,10 @@ from distributed.diagnostics.plugin import WorkerPlugin
 __all__ = ["NOISE", "QuietShutdown", "QuietShutdownPlugin", "install"]
 
 #: Messages that mean "the scheduler went first", logged by ``distributed.worker``.
-NOISE: tuple[str, ...] = ("Failed to communicate with scheduler during heartbeat",)
-_LOGGERS = ("distributed.worker", "distributed.nanny")
+NOISE: tuple[str, ...] = ("Failed to communicate with scheduler during heartbeat",
+                          # a run cancelled by the sweep itself (Ctrl-C, SIGTERM, an error)
+                          "ended with CancelledError")
+_LOGGERS = ("distributed.worker", "distributed.nanny", "distributed.worker.state_machine")
 
 
 class QuietShutdown(logging.Filter):

@@ -11,6 +11,7 @@ import math
 import os
 import socket
 import time
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -77,7 +78,12 @@ def run_point(point: RunPoint, save_runs: str | None = None) -> dict[str, Any]:
     out = str(Path(save_runs) / f"{point.run_id}.h5") if save_runs else None
     worker = f"{socket.gethostname()}:{os.getpid()}"
     try:
-        outcome = run(point.spec(), out=out, force=True)
+        # A diverging run's numpy RuntimeWarnings (overflow, invalid value) are its
+        # symptoms, and its row says it diverged: on a worker they would only reach the
+        # user's terminal as raw lines, unattributed to any run.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            outcome = run(point.spec(), out=out, force=True)
     except Exception as err:
         return make_row(point, "failed", error=f"{type(err).__name__}: {err}",
                         worker_seconds=time.perf_counter() - start,
