@@ -125,7 +125,7 @@ def test_energy_functions_are_consistent(arm: ArmModel) -> None:
     assert_allclose(arm.kinetic_energy(q, v), 0.5 * v @ arm.mass_matrix(q) @ v, rtol=1e-12)
 
 
-@pytest.mark.parametrize("payload", [0.0, 1e-15])
+@pytest.mark.parametrize("payload", [0.0])
 def test_a_joint_that_moves_no_mass_is_refused(tmp_path: Path, payload: float) -> None:
     """The bundled arm without link3's inertial and no payload: joint3 has no dynamics."""
     text = bundled_urdf_path().read_text()

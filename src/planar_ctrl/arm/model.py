@@ -86,18 +86,17 @@ def _add_tip_and_payload(model: pin.Model, tip_frame: str, payload: float, sourc
 
 
 def _check_moves_mass(model: pin.Model, source: str) -> None:
-    """Refuse a chain whose mass matrix is singular: a joint that moves no mass or inertia
-    (its links and the payload beyond it all massless) has no dynamics to simulate."""
-    q = pin.neutral(model)  # (nq,)
-    M = pin.crba(model, model.createData(), q)  # (nv, nv) [kg m^2]
-    M = np.triu(M) + np.triu(M, 1).T
-    scale = max(float(np.max(np.abs(np.diag(M)))), 1e-300)
-    idle = [model.names[j + 1] for j in range(model.nv) if M[j, j] <= 1e-12 * scale]
-    if idle or float(np.linalg.eigvalsh(M)[0]) <= 1e-12 * scale:
-        what = (f"joint(s) {', '.join(map(repr, idle))} move no mass" if idle
-                else "the mass matrix is singular")
-        raise URDFError(source, f"{what}: every joint needs a link with an <inertial> (mass "
-                        "and inertia) beyond it, or a payload at the tip (--payload > 0)")
+    """Refuse a chain with a joint that moves no mass or inertia (its links and the payload
+    beyond it all massless): its row of M(q) is zero, so it has no dynamics to simulate.
+
+    Only an exact zero: a merely small entry (1e-15 kg beside 1e300 kg) is the user's arm,
+    and its run says what it does."""
+    M = pin.crba(model, model.createData(), pin.neutral(model))  # (nv, nv) [kg m^2]
+    idle = [model.names[j + 1] for j in range(model.nv) if not M[j, j] > 0.0]
+    if idle:
+        raise URDFError(source, f"joint(s) {', '.join(map(repr, idle))} move no mass: every "
+                        "joint needs a link with an <inertial> (mass and inertia) beyond it, "
+                        "or a payload at the tip (--payload > 0)")
 
 
 class ArmModel:
