@@ -170,6 +170,7 @@ def _rebuild(model: pin.Model, plane: Plane, source: str) -> pin.Model:
         new.appendBodyToJoint(jid, C.inverse().act(model.inertias[i]), pin.SE3.Identity())
         new.armature[jid - 1] = model.armature[iv]
         new.damping[jid - 1] = model.damping[iv]
+        new.friction[jid - 1] = model.friction[iv]
     for f in list(model.frames)[1:]:
         placement = change[f.parentJoint].inverse() * f.placement
         new.addFrame(pin.Frame(f.name, f.parentJoint, f.parentFrame, placement, f.type,

@@ -214,6 +214,8 @@ def _print_summary(scenario: str, controller: str, m: dict) -> None:
     placed = f", task scaled by {scale:.3g} to the arm's reach" if scale != 1.0 else ""
     print(f"  payload {m.get('payload', 0.0):g} kg at the tip, gains {m.get('gains', 'paper')}"
           f"{placed}")
+    for line in m.get("realism", ()):  # the plant is not the model (plant.*, friction.*)
+        print(f"  {line}")
     print(f"  max |joint error| [rad]   {_fmt(m['max_abs_joint_error'])}")
     if not m.get("joint_errors_meaningful", True):
         print(f"    (not a measure of this run: {controller} acts on the tip, and this redundant "

@@ -3,6 +3,8 @@
 * ``sim.*``: the run (``sim.dt``, ``sim.duration``, ``sim.payload``, ``sim.gains``, ...);
 * ``scenario.*``: the task; ``env.*``: the environment;
 * ``verdict.*``: the thresholds of the run's verdict (:mod:`planar_ctrl.results.verdict`);
+* ``plant.*`` and ``friction.*``: how the simulated arm differs from the controller's
+  (:class:`~planar_ctrl.sim.realism.PlantConfig`; one group, ``plant``);
 * ``<registry name>.*``: a controller's parameters, each part of a composition
   under its own registry name, so a parameter has one key wherever its
   controller appears: the tuned PID's K_P is ``nn-pid.kp`` under ``nn-pid`` and
@@ -26,15 +28,21 @@ from ..controllers.registry import controller_class
 from ..errors import ConfigError, PlanarCtrlWarning
 from ..overrides import flatten
 from ..results.verdict import VERDICT_PREFIX, VerdictConfig
+from ..sim.realism import PlantConfig
 
-__all__ = ["SIM_PREFIX", "Key", "KeyTable", "key_table"]
+__all__ = ["SIM_PREFIX", "Key", "KeyTable", "key_table", "plant_key"]
 
 SIM_PREFIX = "sim."
 
 
+def plant_key(field: str) -> str:
+    """The ``--set`` key of a :class:`PlantConfig` field path (``friction.*`` stays)."""
+    return field if field.startswith("friction.") else f"plant.{field}"
+
+
 class Key(NamedTuple):
     """Where a key goes: its group (``sim``, ``scenario``, ``env``, ``verdict``,
-    ``controller``), the field path inside that group's config, and its default."""
+    ``plant``, ``controller``), the field path inside that group's config, and its default."""
 
     group: str
     field: str
@@ -113,6 +121,7 @@ def key_table(task: Any, env: Any, controller: str | Controller | type[Controlle
     keys.update({f"env.{k}": Key("env", k, v) for k, v in flatten(env).items()})
     keys.update({VERDICT_PREFIX + k: Key("verdict", k, v)
                  for k, v in flatten(VerdictConfig()).items()})
+    keys.update({plant_key(k): Key("plant", k, v) for k, v in flatten(PlantConfig()).items()})
     ctrl, ctrl_aliases = _controller_keys(controller)
     keys.update(ctrl)
     for old, new in ctrl_aliases.items():

@@ -25,9 +25,10 @@ from ..controllers.registry import controller_class
 from ..errors import ConfigError
 from ..overrides import apply_overrides, flatten, to_jsonable
 from ..results.verdict import VERDICT_PREFIX, VerdictConfig
+from ..sim.realism import PlantConfig
 from ..sim.simulator import SimConfig
 from ..task.scenarios import run_samples
-from .keys import KeyTable
+from .keys import KeyTable, plant_key
 from .spec import SIM_KEYS, RunSpec, key_table_of, resolve_groups, split_keys
 
 __all__ = ["ArmSource", "RunPlan"]
@@ -93,6 +94,8 @@ class RunPlan:
         task_scale: The task's scale to the arm's reach [-] (1: the paper's task).
         auto_gains: The automatic gains applied, field -> value.
         verdict: The thresholds of the run's verdict, every ``verdict.*`` key applied.
+        plant: How the plant differs from the controller's model, every ``plant.*`` and
+            ``friction.*`` key applied (the default: it does not).
         keys: The key table (names in messages); not part of the plan's value.
         instance: The controller instance a spec gave, if any; not part of its value.
     """
@@ -111,6 +114,7 @@ class RunPlan:
     task_scale: float = 1.0
     auto_gains: tuple[tuple[str, Any], ...] = ()
     verdict: VerdictConfig = field(default_factory=VerdictConfig)
+    plant: PlantConfig = field(default_factory=PlantConfig)
     keys: KeyTable | None = field(default=None, compare=False, repr=False)
     instance: Controller | None = field(default=None, compare=False, repr=False)
     controller_cls: type[Controller] | None = field(default=None, compare=False, repr=False)
@@ -134,6 +138,7 @@ class RunPlan:
         chosen = frozenset((g, f) for g, keys in zip(("scenario", "env", "controller"),
                                                       groups[1:4], strict=True) for f in keys)
         verdict = apply_overrides(VerdictConfig(), groups.verdict, VERDICT_PREFIX)
+        plant = _plant_config(groups.plant)
         # Steps and memory checked before any work (the arm's joints: when it is loaded).
         run_samples(done.duration if done.duration is not None else task.path().duration,
                     done.dt)
@@ -142,7 +147,7 @@ class RunPlan:
                              done.gravity_scale),
                    done.sim_config(), done.duration, done.gains, task, env, ctrl,
                    tuple((k, str(v)) for k, v in spec.overrides.items()), chosen,
-                   verdict=verdict, keys=table, instance=instance, controller_cls=klass)
+                   verdict=verdict, plant=plant, keys=table, instance=instance, controller_cls=klass)
 
     @property
     def controller_label(self) -> str:
@@ -196,6 +201,10 @@ class RunPlan:
         values.update(flatten(self.env, "env."))
         values.update(flatten(self.verdict, VERDICT_PREFIX))
         values.update(flatten(self.controller_config))
+        # Only the plant keys set: a run of before keeps its id.
+        default = flatten(PlantConfig())
+        values.update({plant_key(k): v for k, v in flatten(self.plant).items()
+                       if v != default[k]})
         return values
 
     def to_dict(self) -> dict[str, Any]:
@@ -207,7 +216,7 @@ class RunPlan:
                 "controller_config": to_jsonable(self.controller_config),
                 "given": dict(self.given), "task_scale": self.task_scale,
                 "auto_gains": to_jsonable(dict(self.auto_gains)),
-                "verdict": to_jsonable(self.verdict),
+                "verdict": to_jsonable(self.verdict), "plant": to_jsonable(self.plant),
                 "instance": self.instance is not None}
 
     def to_json(self) -> str:
@@ -243,3 +252,15 @@ class RunPlan:
     def from_json(cls, text: str) -> RunPlan:
         """:meth:`from_dict` of JSON text."""
         return cls.from_dict(json.loads(text))
+
+
+def _plant_config(given: dict[str, Any]) -> PlantConfig:
+    """:class:`PlantConfig` with ``given`` (field path -> value) applied, errors named by
+    the key typed (``friction.coulomb``, ``plant.mass_scale``)."""
+    try:
+        return apply_overrides(PlantConfig(), given)
+    except ConfigError as err:
+        key = err.key if err.key.startswith(("plant.", "friction.")) else plant_key(err.key)
+        if key == err.key:
+            raise
+        raise ConfigError(key, err.value, err.allowed) from err

@@ -4,22 +4,64 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from ..arm.model import ArmModel
+from ..arm.variant import arm_numbers
 from ..controllers.base import Controller
 from ..overrides import to_jsonable
 from ..results.metrics import run_metrics
 from ..results.recording import Recording, RecordingHeader
 from ..sim import SimResult
+from ..sim.realism import JointFriction
 from ..task.scenarios import Task
 from .plan import RunPlan
 
-__all__ = ["record", "scenario_metadata"]
+__all__ = ["plant_metadata", "realism_lines", "record", "scenario_metadata"]
 
 
-def scenario_metadata(plan: RunPlan, arm: ArmModel, task: Task) -> dict[str, Any]:
-    """The recording's ``scenario`` attribute: every parameter of the run, as JSON."""
+def plant_metadata(plan: RunPlan, arm: ArmModel, plant: ArmModel | None,
+                   friction: JointFriction | None) -> dict[str, Any] | None:
+    """The recording's ``scenario["plant"]``: the config, both arms' numbers and the
+    friction simulated; ``None`` when the plant is the model (every run of before)."""
+    if not plan.plant.differs and friction is None and (plant is None or plant is arm):
+        return None
+    return {"config": to_jsonable(plan.plant), "nominal_arm": arm_numbers(arm),
+            "plant_arm": arm_numbers(plant if plant is not None else arm),
+            "friction": None if friction is None else friction.to_dict()}
+
+
+def realism_lines(plan: RunPlan, arm: ArmModel, plant: ArmModel | None,
+                  friction: JointFriction | None) -> list[str]:
+    """The summary's lines on how the plant differs from the model (none: it does not)."""
+    lines = []
+    p = plan.plant
+    if plant is not None and plant is not arm:
+        what = [f"{k} {getattr(p, k):g}" for k in ("mass_scale", "inertia_scale")
+                if getattr(p, k) != 1.0]
+        what += [f"payload {plant.payload:g} kg"] if plant.payload != arm.payload else []
+        what += [f"urdf {p.urdf}"] if p.urdf else []
+        what += [f"armature {list(np.round(plant.model.armature, 6))} kg m^2"] if p.armature \
+            else []
+        lines.append("plant differs from the controller's model: " + ", ".join(what))
+    if friction is not None:
+        f = p.friction
+        urdf = [name for name, given, vals in (("damping", f.viscous, friction.viscous),
+                                               ("friction", f.coulomb, friction.coulomb))
+                if not given and np.any(vals > 0)]
+        src = f" (the URDF's <dynamics {' '.join(urdf)}>)" if urdf else ""
+        lines.append(f"joint friction{src}, model {'tanh' if friction.smooth else 'stick'}: "
+                     f"viscous {friction.viscous.tolist()} N m s/rad, coulomb "
+                     f"{friction.coulomb.tolist()} N m, static {friction.static.tolist()} N m")
+    return lines
+
+
+def scenario_metadata(plan: RunPlan, arm: ArmModel, task: Task, plant: ArmModel | None = None,
+                      friction: JointFriction | None = None) -> dict[str, Any]:
+    """The recording's ``scenario`` attribute: every parameter of the run, as JSON
+    (``plant`` and ``friction``: the plant's arm and friction, when not the model)."""
     plane = arm.plane
-    return {
+    out = {
         "name": plan.scenario,
         "controller": plan.controller_label,
         "controller_source": plan.controller,  # the registry name or class path it ran from
@@ -43,16 +85,22 @@ def scenario_metadata(plan: RunPlan, arm: ArmModel, task: Task) -> dict[str, Any
         "overrides": dict(plan.given),
         "verdict": to_jsonable(plan.verdict),  # the thresholds the run was judged by
     }
+    extra = plant_metadata(plan, arm, plant, friction)
+    if extra is not None:  # absent when the plant is the model: recordings of before stay
+        out["plant"] = extra
+    return out
 
 
 def record(plan: RunPlan, arm: ArmModel, task: Task, result: SimResult,
-           controller: Controller) -> Recording:
+           controller: Controller, plant: ArmModel | None = None,
+           friction: JointFriction | None = None) -> Recording:
     """The recording of ``result`` with its metadata and summary metrics (``run --json``);
-    ``controller`` (the class that ran) adds the metrics its class declares."""
+    ``controller`` (the class that ran) adds the metrics its class declares; ``plant`` and
+    ``friction``: the plant's arm and friction when they are not the model."""
     n = result.samples
     ref = task.reference
     force_ref = -ref.f_n[:n, None] * task.env.normals(ref.x[:n])  # (n, 2) [N]
-    scenario = scenario_metadata(plan, arm, task)
+    scenario = scenario_metadata(plan, arm, task, plant, friction)
     header = RecordingHeader(scenario, arm.urdf_text, arm.tip_frame, arm.payload, arm.gravity,
                              plan.sim.dt, plan.sim.integrator)
     rec = Recording.from_result(result, header, force_ref=force_ref)
@@ -67,5 +115,8 @@ def record(plan: RunPlan, arm: ArmModel, task: Task, result: SimResult,
     metrics["backend"] = result.backend  # which plant produced the numbers (and the rtf)
     metrics["controller_path"] = result.controller_path  # kernel or per-step Python
     metrics.update(gains=plan.gain_rule, task_scale=plan.task_scale, payload=arm.payload)
+    lines = realism_lines(plan, arm, plant, friction)
+    if lines:
+        metrics["realism"] = lines
     rec.metrics = metrics
     return rec

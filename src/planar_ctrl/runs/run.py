@@ -33,6 +33,7 @@ from ..errors import (
 from ..files import refuse_input
 from ..results.recording import Recording
 from ..sim.loop import ChunkHook
+from ..sim.realism import JointFriction
 from ..sim.simulator import SimResult, simulate
 from ..task.placement import PLACEMENT_KEYS, fit_to_arm
 from ..task.scenarios import Task, build_task
@@ -178,14 +179,16 @@ def _execute(plan: RunPlan, output: Output | None, clock: _Clock, hooks: _Hooks)
     plan, task = _place_task(plan, arm)
     clock.lap("task")
     plan, controller = _build_controller(plan, arm, task, hooks.controller)
+    plant = plan.plant.arm(arm)  # the controller keeps arm; the plant may differ
+    friction = plan.plant.joint_friction(plant)
     clock.lap("controller")
     try:
-        result, error = _simulate(plan, arm, task, controller, hooks)
+        result, error = _simulate(plan, arm, task, controller, hooks, plant, friction)
     except (ControllerFailedError, ControllerOutputError) as err:
-        _keep_partial(plan, arm, task, controller, output, err)
+        _keep_partial(plan, arm, task, controller, output, err, plant, friction)
         raise
     clock.lap("loop")
-    rec = record(plan, arm, task, result, controller)
+    rec = record(plan, arm, task, result, controller, plant, friction)
     clock.lap("record")
     path = output.write(rec) if output is not None else None
     clock.lap("write")
@@ -195,13 +198,14 @@ def _execute(plan: RunPlan, output: Output | None, clock: _Clock, hooks: _Hooks)
 
 def _keep_partial(plan: RunPlan, arm: ArmModel, task: Task, controller: Controller,
                   output: Output | None,
-                  err: ControllerFailedError | ControllerOutputError) -> None:
+                  err: ControllerFailedError | ControllerOutputError,
+                  plant: ArmModel | None = None, friction: JointFriction | None = None) -> None:
     """The rows before a controller's failure recorded, as a divergence's are, and written
     to ``output``; ``err.kept`` says where (or why not)."""
     result = err.result
     if result is None or result.samples == 0:
         return  # it failed on its first step: nothing to keep
-    err.recording = rec = record(plan, arm, task, result, controller)
+    err.recording = rec = record(plan, arm, task, result, controller, plant, friction)
     if output is None:
         return
     try:
@@ -252,13 +256,15 @@ def _build_controller(plan: RunPlan, arm: ArmModel, task: Task,
 
 
 def _simulate(plan: RunPlan, arm: ArmModel, task: Task, controller: Controller,
-              hooks: _Hooks) -> tuple[SimResult, DivergenceError | None]:
+              hooks: _Hooks, plant: ArmModel | None = None,
+              friction: JointFriction | None = None) -> tuple[SimResult, DivergenceError | None]:
     """The simulation, and the divergence that stopped it (told why, where a damping
     bound explains it), if any."""
     watch = hooks.watch(arm, task) if hooks.watch is not None else None
     try:
         result = simulate(arm, controller, task.env, task.reference, plan.sim, q0=hooks.q0,
-                          progress=hooks.progress, on_chunk=watch)
+                          progress=hooks.progress, on_chunk=watch,
+                          plant=None if plant is arm else plant, friction=friction)
     except DivergenceError as err:
         q0 = task.reference.q[0] if hooks.q0 is None else hooks.q0
         hint = stability_hint(type(controller), controller.config, arm, q0, plan.sim.dt,

@@ -8,6 +8,8 @@ its dotted keys (``--set``) are:
 * ``env.*``: the environment (``env.k_e``, ``env.x_e``, ...);
 * ``verdict.*``: the thresholds of the run's verdict (``verdict.force_tol``, ...,
   :class:`~planar_ctrl.results.verdict.VerdictConfig`);
+* ``plant.*``, ``friction.*``: the plant's arm and joint friction when they are not the
+  controller's model (:class:`~planar_ctrl.sim.realism.PlantConfig`);
 * ``<controller>.*``: the controller's config (``pd.kp``, ``fuzzy-pid.gain``, ...).
 
 A spec is resolved once into a :class:`~planar_ctrl.runs.plan.RunPlan`; the
@@ -160,6 +162,7 @@ class Groups(NamedTuple):
     env: dict[str, Any]
     controller: dict[str, Any]
     verdict: Mapping[str, Any] = MappingProxyType({})
+    plant: Mapping[str, Any] = MappingProxyType({})
 
 
 def key_table_of(scenario: str, controller: str | Controller | type[Controller]) -> KeyTable:
@@ -187,7 +190,7 @@ def split_keys(spec: RunSpec, table: KeyTable) -> Groups:
         ConfigError: An unknown key (the message lists every valid key).
     """
     groups: dict[str, dict[str, Any]] = {"sim": {}, "scenario": {}, "env": {}, "controller": {},
-                                         "verdict": {}}
+                                         "verdict": {}, "plant": {}}
     for key, value in spec.overrides.items():
         try:
             _, where = table.lookup(key, value)
@@ -199,7 +202,7 @@ def split_keys(spec: RunSpec, table: KeyTable) -> Groups:
             raise
         groups[where.group][where.field] = value
     return Groups(groups["sim"], groups["scenario"], groups["env"], groups["controller"],
-                  groups["verdict"])
+                  groups["verdict"], groups["plant"])
 
 
 def resolve_groups(spec: RunSpec, table: KeyTable, groups: Groups,

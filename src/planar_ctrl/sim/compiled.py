@@ -22,6 +22,7 @@ from ..task.environments.base import Environment
 from ..task.reference import Reference
 from .config import SimConfig
 from .plant import Plant, PlantStatus
+from .realism import JointFriction
 
 __all__ = ["CompiledPlant", "unsupported_reason"]
 
@@ -55,21 +56,27 @@ class CompiledPlant(Plant):
     runs_kernels: ClassVar[bool] = True
 
     def __init__(self, arm: ArmModel, env: Environment, ref: Reference, config: SimConfig,
-                 q0: np.ndarray | None = None, v0: np.ndarray | None = None) -> None:
+                 q0: np.ndarray | None = None, v0: np.ndarray | None = None,
+                 friction: JointFriction | None = None, nominal: ArmModel | None = None) -> None:
         core = native.load()
         reason = unsupported_reason(arm, env)
         if reason is not None:
             raise ValueError(reason)
-        super().__init__(arm, env, ref, config, q0, v0)
-        self._model = model_spec(arm)
+        super().__init__(arm, env, ref, config, q0, v0, friction)
+        plant_model = model_spec(arm)
+        # A controller's kernel keeps the controller's arm; the plant steps its own.
+        self._model = plant_model if nominal is None or nominal is arm else model_spec(nominal)
         env_spec = env.native_spec()
         assert env_spec is not None  # checked by unsupported_reason
         sim = {"dt": config.dt, "rk4": config.integrator == "rk4",
                "saturate": config.saturate, "effort": _f64(arm.effort_limits),
                "max_speed": config.max_speed}
+        if friction is not None:
+            sim["friction"] = {k: (_f64(v) if isinstance(v, np.ndarray) else v)
+                               for k, v in friction.native_spec().items()}
         refs = {key: _f64(getattr(ref, key)) for key in ("t", "q", "v", "a", "x", "xd", "xdd",
                                                          "f_n")}
-        self._core = core.Plant(self._model, env_spec, sim, refs, self.logs, _f64(self.q0),
+        self._core = core.Plant(plant_model, env_spec, sim, refs, self.logs, _f64(self.q0),
                                 _f64(self.v0))
         views = self._core.views()
         self.scalars = views.pop("scalars")

@@ -31,6 +31,7 @@ from ..errors import DivergenceError
 from ..task.environments.base import Environment
 from ..task.reference import Reference
 from .config import SimConfig
+from .realism import JointFriction
 from .result import LoopEnd, SimResult, build_result
 
 __all__ = ["LOG_KEYS", "Plant", "PlantStatus", "StepCode", "read_only"]
@@ -85,6 +86,8 @@ class Plant(ABC):
         config: Step, integrator, saturation, speed bound.
         q0: Initial joint positions [rad], (nq,); default ``ref.q[0]``.
         v0: Initial joint velocities [rad/s], (nv,); default zero.
+        friction: The joint friction to simulate (:mod:`planar_ctrl.sim.realism`); ``None``:
+            none.  ``arm`` is the plant's arm, which may differ from the controller's.
 
     Attributes:
         inp: The observation of the current step, read-only views.
@@ -98,8 +101,10 @@ class Plant(ABC):
     runs_kernels: ClassVar[bool] = False
 
     def __init__(self, arm: ArmModel, env: Environment, ref: Reference, config: SimConfig,
-                 q0: np.ndarray | None = None, v0: np.ndarray | None = None) -> None:
+                 q0: np.ndarray | None = None, v0: np.ndarray | None = None,
+                 friction: JointFriction | None = None) -> None:
         self.arm, self.env, self.ref, self.config = arm, env, ref, config
+        self.friction = friction
         self.nv = arm.nv
         self.n = int(ref.t.shape[0])
         self.q0 = np.array(ref.q[0] if q0 is None else q0, dtype=float)  # (nq,)

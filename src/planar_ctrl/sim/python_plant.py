@@ -16,7 +16,9 @@ import pinocchio as pin
 from ..arm.model import ArmModel
 from ..task.environments.base import Environment
 from ..task.reference import Reference
+from .realism import JointFriction
 from .config import SimConfig
+from .friction import PythonFriction
 from .plant import Plant, PlantStatus, StepCode, read_only
 
 __all__ = ["PythonPlant"]
@@ -28,9 +30,11 @@ class PythonPlant(Plant):
     name: ClassVar[str] = "python"
 
     def __init__(self, arm: ArmModel, env: Environment, ref: Reference, config: SimConfig,
-                 q0: np.ndarray | None = None, v0: np.ndarray | None = None) -> None:
-        super().__init__(arm, env, ref, config, q0, v0)
+                 q0: np.ndarray | None = None, v0: np.ndarray | None = None,
+                 friction: JointFriction | None = None) -> None:
+        super().__init__(arm, env, ref, config, q0, v0, friction)
         nv = self.nv
+        self._fric = None if friction is None else PythonFriction(friction, arm.model, arm.data)
         self._q, self._v = self.q0.copy(), self.v0.copy()  # the state (nq,), (nv,)
         self._buf = {key: np.zeros(nv) for key in ("q", "v", "q_ref", "v_ref", "a_ref")}
         self._buf.update({key: np.zeros(3) for key in ("x", "xd", "x_ref", "xd_ref", "xdd_ref")})
@@ -82,6 +86,43 @@ class PythonPlant(Plant):
             tau = tau + fx * J6[0] + fy * J6[1]
         return pin.aba(arm.model, arm.data, q, v, tau)
 
+    def _contact_tau(self, q: np.ndarray, tau: np.ndarray, J6: np.ndarray | None = None,
+                     px: float = 0.0, py: float = 0.0) -> np.ndarray:
+        """``tau + J^T f(q)``: the torque with the contact's (as :meth:`_accel` adds it)."""
+        arm = self.arm
+        if J6 is None:
+            J6 = pin.computeFrameJacobian(arm.model, arm.data, q, arm.tip_id, self._lwa)
+            px, py, _ = self._oMf[arm.tip_id].translation.tolist()
+        fx, fy, _ = self.env.force(px, py)
+        if fx != 0.0 or fy != 0.0:
+            tau = tau + fx * J6[0] + fy * J6[1]
+        return tau
+
+    def _friction_step(self, q: np.ndarray, v: np.ndarray,
+                       tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One step with joint friction (:mod:`planar_ctrl.sim.friction`): the stick/slip
+        state at the step's start, held over the stages; a reversal stopped at the end."""
+        fr, h = self._fric, self.config.dt
+        assert fr is not None
+        t1 = self._contact_tau(q, tau, self._J6, self._px, self._py)
+        v = fr.begin(q, v, t1)
+        a1 = fr.accel(q, v, t1)
+        if self.config.integrator != "rk4":
+            v = fr.end(v + h * a1)
+            return q + h * v, v
+        hh, h6 = 0.5 * h, h / 6.0
+        v2 = v + hh * a1
+        q2 = q + hh * v
+        a2 = fr.accel(q2, v2, self._contact_tau(q2, tau))
+        v3 = v + hh * a2
+        q3 = q + hh * v2
+        a3 = fr.accel(q3, v3, self._contact_tau(q3, tau))
+        v4 = v + h * a3
+        q4 = q + h * v3
+        a4 = fr.accel(q4, v4, self._contact_tau(q4, tau))
+        q = q + h6 * (v + 2.0 * (v2 + v3) + v4)
+        return q, fr.end(v + h6 * (a1 + 2.0 * (a2 + a3) + a4))
+
     def _fail(self, code: int, at: int, value: float) -> int:
         self._code, self._at, self._value = code, at, value
         return code
@@ -114,8 +155,10 @@ class PythonPlant(Plant):
             L["fn"][k] = fn
         self._done = k + 1
         h = self.config.dt
-        a1 = self._accel(q, v, tau, self._J6, self._px, self._py)
-        if self.config.integrator == "rk4":
+        if self._fric is not None:
+            q, v = self._friction_step(q, v, tau)
+        elif self.config.integrator == "rk4":
+            a1 = self._accel(q, v, tau, self._J6, self._px, self._py)
             hh, h6 = 0.5 * h, h / 6.0
             v2 = v + hh * a1
             a2 = self._accel(q + hh * v, v2, tau)
@@ -126,7 +169,7 @@ class PythonPlant(Plant):
             q = q + h6 * (v + 2.0 * (v2 + v3) + v4)
             v = v + h6 * (a1 + 2.0 * (a2 + a3) + a4)
         else:
-            v = v + h * a1
+            v = v + h * self._accel(q, v, tau, self._J6, self._px, self._py)
             q = q + h * v
         self._q, self._v = q, v
         sv, sq = float(v @ v), float(q @ q)

@@ -26,30 +26,35 @@ from .config import SimConfig
 from .loop import ChunkHook, drive
 from .plant import Plant
 from .python_plant import PythonPlant
+from .realism import JointFriction
 from .result import SimResult
 
 __all__ = ["make_plant", "simulate"]
 
 
 def make_plant(arm: ArmModel, env: Environment, ref: Reference, config: SimConfig,
-               q0: np.ndarray | None = None, v0: np.ndarray | None = None) -> Plant:
+               q0: np.ndarray | None = None, v0: np.ndarray | None = None, *,
+               nominal: ArmModel | None = None, friction: JointFriction | None = None) -> Plant:
     """The plant ``config.backend`` asks for (``auto``: compiled where it is built and applies).
+
+    ``arm`` is the plant's arm; ``nominal`` the controller's (its kernel's model), default
+    ``arm``; ``friction`` the joint friction (:mod:`planar_ctrl.sim.realism`), if any.
 
     Raises:
         NativeUnavailableError: ``native`` was asked for and the extension is not built.
         ConfigError: ``native`` was asked for and this arm or environment is not one it models.
     """
     if config.backend == "python":
-        return PythonPlant(arm, env, ref, config, q0, v0)
+        return PythonPlant(arm, env, ref, config, q0, v0, friction)
     reason = unsupported_reason(arm, env)
     if config.backend == "native":
         native.load()  # NativeUnavailableError, with how to build it
         if reason is not None:
             raise ConfigError("backend", "native", "'python' or 'auto' for this run", reason)
-        return CompiledPlant(arm, env, ref, config, q0, v0)
+        return CompiledPlant(arm, env, ref, config, q0, v0, friction, nominal)
     if reason is None and native.available():
-        return CompiledPlant(arm, env, ref, config, q0, v0)
-    return PythonPlant(arm, env, ref, config, q0, v0)
+        return CompiledPlant(arm, env, ref, config, q0, v0, friction, nominal)
+    return PythonPlant(arm, env, ref, config, q0, v0, friction)
 
 
 def simulate(
@@ -63,6 +68,8 @@ def simulate(
     v0: np.ndarray | None = None,
     progress: Callable[[int, int], None] | None = None,
     on_chunk: ChunkHook | None = None,
+    plant: ArmModel | None = None,
+    friction: JointFriction | None = None,
 ) -> SimResult:
     """Run ``controller`` on ``arm`` against ``env`` along ``ref``.
 
@@ -75,6 +82,9 @@ def simulate(
         progress: Called as ``progress(k, N)`` every 1000 steps.
         on_chunk: Called as ``on_chunk(done, logs)`` every 1000 steps (see
             :func:`planar_ctrl.sim.drive`): rows ``[0, done)`` of the plant's logs are final.
+        plant: The plant's arm when it is not the controller's ``arm`` (the same joints:
+            :meth:`planar_ctrl.sim.realism.PlantConfig.arm`); default ``arm``.
+        friction: The joint friction the plant simulates; default none.
 
     Raises:
         DivergenceError: Non-finite torque or state, a joint speed above
@@ -85,11 +95,12 @@ def simulate(
             signals changed.
     """
     cfg = config or SimConfig()
-    plant = make_plant(arm, env, ref, cfg, q0, v0)
+    sim_plant = make_plant(plant if plant is not None else arm, env, ref, cfg, q0, v0,
+                           nominal=arm, friction=friction)
     try:
         controller.reset(arm, dt=cfg.dt)
     except PlanarCtrlError:
         raise
     except Exception as err:  # a bug in a user's reset: the controller's, in one line
         raise ControllerFailedError(controller.label, 0.0, 0, err) from err
-    return drive(plant, controller, use_kernel=cfg.kernels, progress=progress, on_chunk=on_chunk)
+    return drive(sim_plant, controller, use_kernel=cfg.kernels, progress=progress, on_chunk=on_chunk)
