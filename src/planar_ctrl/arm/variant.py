@@ -71,8 +71,12 @@ def plant_arm(nominal: ArmModel, *, urdf: str | Path | None = None, payload: flo
                                  gravity=nominal.gravity, payload=pay)
         arm.source = nominal.source
     else:
-        arm = ArmModel.from_urdf(urdf, tip_frame=nominal.tip_frame, gravity=nominal.gravity,
-                                 payload=pay)
+        try:
+            arm = ArmModel.from_urdf(urdf, tip_frame=nominal.tip_frame, gravity=nominal.gravity,
+                                     payload=pay)
+        except URDFError:  # no frame of the nominal tip's name: its own tip, found by rule
+            arm = ArmModel.from_urdf(urdf, tip_frame="auto", gravity=nominal.gravity,
+                                     payload=pay)
         check_same_structure(nominal, arm)
     model = arm.model
     if mass_scale != 1.0 or inertia_scale != 1.0:

@@ -306,6 +306,13 @@ class Plant {
     pn::StepSpec s;
     s.dt = num(sim, "dt"), s.max_speed = num(sim, "max_speed");
     s.rk4 = flag(sim, "rk4"), s.saturate = flag(sim, "saturate"), s.effort = vec(sim, "effort");
+    if (sim.contains("friction")) {  // planar_ctrl.sim.realism.JointFriction.native_spec()
+      py::dict f = sim["friction"].cast<py::dict>();
+      s.fr.on = true, s.fr.smooth = flag(f, "smooth");
+      s.fr.b = vec(f, "viscous"), s.fr.fc = vec(f, "coulomb"), s.fr.fs = vec(f, "static");
+      s.fr.vs = vec(f, "stribeck_v");
+      s.fr.stick_v = num(f, "stick_v"), s.fr.smooth_v = num(f, "smooth_v");
+    }
     const long nv = q0.size();
     pn::Reference r;
     r.n = ref["t"].cast<Arr>().size();

@@ -21,6 +21,7 @@
 
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
@@ -119,6 +120,17 @@ class Dynamics {
                               const Eigen::VectorXd& a) {
     return pin::rnea(model_, data_, q, v, a);
   }
+  // Joint-space mass matrix M(q) (both triangles, armature included) [kg m^2].
+  const Data::MatrixXs& mass(const Eigen::VectorXd& q) {
+    pin::crba(model_, data_, q);
+    data_.M.triangularView<Eigen::StrictlyLower>() =
+        data_.M.transpose().triangularView<Eigen::StrictlyLower>();
+    return data_.M;
+  }
+  // Coriolis, centrifugal and gravity torques h(q, v) [N m].
+  const Eigen::VectorXd& nle(const Eigen::VectorXd& q, const Eigen::VectorXd& v) {
+    return pin::nonLinearEffects(model_, data_, q, v);
+  }
   // Gravity torque G(q) [N m].
   const Eigen::VectorXd& gravity(const Eigen::VectorXd& q) {
     return pin::computeGeneralizedGravity(model_, data_, q);
@@ -186,10 +198,18 @@ struct Logs {
   double *x = nullptr, *xd = nullptr, *f = nullptr, *fn = nullptr;    // (n, 3), (n, 3), (n, 2), (n,)
 };
 
+// Joint friction (planar_ctrl.sim.realism.JointFriction; the oracle is sim/friction.py).
+struct FrictionSpec {
+  bool on = false, smooth = false;          // smooth: the tanh model, else stick-slip
+  Eigen::VectorXd b, fc, fs, vs;            // (nv,) viscous, Coulomb, static, Stribeck v
+  double stick_v = 1e-3, smooth_v = 1e-2;  // [rad/s]
+};
+
 struct StepSpec {
   double dt = 1e-3, max_speed = 200.0;
   bool rk4 = true, saturate = false;
   Eigen::VectorXd effort;  // (nv,) used when saturate
+  FrictionSpec fr;
 };
 
 // Status codes of a step (planar_ctrl.sim.plant.StepCode mirrors them).
@@ -216,6 +236,7 @@ class Plant {
     tau_ = tau_st_ = v2_ = v3_ = v4_ = a1_ = a2_ = a3_ = a4_ = qs_ = Eigen::VectorXd::Zero(nv_);
     o_.q = o_.v = o_.q_ref = o_.v_ref = o_.a_ref = Eigen::VectorXd::Zero(nv_);
     o_.J = RowJ::Zero(3, nv_);
+    if (s_.fr.on) init_friction();
     if (r_.n > 0) observe();
   }
 
@@ -300,6 +321,7 @@ class Plant {
   }
 
   void integrate() {
+    if (s_.fr.on) return integrate_friction();
     const double h = s_.dt, hh = 0.5 * h, h6 = h / 6.0;
     // Stage 1 is at the step's (q, v): its Jacobian and tip position are observe()'s.
     accel_at(q_, v_, J6_.row(0), J6_.row(1), px_, py_, a1_);
@@ -349,6 +371,152 @@ class Plant {
     }
   }
 
+  // ---- joint friction: the same steps as sim/friction.py (see docs/realism.md)
+  void init_friction() {
+    const FrictionSpec& f = s_.fr;
+    if (f.b.size() != nv_ || f.fc.size() != nv_ || f.fs.size() != nv_ || f.vs.size() != nv_)
+      throw std::invalid_argument("native plant: friction arrays must have nv entries");
+    dry_.assign(nv_, false);
+    stuck_.assign(nv_, false);
+    dirs_ = t1_ = ts_ = ft_ = Eigen::VectorXd::Zero(nv_);
+    for (int i = 0; i < nv_; ++i) dry_[i] = f.fc[i] > 0.0 || f.fs[i] > 0.0;
+    any_dry_ = !f.smooth && std::find(dry_.begin(), dry_.end(), true) != dry_.end();
+  }
+
+  double level(int i, double v) const {  // F(|v|) = Fc + (Fs - Fc) exp(-(|v|/vs)^2)
+    const FrictionSpec& f = s_.fr;
+    const double r = std::abs(v) / f.vs[i];
+    return f.fc[i] + (f.fs[i] - f.fc[i]) * std::exp(-(r * r));
+  }
+
+  // out = tau_ + J(q)^T f(q), as accel() adds the contact.
+  void contact_tau(const Eigen::VectorXd& q, Eigen::VectorXd& out) {
+    const Eigen::Vector3d p = dyn_.tip_position(q);
+    double fx, fy, fn;
+    env_.force(p[0], p[1], fx, fy, fn);
+    const auto& J = dyn_.jacobian(q);
+    if (fx != 0.0 || fy != 0.0)
+      out = tau_ + fx * J.row(0).transpose() + fy * J.row(1).transpose();
+    else
+      out = tau_;
+  }
+
+  // a_F = M_FF^-1 r_F over the joints not stuck (a_S = 0); lam_S = M_SF a_F - r_S if asked.
+  void solve_free(const Eigen::MatrixXd& M, const Eigen::VectorXd& r, Eigen::VectorXd& a,
+                  Eigen::VectorXd* lam) {
+    std::vector<int> F, S;
+    for (int i = 0; i < nv_; ++i) (stuck_[i] ? S : F).push_back(i);
+    Eigen::VectorXd aF = Eigen::VectorXd::Zero(F.size());
+    if (!F.empty()) {
+      Eigen::MatrixXd MFF(F.size(), F.size());
+      Eigen::VectorXd rF(F.size());
+      for (size_t i = 0; i < F.size(); ++i) {
+        rF[i] = r[F[i]];
+        for (size_t j = 0; j < F.size(); ++j) MFF(i, j) = M(F[i], F[j]);
+      }
+      aF = MFF.partialPivLu().solve(rF);
+    }
+    a.setZero(nv_);
+    for (size_t i = 0; i < F.size(); ++i) a[F[i]] = aF[i];
+    if (!lam) return;
+    lam->setZero(nv_);
+    for (int s : S) {
+      double acc = 0.0;
+      for (size_t j = 0; j < F.size(); ++j) acc += M(s, F[j]) * aF[j];
+      (*lam)[s] = acc - r[s];
+    }
+  }
+
+  // The step's stick/slip state: candidates (|v| <= stick_v) held unless |lam| > Fs.
+  void friction_begin(const Eigen::VectorXd& tau) {
+    if (!any_dry_) return;
+    const FrictionSpec& f = s_.fr;
+    bool any = false;
+    for (int i = 0; i < nv_; ++i) {
+      const bool slow = dry_[i] && std::abs(v_[i]) <= f.stick_v;
+      dirs_[i] = (dry_[i] && !slow) ? (v_[i] > 0.0 ? 1.0 : (v_[i] < 0.0 ? -1.0 : 0.0)) : 0.0;
+      stuck_[i] = slow;
+      if (slow) v_[i] = 0.0;
+      any = any || slow;
+    }
+    if (!any) return;
+    const Eigen::MatrixXd M = dyn_.mass(q_);
+    const Eigen::VectorXd h = dyn_.nle(q_, v_);
+    Eigen::VectorXd r(nv_), a(nv_), lam(nv_);
+    while (std::find(stuck_.begin(), stuck_.end(), true) != stuck_.end()) {
+      for (int i = 0; i < nv_; ++i)
+        r[i] = ((tau[i] - h[i]) - f.b[i] * v_[i]) - dirs_[i] * level(i, v_[i]);
+      solve_free(M, r, a, &lam);
+      int worst = -1;
+      double top = 0.0;
+      for (int i = 0; i < nv_; ++i) {
+        if (!stuck_[i]) continue;
+        const double ex = std::abs(lam[i]) - f.fs[i];
+        if (worst < 0 || ex > top) worst = i, top = ex;
+      }
+      if (top <= 0.0) break;
+      stuck_[worst] = false;
+      dirs_[worst] = lam[worst] > 0.0 ? -1.0 : (lam[worst] < 0.0 ? 1.0 : 0.0);
+    }
+  }
+
+  // The acceleration at a stage under tau (contact included) and the friction.
+  void friction_accel(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                      const Eigen::VectorXd& tau, Eigen::VectorXd& a) {
+    const FrictionSpec& f = s_.fr;
+    bool any = false;
+    for (int i = 0; i < nv_; ++i) {
+      const double dry = f.smooth ? level(i, v[i]) * std::tanh(v[i] / f.smooth_v)
+                                  : dirs_[i] * level(i, v[i]);
+      ft_[i] = (tau[i] - f.b[i] * v[i]) - dry;
+      any = any || stuck_[i];
+    }
+    if (!any) {
+      a = dyn_.aba(q, v, ft_);
+      return;
+    }
+    const Eigen::VectorXd r = ft_ - dyn_.nle(q, v);
+    const Eigen::MatrixXd M = dyn_.mass(q);
+    solve_free(M, r, a, nullptr);
+  }
+
+  void friction_end() {
+    if (!any_dry_) return;
+    for (int i = 0; i < nv_; ++i)
+      if (dirs_[i] * v_[i] < 0.0) v_[i] = 0.0;  // dry friction cannot reverse a motion
+  }
+
+  void integrate_friction() {
+    const double h = s_.dt, hh = 0.5 * h, h6 = h / 6.0;
+    if (fx_ != 0.0 || fy_ != 0.0)
+      t1_ = tau_ + fx_ * J6_.row(0).transpose() + fy_ * J6_.row(1).transpose();
+    else
+      t1_ = tau_;
+    friction_begin(t1_);
+    friction_accel(q_, v_, t1_, a1_);
+    if (!s_.rk4) {
+      v_ = v_ + h * a1_;
+      friction_end();
+      q_ = q_ + h * v_;
+      return;
+    }
+    v2_ = v_ + hh * a1_;
+    qs_ = q_ + hh * v_;
+    contact_tau(qs_, ts_);
+    friction_accel(qs_, v2_, ts_, a2_);
+    v3_ = v_ + hh * a2_;
+    qs_ = q_ + hh * v2_;
+    contact_tau(qs_, ts_);
+    friction_accel(qs_, v3_, ts_, a3_);
+    v4_ = v_ + h * a3_;
+    qs_ = q_ + h * v3_;
+    contact_tau(qs_, ts_);
+    friction_accel(qs_, v4_, ts_, a4_);
+    q_ = q_ + h6 * (v_ + 2.0 * (v2_ + v3_) + v4_);
+    v_ = v_ + h6 * (a1_ + 2.0 * (a2_ + a3_) + a4_);
+    friction_end();
+  }
+
   static void put(double* log, long k, int n, const double* src) {
     if (log) std::copy(src, src + n, log + k * n);
   }
@@ -380,6 +548,10 @@ class Plant {
   double px_ = 0, py_ = 0, fx_ = 0, fy_ = 0, fn_ = 0;
   Eigen::VectorXd q_, v_, tau_, tau_st_, v2_, v3_, v4_, a1_, a2_, a3_, a4_, qs_;
   Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor> J6_;  // rows contiguous
+  // Joint friction (used when s_.fr.on): the step's stuck set and sliding directions.
+  std::vector<bool> dry_, stuck_;
+  bool any_dry_ = false;
+  Eigen::VectorXd dirs_, t1_, ts_, ft_;
 };
 
 }  // namespace planar_native
