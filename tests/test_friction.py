@@ -112,14 +112,14 @@ def test_plants_agree_with_friction(integrator: str, model: str) -> None:
 
 def test_friction_keys_are_checked() -> None:
     """Bad friction keys are refused by name."""
-    with pytest.raises(ConfigError, match="friction.coulomb"):
+    with pytest.raises(ConfigError, match=r"friction\.coulomb"):
         FrictionConfig(coulomb=(-1.0,))
-    with pytest.raises(ConfigError, match="friction.model"):
+    with pytest.raises(ConfigError, match=r"friction\.model"):
         FrictionConfig(model="smooth")
     arm = load_arm(None)
-    with pytest.raises(ConfigError, match="friction.static"):
+    with pytest.raises(ConfigError, match=r"friction\.static"):
         PlantConfig(friction=FrictionConfig(coulomb=(0.5,), static=(0.2,))).joint_friction(arm)
-    with pytest.raises(ConfigError, match="friction.viscous"):
+    with pytest.raises(ConfigError, match=r"friction\.viscous"):
         PlantConfig(friction=FrictionConfig(viscous=(0.1, 0.2))).joint_friction(arm)
     assert PlantConfig().joint_friction(arm) is None  # off by default (the bundled arm)
 

@@ -49,7 +49,7 @@ def _scaled(inertia: pin.Inertia, mass_scale: float, inertia_scale: float) -> pi
 
 def plant_arm(nominal: ArmModel, *, urdf: str | Path | None = None, payload: float | None = None,
               mass_scale: float = 1.0, inertia_scale: float = 1.0,
-              armature: Sequence[float] | None = None) -> ArmModel:
+              armature: Sequence[float] | np.ndarray | None = None) -> ArmModel:
     """The plant's arm: ``nominal`` (the same object when nothing differs) or a new one.
 
     Args:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -147,7 +148,8 @@ class RunPlan:
                              done.gravity_scale),
                    done.sim_config(), done.duration, done.gains, task, env, ctrl,
                    tuple((k, str(v)) for k, v in spec.overrides.items()), chosen,
-                   verdict=verdict, plant=plant, keys=table, instance=instance, controller_cls=klass)
+                   verdict=verdict, plant=plant, keys=table, instance=instance,
+                   controller_cls=klass)
 
     @property
     def controller_label(self) -> str:
@@ -254,7 +256,7 @@ class RunPlan:
         return cls.from_dict(json.loads(text))
 
 
-def _plant_config(given: dict[str, Any]) -> PlantConfig:
+def _plant_config(given: Mapping[str, Any]) -> PlantConfig:
     """:class:`PlantConfig` with ``given`` (field path -> value) applied, errors named by
     the key typed (``friction.coulomb``, ``plant.mass_scale``)."""
     try:

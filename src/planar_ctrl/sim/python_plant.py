@@ -16,10 +16,10 @@ import pinocchio as pin
 from ..arm.model import ArmModel
 from ..task.environments.base import Environment
 from ..task.reference import Reference
-from .realism import JointFriction
 from .config import SimConfig
 from .friction import PythonFriction
 from .plant import Plant, PlantStatus, StepCode, read_only
+from .realism import JointFriction
 
 __all__ = ["PythonPlant"]
 

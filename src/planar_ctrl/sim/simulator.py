@@ -103,4 +103,5 @@ def simulate(
         raise
     except Exception as err:  # a bug in a user's reset: the controller's, in one line
         raise ControllerFailedError(controller.label, 0.0, 0, err) from err
-    return drive(sim_plant, controller, use_kernel=cfg.kernels, progress=progress, on_chunk=on_chunk)
+    return drive(sim_plant, controller, use_kernel=cfg.kernels, progress=progress,
+                 on_chunk=on_chunk)
