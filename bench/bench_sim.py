@@ -217,14 +217,20 @@ def mujoco_controller(mj: Any, model: Any, ctrl: Controller, task: Task) -> tupl
                 wall_s), q_log)
 
 
+#: The friction of the "+ friction" rows (issue 21; docs/realism.md): stick-slip on.
+FRICTION_KEYS = {"friction.viscous": "0.2,0.1,0.02", "friction.coulomb": "0.6,0.4,0.05",
+                 "friction.static": "0.9,0.6,0.08"}
+
+
 def ours(name: str, duration: float | None, backend: str = "auto",
-         kernels: bool = True) -> tuple[Row, np.ndarray]:
+         kernels: bool = True, friction: bool = False) -> tuple[Row, np.ndarray]:
     """planar-ctrl with a controller on the wall task; the row and q (N, nv)."""
     out = run(RunSpec(scenario="wall", controller=name, duration=duration, backend=backend,
-                      kernels=kernels))
+                      kernels=kernels, overrides=FRICTION_KEYS if friction else {}))
     res = out.result
     dt = float(res.t[1] - res.t[0])
     how = "python plant" if res.backend == "python" else f"native plant, {res.controller_path}"
+    how += ", + friction" if friction else ""
     status = "" if out.completed else " (diverged)"
     return Row(f"planar-ctrl {name} [{how}]{status}", res.steps * dt, res.wall_seconds), res.q
 
@@ -337,6 +343,11 @@ def main(argv: list[str] | None = None) -> int:
                 q_pd = q
             stats.append(measure(reps, lambda n=name: ours(n, duration, kernels=False))[0])
         stats.append(measure(max(1, reps // 2), lambda n=name: ours(n, duration, "python"))[0])
+    for name in ("pd", "proposed"):  # the cost of joint friction (stick-slip), issue 21
+        if built:
+            stats.append(measure(reps, lambda n=name: ours(n, duration, friction=True))[0])
+        stats.append(measure(max(1, reps // 2),
+                             lambda n=name: ours(n, duration, "python", friction=True))[0])
     user, q_user = measure(reps, lambda: ours(USER_PD, duration))
     stats.append(user)
     mujoco_pd(mj, model, q_ref[:200], v_ref[:200], wall=False)  # warm-up, untimed
