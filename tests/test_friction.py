@@ -138,3 +138,15 @@ def test_urdf_dynamics_are_read_by_default(tmp_path) -> None:  # type: ignore[no
                       backend="native" if native.available() else "python"))
     assert any("URDF's <dynamics damping friction>" in line for line in out.metrics["realism"])
     assert out.recording.scenario["plant"]["friction"]["viscous"] == [0.3] * arm.nv
+
+
+def test_tanh_model_creeps_where_stick_holds() -> None:
+    """The regularised model is smooth but cannot hold: under the load the stick model
+    holds exactly, it creeps (why ``stick`` is the default; docs/realism.md)."""
+    arm = load_arm(None)
+    q0 = _free_run(arm, None, "python", "rk4", 0.002).q[0]
+    g = _gravity_levels(arm, q0)
+    levels = {"coulomb": tuple(0.8 * (1.2 * g + 0.05)), "static": tuple(1.2 * g + 0.05)}
+    smooth = _friction(arm, **levels, model="tanh")  # type: ignore[arg-type]
+    crept = float(np.max(np.abs(_free_run(arm, smooth, "python", "rk4", 1.0).q[-1] - q0)))
+    assert 1e-9 < crept < 1e-1
