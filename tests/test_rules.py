@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
-import pinocchio as pin
 import pytest
+from helpers import script
 
 from planar_ctrl.arm.model import ArmModel
 from planar_ctrl.arm.robots import robot_source
@@ -16,47 +18,22 @@ from planar_ctrl.task.placement import fit_to_arm
 from planar_ctrl.task.scenarios import SCENARIOS, build_task
 
 DATA = Path(__file__).parent / "data"
+
+
+def _load_styles() -> ModuleType:
+    """sims/arm_styles.py as a module (a script, not part of the package)."""
+    path = Path(__file__).resolve().parents[1] / "sims" / "arm_styles.py"
+    spec = importlib.util.spec_from_file_location("arm_styles", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+STYLES = _load_styles()
 X_TOOL0 = DATA / "planar_3r_x_tool0.urdf"
-_E = {"x": np.array((1.0, 0, 0)), "y": np.array((0, 1.0, 0)), "z": np.array((0, 0, 1.0))}
-_LINK = {"x": "y", "y": "z", "z": "x"}  # each arm's links lie along the next world axis
-
-
-def _rot(axis: np.ndarray, angle: float) -> np.ndarray:
-    return np.asarray(pin.AngleAxis(angle, axis).matrix())
-
-
-def _turn_x_to(u: np.ndarray) -> np.ndarray:
-    """A rotation taking the frame's x axis to ``u``."""
-    x = np.array((1.0, 0, 0))
-    c = np.cross(x, u)
-    if np.linalg.norm(c) < 1e-12:
-        return np.eye(3)
-    return _rot(c / np.linalg.norm(c), math.acos(float(x @ u)))
-
-
-def _arm_urdf(axis: str, signs: tuple[int, int, int], tip_rot: np.ndarray) -> str:
-    """A 3R arm: joints about ``axis`` with ``signs``, links 0.6, 0.5, 0.3 m along the next
-    axis, and a tip frame ``tool0`` on a fixed joint turned by ``tip_rot``."""
-    u = _E[_LINK[axis]]
-
-    def xyz(v: np.ndarray) -> str:
-        return " ".join(repr(float(c)) for c in v)
-
-    links, joints, parent = [], [], "base"
-    for i, (length, s) in enumerate(zip((0.6, 0.5, 0.3), signs, strict=True)):
-        links.append(f'<link name="l{i}"><inertial><origin xyz="{xyz(u * length / 2)}"/>'
-                     '<mass value="1"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" '
-                     'izz="0.02"/></inertial></link>')
-        at = u * (0.6, 0.5)[i - 1] if i else np.zeros(3)
-        joints.append(f'<joint name="j{i}" type="revolute"><parent link="{parent}"/><child '
-                      f'link="l{i}"/><origin xyz="{xyz(at)}"/><axis xyz="{xyz(s * _E[axis])}"/>'
-                      '<limit lower="-6.3" upper="6.3" effort="200" velocity="20"/></joint>')
-        parent = f"l{i}"
-    rpy = xyz(pin.rpy.matrixToRpy(tip_rot))
-    tip = (f'<link name="tool0"/><joint name="tool0_joint" type="fixed"><parent link="l2"/>'
-           f'<child link="tool0"/><origin xyz="{xyz(u * 0.3)}" rpy="{rpy}"/></joint>')
-    return ('<robot name="r3"><link name="base"/>' + "".join(links) + "".join(joints) + tip
-            + "</robot>")
+_E, _LINK = STYLES.AXES, STYLES.LINK
+_arm_urdf = STYLES.arm_urdf  # the arms of sims/arm_styles.py: one generator for both
 
 
 def _last_link_angle(arm: ArmModel, q: np.ndarray) -> float:
@@ -79,10 +56,7 @@ def _wrap(a: float) -> float:
     return math.remainder(a, 2.0 * math.pi)
 
 
-_TIPS = {"none": lambda a: np.eye(3),
-         "along-link": lambda a: _turn_x_to(_E[_LINK[a]]),
-         "along-link-yawed": lambda a: _rot(_E[a], 0.3) @ _turn_x_to(_E[_LINK[a]]),
-         "about-axis": lambda a: _rot(_E[a], 0.4)}
+_TIPS = STYLES.TIPS
 _CASES = [(a, s, t) for a in "xyz" for s in ((1, 1, 1), (-1, -1, -1), (1, -1, 1))
           for t in _TIPS]
 
@@ -157,3 +131,16 @@ def test_a_missing_tip_frame_lists_the_closest_frames_first(name: str, first: st
     with pytest.raises(URDFError, match=rf"no link or joint named '{name}'.*closest first: "
                        rf"{first}, .*tip_frame='auto'"):
         ArmModel.from_urdf(X_TOOL0, tip_frame=name)
+
+
+def test_the_arm_styles_study_runs_every_arm_without_a_jump(
+        capfd: pytest.CaptureFixture[str]) -> None:
+    """sims/arm_styles.py --quick: each arm completes with a smooth reference and a verdict."""
+    res = script(capfd, Path(STYLES.__file__), "--quick")
+    assert res.code in (0, None), res.err
+    rows = res.out.strip().splitlines()[1:]
+    assert len(rows) == 4
+    for row in rows:
+        status, jump = row[40:52].strip(), float(row[53:63])
+        assert status == "completed" and jump < 0.02, row
+        assert row[64:].startswith(("yes", "no:")), row
