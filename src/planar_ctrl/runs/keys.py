@@ -36,8 +36,9 @@ SIM_PREFIX = "sim."
 
 
 def plant_key(field: str) -> str:
-    """The ``--set`` key of a :class:`PlantConfig` field path (``friction.*`` stays)."""
-    return field if field.startswith("friction.") else f"plant.{field}"
+    """The ``--set`` key of a :class:`PlantConfig` field path (``friction.*`` and
+    ``actuator.*`` stay)."""
+    return field if field.startswith(("friction.", "actuator.")) else f"plant.{field}"
 
 
 class Key(NamedTuple):

@@ -71,7 +71,7 @@ class ArmSource:
 
 
 #: RunSpec fields a plan keeps apart from its arm (the simulator's own are in ``sim``).
-_SIM_FIELDS = ("dt", "integrator", "saturate", "max_speed", "backend", "kernels")
+_SIM_FIELDS = ("dt", "integrator", "saturate", "max_speed", "backend", "kernels", "control_dt")
 
 
 @dataclass(frozen=True)
@@ -140,6 +140,7 @@ class RunPlan:
                                                       groups[1:4], strict=True) for f in keys)
         verdict = apply_overrides(VerdictConfig(), groups.verdict, VERDICT_PREFIX)
         plant = _plant_config(groups.plant)
+        plant.actuator.resolve(done.dt)  # actuator.delay: whole steps of sim.dt, checked now
         # Steps and memory checked before any work (the arm's joints: when it is loaded).
         run_samples(done.duration if done.duration is not None else task.path().duration,
                     done.dt)
@@ -198,7 +199,9 @@ class RunPlan:
     def values(self) -> dict[str, Any]:
         """Every key with its resolved, typed value (what a sweep's run id hashes)."""
         spec = self.spec()
-        values: dict[str, Any] = {k: getattr(spec, k) for k in SIM_KEYS}
+        # sim.control_dt only when set: a run of before keeps its id.
+        values: dict[str, Any] = {k: getattr(spec, k) for k in SIM_KEYS
+                                  if k != "control_dt" or spec.control_dt is not None}
         values.update(flatten(self.task, "scenario."))
         values.update(flatten(self.env, "env."))
         values.update(flatten(self.verdict, VERDICT_PREFIX))
@@ -244,7 +247,8 @@ class RunPlan:
             spec = RunSpec(scenario=data["scenario"], controller=data["controller"],
                            duration=data["duration"], gains=data["gains"],
                            overrides=dict(data["given"]), **data["arm"],
-                           **{k: data["sim"][k] for k in _SIM_FIELDS})
+                           **{k: data["sim"].get(k) if k == "control_dt" else data["sim"][k]
+                              for k in _SIM_FIELDS})
         except (KeyError, TypeError) as err:
             raise ConfigError("plan", type(data).__name__, "a dict from RunPlan.to_dict()",
                               detail=str(err)) from err
@@ -262,7 +266,8 @@ def _plant_config(given: Mapping[str, Any]) -> PlantConfig:
     try:
         return apply_overrides(PlantConfig(), given)
     except ConfigError as err:
-        key = err.key if err.key.startswith(("plant.", "friction.")) else plant_key(err.key)
+        key = (err.key if err.key.startswith(("plant.", "friction.", "actuator."))
+               else plant_key(err.key))
         if key == err.key:
             raise
         raise ConfigError(key, err.value, err.allowed) from err

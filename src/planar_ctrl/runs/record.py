@@ -17,7 +17,7 @@ from ..sim.realism import JointFriction
 from ..task.scenarios import Task
 from .plan import RunPlan
 
-__all__ = ["plant_metadata", "realism_lines", "record", "scenario_metadata"]
+__all__ = ["actuation_metadata", "plant_metadata", "realism_lines", "record", "scenario_metadata"]
 
 
 def plant_metadata(plan: RunPlan, arm: ArmModel, plant: ArmModel | None,
@@ -53,6 +53,15 @@ def realism_lines(plan: RunPlan, arm: ArmModel, plant: ArmModel | None,
         lines.append(f"joint friction{src}, model {'tanh' if friction.smooth else 'stick'}: "
                      f"viscous {friction.viscous.tolist()} N m s/rad, coulomb "
                      f"{friction.coulomb.tolist()} N m, static {friction.static.tolist()} N m")
+    if plan.sim.control_dt is not None:
+        lines.append(f"controller every {plan.sim.control_every} steps "
+                     f"(control_dt {plan.sim.controller_dt:g} s), torque held in between")
+    a = p.actuator
+    if a != type(a)():
+        lines.append("actuator: " + ", ".join(
+            f"{k} {getattr(a, k):g} {u}" for k, u in (("delay", "s"), ("cutoff", "Hz"),
+                                                    ("rate_limit", "N m/s"))
+            if getattr(a, k) is not None))
     return lines
 
 
@@ -88,7 +97,21 @@ def scenario_metadata(plan: RunPlan, arm: ArmModel, task: Task, plant: ArmModel 
     extra = plant_metadata(plan, arm, plant, friction)
     if extra is not None:  # absent when the plant is the model: recordings of before stay
         out["plant"] = extra
+    actuation = actuation_metadata(plan)
+    if actuation is not None:  # absent at the defaults, as "plant"
+        out["actuation"] = actuation
     return out
+
+
+def actuation_metadata(plan: RunPlan) -> dict[str, Any] | None:
+    """The recording's ``scenario["actuation"]``: the control rate and the actuator as
+    configured and as simulated per step; ``None`` at the defaults (every run of before)."""
+    act = plan.plant.actuator.resolve(plan.sim.dt)
+    if plan.sim.control_dt is None and act is None:
+        return None
+    return {"control_dt": plan.sim.controller_dt, "control_every": plan.sim.control_every,
+            "actuator": to_jsonable(plan.plant.actuator),
+            "per_step": None if act is None else to_jsonable(act)}
 
 
 def record(plan: RunPlan, arm: ArmModel, task: Task, result: SimResult,

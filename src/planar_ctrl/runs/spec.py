@@ -43,7 +43,7 @@ __all__ = ["DEFAULT_CONTROLLER", "GAINS", "SIM_KEYS", "Groups", "RunSpec", "key_
 
 #: RunSpec fields reachable as top-level ``--set`` keys.
 SIM_KEYS: tuple[str, ...] = ("payload", "dt", "integrator", "duration", "saturate", "max_speed",
-                             "backend", "kernels", "gains", "gravity_scale")
+                             "backend", "kernels", "gains", "gravity_scale", "control_dt")
 #: ``RunSpec.gains`` values: ``default`` is ``paper`` on the bundled arm, ``auto`` elsewhere.
 GAINS: tuple[str, ...] = ("default", *GAIN_RULES)
 
@@ -96,6 +96,7 @@ class RunSpec:
     kernels: bool = True
     gains: str = "default"
     gravity_scale: float = 1.0
+    control_dt: float | None = None
     overrides: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -127,7 +128,7 @@ class RunSpec:
     def sim_config(self) -> SimConfig:
         """The simulator settings of this spec."""
         return SimConfig(self.dt, self.integrator, self.saturate, self.max_speed, self.backend,
-                         self.kernels)
+                         self.kernels, self.control_dt)
 
     def resolved(self) -> tuple[RunSpec, Any, Any, Any]:
         """Split ``overrides`` and apply them: (spec, task config, env config, controller config).

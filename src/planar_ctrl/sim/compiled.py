@@ -20,6 +20,7 @@ from ..arm.model import ArmModel
 from ..arm.native_spec import model_spec
 from ..task.environments.base import Environment
 from ..task.reference import Reference
+from .actuation import Actuation
 from .config import SimConfig
 from .plant import Plant, PlantStatus
 from .realism import JointFriction
@@ -57,12 +58,13 @@ class CompiledPlant(Plant):
 
     def __init__(self, arm: ArmModel, env: Environment, ref: Reference, config: SimConfig,
                  q0: np.ndarray | None = None, v0: np.ndarray | None = None,
-                 friction: JointFriction | None = None, nominal: ArmModel | None = None) -> None:
+                 friction: JointFriction | None = None, nominal: ArmModel | None = None,
+                 actuation: Actuation | None = None) -> None:
         core = native.load()
         reason = unsupported_reason(arm, env)
         if reason is not None:
             raise ValueError(reason)
-        super().__init__(arm, env, ref, config, q0, v0, friction)
+        super().__init__(arm, env, ref, config, q0, v0, friction, actuation)
         plant_model = model_spec(arm)
         # A controller's kernel keeps the controller's arm; the plant steps its own.
         self._model = plant_model if nominal is None or nominal is arm else model_spec(nominal)
@@ -71,6 +73,10 @@ class CompiledPlant(Plant):
         sim = {"dt": config.dt, "rk4": config.integrator == "rk4",
                "saturate": config.saturate, "effort": _f64(arm.effort_limits),
                "max_speed": config.max_speed}
+        if self.control_every != 1:
+            sim["every"] = self.control_every
+        if actuation is not None:
+            sim["actuation"] = actuation.native_spec()
         if friction is not None:
             sim["friction"] = {k: (_f64(v) if isinstance(v, np.ndarray) else v)
                                for k, v in friction.native_spec().items()}

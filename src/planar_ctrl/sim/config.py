@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from ..choices import BACKENDS, INTEGRATORS  # there for the CLI's parser (no heavy import)
 from ..errors import ConfigError
+from .actuation import whole_steps
 
 __all__ = ["BACKENDS", "INTEGRATORS", "SimConfig"]
 
@@ -30,6 +31,9 @@ class SimConfig:
             ``compute`` from Python once per step.
         kernels: Run a controller's compiled kernel when the plant can (``False``:
             always call its ``compute`` from Python, e.g. to compare the two).
+        control_dt: The controller's period [s], a whole multiple of ``dt``; ``None``:
+            ``dt``.  The controller runs every :attr:`control_every` steps and its
+            torque is held in between (zero-order hold); its own ``dt`` is this.
     """
 
     dt: float = 1e-3
@@ -38,6 +42,7 @@ class SimConfig:
     max_speed: float = 200.0
     backend: str = "auto"
     kernels: bool = True
+    control_dt: float | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.dt, (int, float)) and math.isfinite(self.dt) and self.dt > 0):
@@ -50,3 +55,16 @@ class SimConfig:
             raise ConfigError("backend", self.backend, f"one of {list(BACKENDS)}")
         if not isinstance(self.kernels, bool):
             raise ConfigError("kernels", self.kernels, "true or false")
+        _ = self.control_every  # validates control_dt
+
+    @property
+    def control_every(self) -> int:
+        """Integrator steps per controller update (``control_dt / dt``, 1 by default)."""
+        if self.control_dt is None:
+            return 1
+        return whole_steps("control_dt", self.control_dt, self.dt)
+
+    @property
+    def controller_dt(self) -> float:
+        """The period the controller sees [s] (``control_dt``, else ``dt``)."""
+        return self.dt if self.control_dt is None else self.control_every * self.dt

@@ -3,7 +3,9 @@
 With a kernel (the controller's compiled twin, on the compiled plant) the
 plant runs chunks of :data:`CHUNK` steps in C++ without the GIL; progress and
 Ctrl-C are handled between chunks.  Otherwise the controller's ``compute`` is
-called from Python once per step on the plant's read-only observation.
+called from Python once per step on the plant's read-only observation.  On both
+paths the controller runs every ``plant.control_every`` steps (``sim.control_dt``)
+and its torque and signals are held in between (zero-order hold).
 
 ``on_chunk(done, logs)`` (optional) is called on the calling thread every
 :data:`CHUNK` steps on either path, between chunks on the compiled one (so the
@@ -86,8 +88,17 @@ def _python_steps(plant: Plant, controller: Controller, signals: SignalLog,
     record = signals.record
     bad, recording = int(StepCode.BAD_TAU), False  # locals: this loop is the hot path
     every = CHUNK if progress is not None or on_chunk is not None else 0
-    logs = plant.logs
+    logs, hold = plant.logs, plant.control_every
+    tau: Any = None
     for k in range(n):
+        if hold != 1 and k % hold:  # between two updates: the torque is held
+            if recording:
+                record(k, controller.signals)
+            code = step(tau)
+            if code:
+                raise plant.divergence(plant.status(), name)
+            _report(k, n, every, progress, on_chunk, logs)
+            continue
         t, inp.f_n, inp.f_n_ref, _ = scalars.tolist()
         inp.k, inp.t = k, t
         try:
@@ -105,14 +116,22 @@ def _python_steps(plant: Plant, controller: Controller, signals: SignalLog,
         code = step(tau)
         if code:
             if code == bad:
-                code = step(_as_torque(tau, name, k, nv))
+                tau = _as_torque(tau, name, k, nv)
+                code = step(tau)
             if code:
                 raise plant.divergence(plant.status(), name)
         if every and k % every == 0:
-            if progress is not None:
-                progress(k, n)
-            if on_chunk is not None:
-                on_chunk(k + 1, logs)
+            _report(k, n, every, progress, on_chunk, logs)
+
+
+def _report(k: int, n: int, every: int, progress: Callable[[int, int], None] | None,
+            on_chunk: ChunkHook | None, logs: Mapping[str, np.ndarray]) -> None:
+    """``progress`` and ``on_chunk`` after step k, every ``every`` steps."""
+    if every and k % every == 0:
+        if progress is not None:
+            progress(k, n)
+        if on_chunk is not None:
+            on_chunk(k + 1, logs)
 
 
 def _kernel_steps(plant: Plant, controller: Controller, spec: KernelSpec, signals: SignalLog,

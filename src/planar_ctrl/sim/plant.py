@@ -30,6 +30,7 @@ from ..controllers.base import ControlInput
 from ..errors import DivergenceError
 from ..task.environments.base import Environment
 from ..task.reference import Reference
+from .actuation import Actuation
 from .config import SimConfig
 from .realism import JointFriction
 from .result import LoopEnd, SimResult, build_result
@@ -88,11 +89,16 @@ class Plant(ABC):
         v0: Initial joint velocities [rad/s], (nv,); default zero.
         friction: The joint friction to simulate (:mod:`planar_ctrl.sim.realism`); ``None``:
             none.  ``arm`` is the plant's arm, which may differ from the controller's.
+        actuation: The actuator between the torque given to :meth:`step` and the
+            saturation (:mod:`planar_ctrl.sim.actuation`); ``None``: none.
 
     Attributes:
         inp: The observation of the current step, read-only views.
         scalars: Read-only (4,): t [s], f_n [N], f_n_ref [N] and k of the current step.
-        logs: The logged rows by key (:data:`LOG_KEYS`).
+        logs: The logged rows by key (:data:`LOG_KEYS`); ``tau`` is the torque applied
+            (after the actuator and the saturation).
+        control_every: The driver calls the controller every this many steps
+            (``config.control_every``) and holds its torque in between.
     """
 
     #: ``"native"`` or ``"python"``: what :attr:`SimResult.backend` records.
@@ -102,9 +108,11 @@ class Plant(ABC):
 
     def __init__(self, arm: ArmModel, env: Environment, ref: Reference, config: SimConfig,
                  q0: np.ndarray | None = None, v0: np.ndarray | None = None,
-                 friction: JointFriction | None = None) -> None:
+                 friction: JointFriction | None = None,
+                 actuation: Actuation | None = None) -> None:
         self.arm, self.env, self.ref, self.config = arm, env, ref, config
-        self.friction = friction
+        self.friction, self.actuation = friction, actuation
+        self.control_every = config.control_every
         self.nv = arm.nv
         self.n = int(ref.t.shape[0])
         self.q0 = np.array(ref.q[0] if q0 is None else q0, dtype=float)  # (nq,)

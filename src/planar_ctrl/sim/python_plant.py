@@ -16,6 +16,7 @@ import pinocchio as pin
 from ..arm.model import ArmModel
 from ..task.environments.base import Environment
 from ..task.reference import Reference
+from .actuation import Actuation
 from .config import SimConfig
 from .friction import PythonFriction
 from .plant import Plant, PlantStatus, StepCode, read_only
@@ -31,8 +32,9 @@ class PythonPlant(Plant):
 
     def __init__(self, arm: ArmModel, env: Environment, ref: Reference, config: SimConfig,
                  q0: np.ndarray | None = None, v0: np.ndarray | None = None,
-                 friction: JointFriction | None = None) -> None:
-        super().__init__(arm, env, ref, config, q0, v0, friction)
+                 friction: JointFriction | None = None,
+                 actuation: Actuation | None = None) -> None:
+        super().__init__(arm, env, ref, config, q0, v0, friction, actuation)
         nv = self.nv
         self._fric = None if friction is None else PythonFriction(friction, arm.model, arm.data)
         self._q, self._v = self.q0.copy(), self.v0.copy()  # the state (nq,), (nv,)
@@ -46,6 +48,8 @@ class PythonPlant(Plant):
         self._code, self._at, self._value = 0, 0, 0.0
         self._tau = np.zeros(nv)
         self._lim = arm.effort_limits if config.saturate else None
+        self._held = np.zeros(nv)  # the actuator's output of the last step
+        self._line = np.zeros((actuation.delay if actuation is not None else 0, nv))
         self._lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._oMf = arm.data.oMf  # Pinocchio's vector, bound once: indexing it is cheaper
         if self.n > 0:
@@ -123,6 +127,23 @@ class PythonPlant(Plant):
         q = q + h6 * (v + 2.0 * (v2 + v3) + v4)
         return q, fr.end(v + h6 * (a1 + 2.0 * (a2 + a3) + a4))
 
+    def _actuate(self, tau: np.ndarray, k: int) -> np.ndarray:
+        """The actuator on the command of step k: delay line, first-order lag, rate limit
+        (the same arithmetic as the compiled plant's ``actuate``)."""
+        a = self.actuation
+        assert a is not None
+        if a.delay:  # row k % delay holds the command of step k - delay (zero before)
+            row = self._line[k % a.delay]
+            tau, row[:] = row.copy(), tau
+        held = self._held
+        if a.lag:
+            tau = held + a.alpha * (tau - held)
+        if a.rate > 0.0:
+            d = a.rate * self.config.dt
+            tau = held + np.minimum(d, np.maximum(-d, tau - held))
+        self._held = tau
+        return tau
+
     def _fail(self, code: int, at: int, value: float) -> int:
         self._code, self._at, self._value = code, at, value
         return code
@@ -140,6 +161,8 @@ class PythonPlant(Plant):
         s = float(tau @ tau)
         if s - s != 0.0:  # NaN or inf anywhere in tau
             return self._fail(StepCode.TAU, k, s)
+        if self.actuation is not None:
+            self._tau = tau = self._actuate(tau, k)
         if self._lim is not None:
             self._tau = tau = np.clip(tau, -self._lim, self._lim)
         q, v, L, b = self._q, self._v, self.logs, self._buf

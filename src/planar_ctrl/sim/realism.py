@@ -22,6 +22,7 @@ import numpy as np
 from ..arm.model import ArmModel
 from ..arm.variant import plant_arm
 from ..errors import ConfigError
+from .actuation import ActuatorConfig
 
 __all__ = ["FRICTION_MODELS", "FrictionConfig", "JointFriction", "PlantConfig"]
 
@@ -127,6 +128,8 @@ class PlantConfig:
         armature: Rotor inertia [kg m^2] (Pinocchio's ``model.armature``), a scalar or one
             per joint; ``()``: the model's (zero from a URDF).
         friction: The joint friction (keys ``friction.*``).
+        actuator: The actuator between the controller's torque and the saturation (keys
+            ``actuator.*``, :mod:`planar_ctrl.sim.actuation`).
     """
 
     payload: float | None = None
@@ -135,6 +138,7 @@ class PlantConfig:
     urdf: str | None = None
     armature: tuple[float, ...] = ()
     friction: FrictionConfig = field(default_factory=FrictionConfig)
+    actuator: ActuatorConfig = field(default_factory=ActuatorConfig)
 
     def __post_init__(self) -> None:
         p = self.payload
@@ -147,6 +151,8 @@ class PlantConfig:
         _values("plant.armature", self.armature, "kg m^2")
         if not isinstance(self.friction, FrictionConfig):
             raise ConfigError("friction", self.friction, "a FrictionConfig")
+        if not isinstance(self.actuator, ActuatorConfig):
+            raise ConfigError("actuator", self.actuator, "an ActuatorConfig")
 
     @property
     def differs(self) -> bool:

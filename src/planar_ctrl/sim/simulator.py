@@ -21,6 +21,7 @@ from ..controllers.base import Controller
 from ..errors import ConfigError, ControllerFailedError, PlanarCtrlError
 from ..task.environments.base import Environment
 from ..task.reference import Reference
+from .actuation import Actuation
 from .compiled import CompiledPlant, unsupported_reason
 from .config import SimConfig
 from .loop import ChunkHook, drive
@@ -34,27 +35,29 @@ __all__ = ["make_plant", "simulate"]
 
 def make_plant(arm: ArmModel, env: Environment, ref: Reference, config: SimConfig,
                q0: np.ndarray | None = None, v0: np.ndarray | None = None, *,
-               nominal: ArmModel | None = None, friction: JointFriction | None = None) -> Plant:
+               nominal: ArmModel | None = None, friction: JointFriction | None = None,
+               actuation: Actuation | None = None) -> Plant:
     """The plant ``config.backend`` asks for (``auto``: compiled where it is built and applies).
 
     ``arm`` is the plant's arm; ``nominal`` the controller's (its kernel's model), default
-    ``arm``; ``friction`` the joint friction (:mod:`planar_ctrl.sim.realism`), if any.
+    ``arm``; ``friction`` the joint friction (:mod:`planar_ctrl.sim.realism`), if any;
+    ``actuation`` the actuator (:mod:`planar_ctrl.sim.actuation`), if any.
 
     Raises:
         NativeUnavailableError: ``native`` was asked for and the extension is not built.
         ConfigError: ``native`` was asked for and this arm or environment is not one it models.
     """
     if config.backend == "python":
-        return PythonPlant(arm, env, ref, config, q0, v0, friction)
+        return PythonPlant(arm, env, ref, config, q0, v0, friction, actuation)
     reason = unsupported_reason(arm, env)
     if config.backend == "native":
         native.load()  # NativeUnavailableError, with how to build it
         if reason is not None:
             raise ConfigError("backend", "native", "'python' or 'auto' for this run", reason)
-        return CompiledPlant(arm, env, ref, config, q0, v0, friction, nominal)
+        return CompiledPlant(arm, env, ref, config, q0, v0, friction, nominal, actuation)
     if reason is None and native.available():
-        return CompiledPlant(arm, env, ref, config, q0, v0, friction, nominal)
-    return PythonPlant(arm, env, ref, config, q0, v0, friction)
+        return CompiledPlant(arm, env, ref, config, q0, v0, friction, nominal, actuation)
+    return PythonPlant(arm, env, ref, config, q0, v0, friction, actuation)
 
 
 def simulate(
@@ -70,6 +73,7 @@ def simulate(
     on_chunk: ChunkHook | None = None,
     plant: ArmModel | None = None,
     friction: JointFriction | None = None,
+    actuation: Actuation | None = None,
 ) -> SimResult:
     """Run ``controller`` on ``arm`` against ``env`` along ``ref``.
 
@@ -85,6 +89,10 @@ def simulate(
         plant: The plant's arm when it is not the controller's ``arm`` (the same joints:
             :meth:`planar_ctrl.sim.realism.PlantConfig.arm`); default ``arm``.
         friction: The joint friction the plant simulates; default none.
+        actuation: The actuator between the controller's torque and the saturation
+            (:meth:`planar_ctrl.sim.actuation.ActuatorConfig.resolve`); default none.
+        The controller runs every ``config.control_every`` steps, its torque held in
+        between, and is reset with ``config.controller_dt``.
 
     Raises:
         DivergenceError: Non-finite torque or state, a joint speed above
@@ -96,9 +104,9 @@ def simulate(
     """
     cfg = config or SimConfig()
     sim_plant = make_plant(plant if plant is not None else arm, env, ref, cfg, q0, v0,
-                           nominal=arm, friction=friction)
+                           nominal=arm, friction=friction, actuation=actuation)
     try:
-        controller.reset(arm, dt=cfg.dt)
+        controller.reset(arm, dt=cfg.controller_dt)
     except PlanarCtrlError:
         raise
     except Exception as err:  # a bug in a user's reset: the controller's, in one line

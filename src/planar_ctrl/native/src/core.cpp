@@ -313,6 +313,12 @@ class Plant {
       s.fr.vs = vec(f, "stribeck_v");
       s.fr.stick_v = num(f, "stick_v"), s.fr.smooth_v = num(f, "smooth_v");
     }
+    if (sim.contains("every")) s.every = sim["every"].cast<long>();
+    if (sim.contains("actuation")) {  // planar_ctrl.sim.actuation.Actuation.native_spec()
+      py::dict a = sim["actuation"].cast<py::dict>();
+      s.act.on = true, s.act.lag = flag(a, "lag"), s.act.delay = a["delay"].cast<long>();
+      s.act.alpha = num(a, "alpha"), s.act.rate = num(a, "rate");
+    }
     const long nv = q0.size();
     pn::Reference r;
     r.n = ref["t"].cast<Arr>().size();
@@ -350,9 +356,12 @@ class Plant {
     py::gil_scoped_release release;
     pn::Plant& p = *plant_;
     pn::Kernel& k = h.kernel();
+    const long every = p.every();
     while (p.k() < k_end && p.k() < p.n()) {
       if (p.status().code != pn::kOk) return p.status().code;
-      if (!k.compute(p.obs(), tau_, h.failure())) return p.kernel_failed();
+      // The controller runs every `every` steps; its torque (and signals) held between.
+      if ((every == 1 || p.k() % every == 0) && !k.compute(p.obs(), tau_, h.failure()))
+        return p.kernel_failed();
       k.log(p.k());
       const int code = p.step(tau_.data());
       if (code != pn::kOk) return code;

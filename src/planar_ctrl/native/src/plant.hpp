@@ -205,11 +205,22 @@ struct FrictionSpec {
   double stick_v = 1e-3, smooth_v = 1e-2;  // [rad/s]
 };
 
+// The actuator between the controller's torque and the saturation
+// (planar_ctrl.sim.actuation.Actuation; see docs/realism.md, "Actuation").
+struct ActuatorSpec {
+  bool on = false, lag = false;
+  long delay = 0;      // whole steps of dt
+  double alpha = 1.0;  // lag: 1 - exp(-2 pi f dt)
+  double rate = 0.0;   // rate limit [N m/s]; 0: none
+};
+
 struct StepSpec {
   double dt = 1e-3, max_speed = 200.0;
   bool rk4 = true, saturate = false;
   Eigen::VectorXd effort;  // (nv,) used when saturate
   FrictionSpec fr;
+  ActuatorSpec act;
+  long every = 1;  // the controller runs every `every` steps (sim.control_dt / dt)
 };
 
 // Status codes of a step (planar_ctrl.sim.plant.StepCode mirrors them).
@@ -237,6 +248,11 @@ class Plant {
     o_.q = o_.v = o_.q_ref = o_.v_ref = o_.a_ref = Eigen::VectorXd::Zero(nv_);
     o_.J = RowJ::Zero(3, nv_);
     if (s_.fr.on) init_friction();
+    if (s_.act.on) {
+      held_ = Eigen::VectorXd::Zero(nv_);
+      line_.assign(static_cast<size_t>(std::max(0L, s_.act.delay)) * nv_, 0.0);
+    }
+    if (s_.every < 1) throw std::invalid_argument("native plant: control every < 1 step");
     if (r_.n > 0) observe();
   }
 
@@ -251,6 +267,7 @@ class Plant {
   const Eigen::VectorXd& q() const { return q_; }
   const Eigen::VectorXd& v() const { return v_; }
   const Dynamics& dynamics() const { return dyn_; }
+  long every() const { return s_.every; }
 
   // One step with the torque tau (nv,) held over it; the observation moves to k + 1.
   int step(const double* tau) {
@@ -259,6 +276,7 @@ class Plant {
     tau_ = Eigen::Map<const Eigen::VectorXd>(tau, nv_);
     const double s = tau_.dot(tau_);
     if (s - s != 0.0) return fail(kTau, k_, s);
+    if (s_.act.on) actuate();
     if (s_.saturate) tau_ = tau_.cwiseMax(-s_.effort).cwiseMin(s_.effort);
     log_row(k_);
     done_ = k_ + 1;
@@ -283,6 +301,23 @@ class Plant {
     st_.k = k;
     st_.value = value;
     return code;
+  }
+
+  // The actuator on tau_ (the command of step k_): the delay line, the first-order lag,
+  // the rate limit, in this order (the oracle is PythonPlant._actuate).
+  void actuate() {
+    const ActuatorSpec& a = s_.act;
+    if (a.delay > 0) {  // slot k % delay holds the command of step k - delay (0 before)
+      double* slot = line_.data() + (k_ % a.delay) * nv_;
+      for (int i = 0; i < nv_; ++i) std::swap(slot[i], tau_[i]);
+    }
+    if (a.lag) tau_ = held_ + a.alpha * (tau_ - held_);
+    if (a.rate > 0.0) {
+      const double d = a.rate * s_.dt;
+      for (int i = 0; i < nv_; ++i)
+        tau_[i] = held_[i] + std::min(d, std::max(-d, tau_[i] - held_[i]));
+    }
+    held_ = tau_;
   }
 
   // The observation at step k_ from the state (q_, v_); J6_ and the tip stay for stage 1.
@@ -552,6 +587,9 @@ class Plant {
   std::vector<bool> dry_, stuck_;
   bool any_dry_ = false;
   Eigen::VectorXd dirs_, t1_, ts_, ft_;
+  // The actuator (used when s_.act.on): its output of the last step and the delay line.
+  Eigen::VectorXd held_;
+  std::vector<double> line_;
 };
 
 }  // namespace planar_native
