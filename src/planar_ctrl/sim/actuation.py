@@ -38,7 +38,7 @@ def whole_steps(key: str, value: float, dt: float, *, least: int = 1) -> int:
         return int(k)
     lo, hi = max(least, math.floor(ratio)), max(least, math.ceil(ratio))
     near = sorted({lo, hi})
-    nearest = " or ".join(f"{n * dt:.12g} s ({n} steps)" for n in near)
+    nearest = " or ".join(f"{n * dt:.12g} s ({n} step{'' if n == 1 else 's'})" for n in near)
     raise ConfigError(key, value, f"a whole multiple of sim.dt={dt:g} s (the nearest: "
                       f"{nearest})", detail=f"{ratio:.6g} steps")
 
