@@ -240,7 +240,8 @@ def _build_controller(plan: RunPlan, arm: ArmModel, task: Task,
         if plan.gain_rule == "auto":
             f_max = float(task.reference.f_n.max(initial=0.0)) or 10.0 * plan.task_scale
             plan = plan.with_gains(auto_gains(
-                plan.controller_cls or plan.controller, arm, task.reference.q, plan.sim.dt,
+                plan.controller_cls or plan.controller, arm, task.reference.q,
+                plan.sim.controller_dt,  # the controller's period (sim.control_dt)
                 k_e=float(getattr(plan.env, "k_e", 1000.0)), scale=plan.task_scale,
                 f_max=f_max))
         controller = make_controller(plan.controller, config=plan.controller_config,
@@ -268,7 +269,8 @@ def _simulate(plan: RunPlan, arm: ArmModel, task: Task, controller: Controller,
                           actuation=plan.plant.actuator.resolve(plan.sim.dt))
     except DivergenceError as err:
         q0 = task.reference.q[0] if hooks.q0 is None else hooks.q0
-        hint = stability_hint(type(controller), controller.config, arm, q0, plan.sim.dt,
+        hint = stability_hint(type(controller), controller.config, arm, q0,
+                              plan.sim.controller_dt,
                               lambda name: plan.public("controller", name))
         if hint is None:
             return err.result, err
