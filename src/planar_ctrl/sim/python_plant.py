@@ -48,6 +48,8 @@ class PythonPlant(Plant):
         self._lim = arm.effort_limits if config.saturate else None
         self._lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._oMf = arm.data.oMf  # Pinocchio's vector, bound once: indexing it is cheaper
+        self._one = nv == 1
+        self._vel = env.uses_velocity  # a damped or frictional contact law reads J v
         if self.n > 0:
             self._observe()
 
@@ -55,10 +57,12 @@ class PythonPlant(Plant):
         """The observation of step k from the state; J6 and the tip stay for stage 1."""
         arm, k, b, r = self.arm, self._k, self._buf, self.ref
         J6 = pin.computeFrameJacobian(arm.model, arm.data, self._q, arm.tip_id, self._lwa)
+        if self._one:  # the bindings give a (6,) vector for one joint
+            J6 = J6.reshape(6, 1)
         oMf = self._oMf[arm.tip_id]
         px, py, _ = oMf.translation.tolist()  # floats: cheaper than numpy scalars
         r0 = oMf.rotation[:2, 0].tolist()
-        fx, fy, fn = self.env.force(px, py)
+        fx, fy, fn = self._force(J6, px, py, self._v)
         self._J6, self._px, self._py, self._f = J6, px, py, (fx, fy, fn)
         b["q"][:] = self._q
         b["v"][:] = self._v
@@ -74,26 +78,38 @@ class PythonPlant(Plant):
             b[key][:] = src[k]
         b["scalars"][:] = (r.t[k], fn, r.f_n[k], k)
 
+    def _force(self, J6: np.ndarray, px: float, py: float,
+               v: np.ndarray) -> tuple[float, float, float]:
+        """The contact force on the tip, with its velocity ``J v`` when the law needs it."""
+        if not self._vel:
+            return self.env.force(px, py)
+        return self.env.contact(px, py, float(J6[0] @ v), float(J6[1] @ v))
+
     def _accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
                J6: np.ndarray | None = None, px: float = 0.0, py: float = 0.0) -> np.ndarray:
         # Contact is part of the plant, so it is re-evaluated at every stage.
         arm = self.arm
         if J6 is None:
             J6 = pin.computeFrameJacobian(arm.model, arm.data, q, arm.tip_id, self._lwa)
+            if self._one:
+                J6 = J6.reshape(6, 1)
             px, py, _ = self._oMf[arm.tip_id].translation.tolist()
-        fx, fy, _ = self.env.force(px, py)
+        fx, fy, _ = self._force(J6, px, py, v)
         if fx != 0.0 or fy != 0.0:
             tau = tau + fx * J6[0] + fy * J6[1]
         return pin.aba(arm.model, arm.data, q, v, tau)
 
-    def _contact_tau(self, q: np.ndarray, tau: np.ndarray, J6: np.ndarray | None = None,
-                     px: float = 0.0, py: float = 0.0) -> np.ndarray:
+    def _contact_tau(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+                     J6: np.ndarray | None = None, px: float = 0.0,
+                     py: float = 0.0) -> np.ndarray:
         """``tau + J^T f(q)``: the torque with the contact's (as :meth:`_accel` adds it)."""
         arm = self.arm
         if J6 is None:
             J6 = pin.computeFrameJacobian(arm.model, arm.data, q, arm.tip_id, self._lwa)
+            if self._one:
+                J6 = J6.reshape(6, 1)
             px, py, _ = self._oMf[arm.tip_id].translation.tolist()
-        fx, fy, _ = self.env.force(px, py)
+        fx, fy, _ = self._force(J6, px, py, v)
         if fx != 0.0 or fy != 0.0:
             tau = tau + fx * J6[0] + fy * J6[1]
         return tau
@@ -104,7 +120,7 @@ class PythonPlant(Plant):
         state at the step's start, held over the stages; a reversal stopped at the end."""
         fr, h = self._fric, self.config.dt
         assert fr is not None
-        t1 = self._contact_tau(q, tau, self._J6, self._px, self._py)
+        t1 = self._contact_tau(q, v, tau, self._J6, self._px, self._py)
         v = fr.begin(q, v, t1)
         a1 = fr.accel(q, v, t1)
         if self.config.integrator != "rk4":
@@ -113,13 +129,13 @@ class PythonPlant(Plant):
         hh, h6 = 0.5 * h, h / 6.0
         v2 = v + hh * a1
         q2 = q + hh * v
-        a2 = fr.accel(q2, v2, self._contact_tau(q2, tau))
+        a2 = fr.accel(q2, v2, self._contact_tau(q2, v2, tau))
         v3 = v + hh * a2
         q3 = q + hh * v2
-        a3 = fr.accel(q3, v3, self._contact_tau(q3, tau))
+        a3 = fr.accel(q3, v3, self._contact_tau(q3, v3, tau))
         v4 = v + h * a3
         q4 = q + h * v3
-        a4 = fr.accel(q4, v4, self._contact_tau(q4, tau))
+        a4 = fr.accel(q4, v4, self._contact_tau(q4, v4, tau))
         q = q + h6 * (v + 2.0 * (v2 + v3) + v4)
         return q, fr.end(v + h6 * (a1 + 2.0 * (a2 + a3) + a4))
 

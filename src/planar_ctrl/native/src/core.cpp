@@ -110,6 +110,11 @@ pn::Environment environment(const py::dict& d) {
   e.kind = d["kind"].cast<int>();
   e.k_e = num(d, "k_e"), e.x_e = num(d, "x_e");
   e.cx = num(d, "cx"), e.cy = num(d, "cy"), e.radius = num(d, "radius");
+  if (d.contains("law")) {  // task/environments/contact.py: ContactLaw.native()
+    e.law = d["law"].cast<int>();
+    e.d_e = num(d, "d_e"), e.exponent = num(d, "exponent");
+    e.mu = num(d, "mu"), e.slip_v = num(d, "slip_v");
+  }
   return e;
 }
 

@@ -146,8 +146,53 @@ class Dynamics {
 // The environments of planar_ctrl.task.environments, same formulas and branch order.
 struct Environment {
   enum Kind { kFree = 0, kWall = 1, kBore = 2 };
+  enum Law { kSpring = 0, kKelvinVoigt = 1, kHuntCrossley = 2, kHertz = 3 };
   int kind = kFree;
   double k_e = 0.0, x_e = 0.0, cx = 0.0, cy = 0.0, radius = 0.0;
+  // The contact law (task/environments/contact.py): law, damping, exponent, friction.
+  int law = kSpring;
+  double d_e = 0.0, exponent = 1.0, mu = 0.0, slip_v = 1e-3;
+
+  // Whether the force reads the tip velocity (else force() alone, the paper's spring).
+  bool dynamic() const { return kind != kFree && (law != kSpring || mu != 0.0); }
+
+  // contact.py's ContactLaw.force: penetration d > 0, push direction n, tip velocity v.
+  void law_force(double d, double nx, double ny, double vx, double vy, double& fx,
+                 double& fy, double& fn) const {
+    const double rate = nx * vx + ny * vy;
+    if (law == kSpring) {
+      fn = k_e * d;
+    } else if (law == kKelvinVoigt) {
+      fn = k_e * d + d_e * rate;
+    } else {
+      const double p = std::pow(d, exponent);
+      fn = law == kHuntCrossley ? k_e * p + d_e * p * rate : k_e * p;
+      fn = std::max(fn, 0.0);
+    }
+    fx = -fn * nx;
+    fy = -fn * ny;
+    if (mu != 0.0 && fn > 0.0) {
+      const double vt = ny * vx - nx * vy;  // along t = (ny, -nx)
+      const double ft = -mu * fn * std::tanh(vt / slip_v);
+      fx = fx + ft * ny;
+      fy = fy - ft * nx;
+    }
+  }
+
+  // The force with the tip velocity (vx, vy) [m/s] (used when dynamic()).
+  void contact(double x, double y, double vx, double vy, double& fx, double& fy,
+               double& fn) const {
+    fx = fy = fn = 0.0;
+    if (kind == kWall) {
+      const double d = x - x_e;
+      if (d > 0.0) law_force(d, 1.0, 0.0, vx, vy, fx, fy, fn);
+    } else if (kind == kBore) {
+      const double dx = x - cx, dy = y - cy;
+      const double r = std::hypot(dx, dy);
+      const double d = r - radius;
+      if (d > 0.0) law_force(d, dx / r, dy / r, vx, vy, fx, fy, fn);
+    }
+  }
 
   // Force on the tip (fx, fy) [N] and the normal-force magnitude fn >= 0 [N].
   void force(double x, double y, double& fx, double& fy, double& fn) const {
@@ -291,7 +336,10 @@ class Plant {
     const auto& M = dyn_.tip();
     px_ = M.translation()[0];
     py_ = M.translation()[1];
-    env_.force(px_, py_, fx_, fy_, fn_);
+    if (env_.dynamic())
+      env_.contact(px_, py_, J6_.row(0).dot(v_), J6_.row(1).dot(v_), fx_, fy_, fn_);
+    else
+      env_.force(px_, py_, fx_, fy_, fn_);
     double nx, ny;
     env_.normal(px_, py_, nx, ny);
     o_.q = q_;
@@ -346,6 +394,11 @@ class Plant {
   // a = ABA(q, v, tau + J^T f(q)): contact is part of the plant, so every stage sees it.
   // The Jacobian is computed only in contact: out of it the position decides alone.
   void accel(const Eigen::VectorXd& q, const Eigen::VectorXd& v, Eigen::VectorXd& a) {
+    if (env_.dynamic()) {
+      contact_tau(q, v, tau_st_);
+      a = dyn_.aba(q, v, tau_st_);
+      return;
+    }
     const Eigen::Vector3d p = dyn_.tip_position(q);
     double fx, fy, fn;
     env_.force(p[0], p[1], fx, fy, fn);
@@ -362,7 +415,10 @@ class Plant {
   void accel_at(const Eigen::VectorXd& q, const Eigen::VectorXd& v, const Row0& Jx,
                 const Row1& Jy, double px, double py, Eigen::VectorXd& a) {
     double fx, fy, fn;
-    env_.force(px, py, fx, fy, fn);
+    if (env_.dynamic())
+      env_.contact(px, py, Jx.dot(v), Jy.dot(v), fx, fy, fn);
+    else
+      env_.force(px, py, fx, fy, fn);
     if (fx != 0.0 || fy != 0.0) {
       tau_st_ = tau_ + fx * Jx.transpose() + fy * Jy.transpose();
       a = dyn_.aba(q, v, tau_st_);
@@ -389,10 +445,20 @@ class Plant {
     return f.fc[i] + (f.fs[i] - f.fc[i]) * std::exp(-(r * r));
   }
 
-  // out = tau_ + J(q)^T f(q), as accel() adds the contact.
-  void contact_tau(const Eigen::VectorXd& q, Eigen::VectorXd& out) {
-    const Eigen::Vector3d p = dyn_.tip_position(q);
+  // out = tau_ + J(q)^T f(q, J v), as accel() adds the contact.
+  void contact_tau(const Eigen::VectorXd& q, const Eigen::VectorXd& v, Eigen::VectorXd& out) {
     double fx, fy, fn;
+    if (env_.dynamic()) {
+      const auto& J = dyn_.jacobian(q);
+      const Eigen::Vector3d p = dyn_.tip().translation();
+      env_.contact(p[0], p[1], J.row(0).dot(v), J.row(1).dot(v), fx, fy, fn);
+      if (fx != 0.0 || fy != 0.0)
+        out = tau_ + fx * J.row(0).transpose() + fy * J.row(1).transpose();
+      else
+        out = tau_;
+      return;
+    }
+    const Eigen::Vector3d p = dyn_.tip_position(q);
     env_.force(p[0], p[1], fx, fy, fn);
     const auto& J = dyn_.jacobian(q);
     if (fx != 0.0 || fy != 0.0)
@@ -502,15 +568,15 @@ class Plant {
     }
     v2_ = v_ + hh * a1_;
     qs_ = q_ + hh * v_;
-    contact_tau(qs_, ts_);
+    contact_tau(qs_, v2_, ts_);
     friction_accel(qs_, v2_, ts_, a2_);
     v3_ = v_ + hh * a2_;
     qs_ = q_ + hh * v2_;
-    contact_tau(qs_, ts_);
+    contact_tau(qs_, v3_, ts_);
     friction_accel(qs_, v3_, ts_, a3_);
     v4_ = v_ + h * a3_;
     qs_ = q_ + h * v3_;
-    contact_tau(qs_, ts_);
+    contact_tau(qs_, v4_, ts_);
     friction_accel(qs_, v4_, ts_, a4_);
     q_ = q_ + h6 * (v_ + 2.0 * (v2_ + v3_) + v4_);
     v_ = v_ + h6 * (a1_ + 2.0 * (a2_ + a3_) + a4_);

@@ -36,6 +36,18 @@ class Environment(ABC):
             magnitude f >= 0 [N] (the paper's f).
         """
 
+    #: Whether :meth:`contact` reads the tip velocity (a damped or frictional law); the
+    #: plants call the position-only :meth:`force` otherwise.
+    uses_velocity: bool = False
+
+    def contact(self, x: float, y: float, vx: float, vy: float) -> tuple[float, float, float]:
+        """:meth:`force` with the tip velocity (vx, vy) [m/s] too (``env.contact``'s laws).
+
+        The default ignores the velocity; the plants call it only when
+        :attr:`uses_velocity` is true.
+        """
+        return self.force(x, y)
+
     @abstractmethod
     def normal(self, x: float, y: float) -> tuple[float, float]:
         """Unit direction [-] in which the tip pushes on the surface near (x, y)."""
@@ -74,12 +86,13 @@ class Environment(ABC):
 
     def _exact(self, owner: type) -> bool:
         cls = type(self)
-        return all(getattr(cls, m) is getattr(owner, m) for m in ("force", "normal"))
+        return all(getattr(cls, m) is getattr(owner, m) for m in ("force", "normal", "contact"))
 
 
 def native_env(kind: int, **values: float) -> dict[str, float]:
     """The compiled environment's parameters (``native/src/plant.hpp``): 0 free, 1 wall, 2 bore."""
     spec: dict[str, float] = {"kind": int(kind), "k_e": 0.0, "x_e": 0.0, "cx": 0.0, "cy": 0.0,
-                              "radius": 0.0}
+                              "radius": 0.0, "law": 0, "d_e": 0.0, "exponent": 1.0, "mu": 0.0,
+                              "slip_v": 1e-3}
     spec.update(values)
     return spec

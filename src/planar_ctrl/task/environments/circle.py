@@ -9,6 +9,7 @@ import numpy as np
 
 from ...errors import ConfigError
 from .base import Environment, native_env
+from .contact import ContactLaw, check_contact
 
 __all__ = ["Bore", "BoreConfig"]
 
@@ -28,6 +29,8 @@ class BoreConfig:
         radius: Surface radius [m].
         k_e: Contact stiffness [N/m].
         clip_desired: Clip F^d at 0 (see :class:`~planar_ctrl.task.environments.wall.WallConfig`).
+        contact, d_e, exponent, mu, slip_v: The contact law, as the wall's
+            (:class:`~planar_ctrl.task.environments.wall.WallConfig`).
     """
 
     center_x: float = 1.5
@@ -35,6 +38,11 @@ class BoreConfig:
     radius: float = 0.49
     k_e: float = 1000.0
     clip_desired: bool = True
+    contact: str = "spring"
+    d_e: float = 0.0
+    exponent: float | None = None
+    mu: float = 0.0
+    slip_v: float = 1e-3
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.k_e) and self.k_e > 0):
@@ -44,6 +52,7 @@ class BoreConfig:
         for name in ("center_x", "center_y"):
             if not math.isfinite(getattr(self, name)):
                 raise ConfigError(f"env.{name}", getattr(self, name), "a finite position [m]")
+        check_contact(self)
 
 
 class Bore(Environment):
@@ -55,6 +64,8 @@ class Bore(Environment):
         self.config = config or BoreConfig()
         c = self.config
         self._cx, self._cy, self._R, self._k = c.center_x, c.center_y, c.radius, c.k_e
+        self._law = ContactLaw(c)
+        self.uses_velocity = self._law.dynamic
 
     def force(self, x: float, y: float) -> tuple[float, float, float]:
         dx, dy = x - self._cx, y - self._cy
@@ -63,6 +74,14 @@ class Bore(Environment):
         if d > 0.0:
             f = self._k * d
             return -f * dx / r, -f * dy / r, f
+        return 0.0, 0.0, 0.0
+
+    def contact(self, x: float, y: float, vx: float, vy: float) -> tuple[float, float, float]:
+        dx, dy = x - self._cx, y - self._cy
+        r = math.hypot(dx, dy)
+        d = r - self._R
+        if d > 0.0:
+            return self._law.force(d, dx / r, dy / r, vx, vy)
         return 0.0, 0.0, 0.0
 
     def normal(self, x: float, y: float) -> tuple[float, float]:
@@ -93,4 +112,5 @@ class Bore(Environment):
     def native_spec(self) -> dict[str, float] | None:
         if not self._exact(Bore):
             return None
-        return native_env(2, k_e=self._k, cx=self._cx, cy=self._cy, radius=self._R)
+        return native_env(2, k_e=self._k, cx=self._cx, cy=self._cy, radius=self._R,
+                          **self._law.native())

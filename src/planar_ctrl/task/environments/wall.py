@@ -9,6 +9,7 @@ import numpy as np
 
 from ...errors import ConfigError
 from .base import Environment, native_env
+from .contact import ContactLaw, check_contact
 
 __all__ = ["Wall", "WallConfig"]
 
@@ -23,17 +24,30 @@ class WallConfig:
         clip_desired: Eq. 10 taken literally, ``F^d = k_e (x^d - x_e)``, is negative
             while the reference is clear of the wall; a wall cannot pull, so by
             default F^d is clipped at 0.  ``False`` keeps eq. 10 as printed.
+        contact: The contact law (:mod:`~planar_ctrl.task.environments.contact`):
+            ``spring``, ``kelvin-voigt``, ``hunt-crossley`` or ``hertz``.  ``k_e`` is in
+            N/m for the linear laws, N/m^n for the others.
+        d_e: Contact damping c: [N s/m] for Kelvin-Voigt, [N s/m^(n+1)] for Hunt-Crossley.
+        exponent: n of Hertz and Hunt-Crossley; ``None``: 1.5.
+        mu: Coulomb friction coefficient along the surface [-].
+        slip_v: Velocity scale of the regularised friction [m/s].
     """
 
     k_e: float = 1000.0
     x_e: float = 1.94
     clip_desired: bool = True
+    contact: str = "spring"
+    d_e: float = 0.0
+    exponent: float | None = None
+    mu: float = 0.0
+    slip_v: float = 1e-3
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.k_e) and self.k_e > 0):
             raise ConfigError("env.k_e", self.k_e, "a finite stiffness > 0 [N/m]")
         if not math.isfinite(self.x_e):
             raise ConfigError("env.x_e", self.x_e, "a finite position [m]")
+        check_contact(self)
 
 
 class Wall(Environment):
@@ -45,12 +59,20 @@ class Wall(Environment):
         self.config = config or WallConfig()
         self._k = self.config.k_e
         self._xe = self.config.x_e
+        self._law = ContactLaw(self.config)
+        self.uses_velocity = self._law.dynamic
 
     def force(self, x: float, y: float) -> tuple[float, float, float]:
         d = x - self._xe
         if d > 0.0:
             f = self._k * d
             return -f, 0.0, f
+        return 0.0, 0.0, 0.0
+
+    def contact(self, x: float, y: float, vx: float, vy: float) -> tuple[float, float, float]:
+        d = x - self._xe
+        if d > 0.0:
+            return self._law.force(d, 1.0, 0.0, vx, vy)
         return 0.0, 0.0, 0.0
 
     def normal(self, x: float, y: float) -> tuple[float, float]:
@@ -69,4 +91,6 @@ class Wall(Environment):
         return {"kind": "wall", "x_e": self._xe}
 
     def native_spec(self) -> dict[str, float] | None:
-        return native_env(1, k_e=self._k, x_e=self._xe) if self._exact(Wall) else None
+        if not self._exact(Wall):
+            return None
+        return native_env(1, k_e=self._k, x_e=self._xe, **self._law.native())

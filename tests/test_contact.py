@@ -1,0 +1,195 @@
+"""Contact laws in physical units (issue 21, ``env.contact``): closed forms on both plants."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+from test_plants import assert_same_run, needs_native
+
+from planar_ctrl.arm.model import ArmModel
+from planar_ctrl.controllers.base import ControlInput, Controller
+from planar_ctrl.errors import ConfigError
+from planar_ctrl.runs.run import RunSpec, run
+from planar_ctrl.sim import SimConfig, SimResult, simulate
+from planar_ctrl.task.environments import Bore, BoreConfig, Wall, WallConfig
+from planar_ctrl.task.reference import Reference
+
+BACKENDS = ["python", pytest.param("native", marks=needs_native)]
+LAWS = ("spring", "kelvin-voigt", "hunt-crossley", "hertz")
+
+# One link of 1 m turning about z at the origin, a 1 kg point mass at its tip (the link
+# itself massless but for a tiny inertia): the tip is a point mass m = 1 kg on a circle.
+_ONE_JOINT = """<?xml version="1.0"?>
+<robot name="one">
+  <link name="base"/>
+  <link name="link1">
+    <inertial><origin xyz="1 0 0"/><mass value="1.0"/>
+      <inertia ixx="1e-9" iyy="1e-9" izz="1e-9" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>
+  <link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="link1"/>
+    <axis xyz="0 0 1"/><limit effort="1000" velocity="100" lower="-10" upper="10"/></joint>
+  <joint name="tip_joint" type="fixed"><parent link="link1"/><child link="tip"/>
+    <origin xyz="1 0 0"/></joint>
+</robot>
+"""
+
+
+def _one_joint() -> ArmModel:
+    return ArmModel.from_urdf(urdf_text=_ONE_JOINT, gravity=(0.0, 0.0, 0.0), payload=0.0)
+
+
+class _Torque(Controller):
+    """A constant torque [N m]."""
+
+    name = "const-torque"
+
+    def __init__(self, tau: float) -> None:
+        super().__init__()
+        self._tau = np.array([tau])
+
+    def compute(self, inp: ControlInput) -> np.ndarray:
+        return self._tau.copy()
+
+
+def _ref(n: int, dt: float, theta0: float) -> Reference:
+    z1, z3 = np.zeros((n, 1)), np.zeros((n, 3))
+    return Reference(np.arange(n) * dt, z1 + theta0, z1, z1, z3, z3, z3, np.zeros(n))
+
+
+def _pendulum(env: Wall, backend: str, tau: float, phi0: float, omega0: float,
+              duration: float, dt: float = 1e-5) -> SimResult:
+    """The one-joint arm from q = pi + ``phi0`` [rad] at ``omega0`` [rad/s] under ``tau``:
+    in the arm's plane the tip is at (sin phi, -cos phi), so it meets the wall x = 0
+    at phi = 0 moving along +x (J_x = cos phi)."""
+    n = int(round(duration / dt)) + 1
+    arm = _one_joint()
+    theta0 = math.pi + phi0
+    return simulate(arm, _Torque(tau), env, _ref(n, dt, theta0),
+                    SimConfig(dt=dt, backend=backend, kernels=False),
+                    q0=np.array([theta0]), v0=np.array([omega0]))
+
+
+def _wall(law: str, k: float, d: float = 0.0, **extra: float) -> Wall:
+    return Wall(WallConfig(k_e=k, x_e=0.0, contact=law, d_e=d, **extra))  # type: ignore[arg-type]
+
+
+def test_laws_pointwise() -> None:
+    """The four laws at a point; Kelvin-Voigt pulls on a fast exit, the others never do."""
+    d, k, c = 1e-3, 1e4, 50.0
+    assert _wall("spring", k).contact(d, 0.0, -5.0, 0.0) == pytest.approx((-k * d, 0.0, k * d))
+    fn_kv = _wall("kelvin-voigt", k, c).contact(d, 0.0, -5.0, 0.0)[2]
+    assert fn_kv == pytest.approx(k * d - 5.0 * c) and fn_kv < 0.0  # pulls
+    c_hc = 1e4  # lam = c / k = 1 s/m: 1 + lam dd < 0 on the same exit
+    assert _wall("hunt-crossley", k, c_hc).contact(d, 0.0, -5.0, 0.0)[2] == 0.0
+    hc = _wall("hunt-crossley", k, c_hc).contact(d, 0.0, 0.01, 0.0)[2]
+    assert hc == pytest.approx(k * d ** 1.5 * (1 + c_hc / k * 0.01))
+    assert _wall("hertz", k).contact(d, 0.0, -5.0, 0.0)[2] == pytest.approx(k * d ** 1.5)
+    assert _wall("hertz", k, exponent=2.0).contact(d, 0.0, 0.0, 0.0)[2] == pytest.approx(
+        k * d * d)
+    assert _wall("spring", k).contact(-d, 0.0, 1.0, 0.0) == (0.0, 0.0, 0.0)
+
+
+def test_bad_contact_keys() -> None:
+    for bad in ({"contact": "rubber"}, {"d_e": 1.0}, {"contact": "hertz", "d_e": 1.0},
+                {"exponent": 1.5}, {"contact": "hertz", "exponent": 0.5}, {"mu": -0.1},
+                {"contact": "kelvin-voigt", "d_e": -1.0}, {"slip_v": 0.0}):
+        with pytest.raises(ConfigError):
+            WallConfig(**bad)  # type: ignore[arg-type]
+        with pytest.raises(ConfigError):
+            BoreConfig(**bad)  # type: ignore[arg-type]
+
+
+def test_default_is_the_paper_spring() -> None:
+    """The default takes the position-only path the recordings were made with."""
+    for env in (Wall(), Bore()):
+        assert not env.uses_velocity
+        spec = env.native_spec()
+        assert spec is not None and spec["law"] == 0 and spec["mu"] == 0.0
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("law", LAWS)
+def test_static_penetration(backend: str, law: str) -> None:
+    """A constant push F = tau / L settles at d = (F / k)^(1/n) (f/k for the linear laws)."""
+    k, force = 1e4, 10.0  # [N/m or N/m^1.5], [N]
+    damped = law in ("kelvin-voigt", "hunt-crossley")
+    n = 1.0 if law in ("spring", "kelvin-voigt") else 1.5
+    c = (2.0 * math.sqrt(k) if law == "kelvin-voigt" else 2e3) if damped else 0.0
+    env = _wall(law, k, c)
+    if damped:  # from the surface at rest, it settles
+        tau = force
+        res = _pendulum(env, backend, tau, 0.0, 0.0, 2.0, dt=1e-4)
+    else:  # undamped laws oscillate: start at the static point at rest, it must stay
+        phi = math.asin((force / k) ** (1.0 / n))
+        tau = force * math.cos(phi)  # F J_x
+        res = _pendulum(env, backend, tau, phi, 0.0, 0.2, dt=1e-4)
+    assert res.status == "completed"
+    # The closed form on the circle: f(d) cos(phi) = tau with d = sin(phi).
+    d_eq = brentq(lambda d: k * d ** n * math.sqrt(1 - d * d) - tau, 1e-9, 0.5)
+    assert abs(res.x[-1, 0] - d_eq) <= 1e-6 * d_eq + 1e-12
+    assert res.f_n[-1] == pytest.approx(k * d_eq ** n, rel=1e-5)
+
+
+def _restitution(lam_v: float) -> float:
+    """Hunt-Crossley's e(v_in) for f = k d^n (1 + lam dd), any m, k, n: the exit speed
+    solves u_out - ln(1 + u_out) = u_in - ln(1 + u_in) with u = lam v, -1 < u_out < 0."""
+    g = lam_v - math.log1p(lam_v)
+    u_out = brentq(lambda u: u - math.log1p(u) - g, -1.0 + 1e-15, -1e-15)
+    return -u_out / lam_v
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("lam_v", [0.1, 0.5, 2.0])
+def test_hunt_crossley_restitution(backend: str, lam_v: float) -> None:
+    """A free impact (no torque) of the tip mass: e = -v_out / v_in against the closed form."""
+    k, v_in = 1e5, 0.5  # [N/m^1.5], [m/s]
+    lam = lam_v / v_in  # d_e / k [s/m]
+    env = _wall("hunt-crossley", k, lam * k)
+    res = _pendulum(env, backend, 0.0, -1e-4, v_in, 0.03, dt=1e-6)  # 0.1 mm clear
+    assert res.status == "completed"
+    contact = np.flatnonzero(res.f_n > 0.0)
+    assert contact.size > 50 and contact[-1] < res.f_n.size - 10  # in and out again
+    assert np.all(res.f_n >= 0.0)  # never pulls
+    v_out = res.xd[contact[-1] + 5, 0]  # the tip's x speed just after the exit
+    e = -v_out / res.xd[max(contact[0] - 5, 0), 0]
+    assert e == pytest.approx(_restitution(lam_v), rel=2e-3)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_circle_sliding_force(backend: str) -> None:
+    """On the circle task the tangential force along the bore is mu f_n while it slides."""
+    mu = 0.2
+    res = run(RunSpec(scenario="circle", controller="pd", duration=6.0,
+                      overrides={"env.mu": mu}, backend=backend)).result
+    assert res.status == "completed"
+    bore = Bore(BoreConfig(mu=mu))
+    nrm = bore.normals(res.x)  # (N, 2)
+    tang = np.column_stack([nrm[:, 1], -nrm[:, 0]])
+    vt = np.einsum("ij,ij->i", res.xd[:, :2], tang)
+    ft = np.einsum("ij,ij->i", res.force, tang)
+    sliding = (res.f_n > 1.0) & (np.abs(vt) > 0.05)  # tanh(v_t / slip_v) = 1 to 1e-20
+    assert sliding.sum() > 100
+    assert np.allclose(np.abs(ft[sliding]), mu * res.f_n[sliding], rtol=1e-9)
+    assert np.all(ft[sliding] * vt[sliding] < 0.0)  # against the motion
+
+
+@needs_native
+@pytest.mark.parametrize("law,extra", [
+    ("spring", {"env.mu": 0.3}),
+    ("kelvin-voigt", {"env.d_e": 30.0}),
+    ("hunt-crossley", {"env.k_e": 3e4, "env.d_e": 1e4, "env.mu": 0.1}),
+    ("hertz", {"env.k_e": 1e4, "env.exponent": 1.4}),
+])
+@pytest.mark.parametrize("scenario", ["wall", "circle"])
+def test_plants_agree(scenario: str, law: str, extra: dict[str, float]) -> None:
+    """The compiled plant against the oracle, array by array, with each contact law."""
+    keys = {"env.contact": law, **extra}
+    spec = RunSpec(scenario=scenario, controller="pd", duration=3.0, overrides=keys)
+    a, b = (run(RunSpec(**{**spec.__dict__, "backend": be})).result
+            for be in ("python", "native"))
+    assert float(np.max(a.f_n)) > 0.0
+    assert_same_run(a, b)
