@@ -118,7 +118,7 @@ def test_static_penetration(backend: str, law: str) -> None:
     k, force = 1e4, 10.0  # [N/m or N/m^1.5], [N]
     damped = law in ("kelvin-voigt", "hunt-crossley")
     n = 1.0 if law in ("spring", "kelvin-voigt") else 1.5
-    c = (2.0 * math.sqrt(k) if law == "kelvin-voigt" else 2e3) if damped else 0.0
+    c = (2.0 * math.sqrt(k) if law == "kelvin-voigt" else 1e5) if damped else 0.0
     env = _wall(law, k, c)
     if damped:  # from the surface at rest, it settles
         tau = force
@@ -146,10 +146,10 @@ def _restitution(lam_v: float) -> float:
 @pytest.mark.parametrize("lam_v", [0.1, 0.5, 2.0])
 def test_hunt_crossley_restitution(backend: str, lam_v: float) -> None:
     """A free impact (no torque) of the tip mass: e = -v_out / v_in against the closed form."""
-    k, v_in = 1e5, 0.5  # [N/m^1.5], [m/s]
+    k, v_in = 1e7, 0.5  # [N/m^1.5], [m/s]: about 1 mm deep and 5 ms long
     lam = lam_v / v_in  # d_e / k [s/m]
     env = _wall("hunt-crossley", k, lam * k)
-    res = _pendulum(env, backend, 0.0, -1e-4, v_in, 0.03, dt=1e-6)  # 0.1 mm clear
+    res = _pendulum(env, backend, 0.0, -1e-4, v_in, 0.008, dt=2e-6)  # 0.1 mm clear
     assert res.status == "completed"
     contact = np.flatnonzero(res.f_n > 0.0)
     assert contact.size > 50 and contact[-1] < res.f_n.size - 10  # in and out again
@@ -188,7 +188,9 @@ def test_circle_sliding_force(backend: str) -> None:
 def test_plants_agree(scenario: str, law: str, extra: dict[str, float]) -> None:
     """The compiled plant against the oracle, array by array, with each contact law."""
     keys = {"env.contact": law, **extra}
-    spec = RunSpec(scenario=scenario, controller="pd", duration=3.0, overrides=keys)
+    # Runs that meet the surface: the wall at 8.6 s, the bore (with pd) within 3 s.
+    ctrl, duration = ("computed-torque", 10.0) if scenario == "wall" else ("pd", 4.0)
+    spec = RunSpec(scenario=scenario, controller=ctrl, duration=duration, overrides=keys)
     a, b = (run(RunSpec(**{**spec.__dict__, "backend": be})).result
             for be in ("python", "native"))
     assert float(np.max(a.f_n)) > 0.0
