@@ -65,7 +65,7 @@ def _pendulum(env: Wall, backend: str, tau: float, phi0: float, omega0: float,
     """The one-joint arm from q = pi + ``phi0`` [rad] at ``omega0`` [rad/s] under ``tau``:
     in the arm's plane the tip is at (sin phi, -cos phi), so it meets the wall x = 0
     at phi = 0 moving along +x (J_x = cos phi)."""
-    n = int(round(duration / dt)) + 1
+    n = round(duration / dt) + 1
     arm = _one_joint()
     theta0 = math.pi + phi0
     return simulate(arm, _Torque(tau), env, _ref(n, dt, theta0),
@@ -156,7 +156,7 @@ def test_hunt_crossley_restitution(backend: str, lam_v: float) -> None:
     assert np.all(res.f_n >= 0.0)  # never pulls
     v_out = res.xd[contact[-1] + 5, 0]  # the tip's x speed just after the exit
     e = -v_out / res.xd[max(contact[0] - 5, 0), 0]
-    assert e == pytest.approx(_restitution(lam_v), rel=2e-3)
+    assert e == pytest.approx(_restitution(lam_v), rel=1e-5)  # 1e-7 seen
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

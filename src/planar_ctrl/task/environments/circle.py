@@ -103,7 +103,7 @@ class Bore(Environment):
     def desired_force(self, x_ref: np.ndarray) -> np.ndarray:
         xr = np.asarray(x_ref)
         r = np.hypot(xr[:, 0] - self._cx, xr[:, 1] - self._cy)
-        fd = self._k * (r - self._R)
+        fd = self._law.static(r - self._R)
         return np.maximum(fd, 0.0) if self.config.clip_desired else fd
 
     def contact_surface(self) -> dict[str, float | str]:

@@ -21,6 +21,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
+
 from ...errors import ConfigError
 
 __all__ = ["CONTACT_LAWS", "ContactLaw", "check_contact"]
@@ -85,6 +87,14 @@ class ContactLaw:
             ft = -self.mu * fn * math.tanh(vt / self.slip_v)
             fx, fy = fx + ft * ny, fy - ft * nx
         return fx, fy, fn
+
+    def static(self, d: np.ndarray) -> np.ndarray:
+        """The force at rest at penetration ``d`` [m], (N,): ``k d`` (eq. 10 for the linear
+        laws, negative where ``d < 0``), ``k sign(d) |d|^n`` for Hertz and Hunt-Crossley.
+        The tasks' F^d is this at the reference's penetration."""
+        if self.n == 1.0:
+            return self.k * d
+        return self.k * np.sign(d) * np.abs(d) ** self.n
 
     def native(self) -> dict[str, float]:
         """The compiled plant's fields (``native/src/plant.hpp``)."""

@@ -84,7 +84,7 @@ class Wall(Environment):
         return out
 
     def desired_force(self, x_ref: np.ndarray) -> np.ndarray:
-        fd = self._k * (np.asarray(x_ref)[:, 0] - self._xe)  # eq. 10
+        fd = self._law.static(np.asarray(x_ref)[:, 0] - self._xe)  # eq. 10
         return np.maximum(fd, 0.0) if self.config.clip_desired else fd
 
     def contact_surface(self) -> dict[str, float | str]:
