@@ -160,6 +160,25 @@ def test_hunt_crossley_restitution(backend: str, lam_v: float) -> None:
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("zeta", [0.05, 0.3])
+def test_kelvin_voigt_restitution_and_pull(backend: str, zeta: float) -> None:
+    """Kelvin-Voigt is a damped oscillator while d > 0: the contact lasts half a damped
+    period and e = exp(-zeta pi / sqrt(1 - zeta^2)); on the way out it pulls (f_n < 0)."""
+    k, m, v_in = 1e6, 1.0, 0.5  # [N/m], [kg] (the tip mass), [m/s]
+    env = _wall("kelvin-voigt", k, 2.0 * zeta * math.sqrt(k * m))
+    res = _pendulum(env, backend, 0.0, -1e-4, v_in, 0.006, dt=2e-6)
+    assert res.status == "completed"
+    contact = np.flatnonzero(res.f_n != 0.0)
+    assert contact[-1] < res.f_n.size - 10
+    assert res.f_n.min() < -0.05 * res.f_n.max()  # it pulls, as documented
+    e = -res.xd[contact[-1] + 5, 0] / res.xd[max(contact[0] - 5, 0), 0]
+    # The force jumps from c dd to 0 at d = 0: the step straddling the exit errs O(h)
+    # (4e-4 seen at zeta = 0.3, 5e-5 at 0.05).
+    assert e == pytest.approx(math.exp(-zeta * math.pi / math.sqrt(1.0 - zeta * zeta)),
+                              rel=2e-3)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_circle_sliding_force(backend: str) -> None:
     """On the circle task the tangential force along the bore is mu f_n while it slides."""
     mu = 0.2
