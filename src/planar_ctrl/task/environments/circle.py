@@ -65,7 +65,8 @@ class Bore(Environment):
         c = self.config
         self._cx, self._cy, self._R, self._k = c.center_x, c.center_y, c.radius, c.k_e
         self._law = ContactLaw(c)
-        self.uses_velocity = self._law.dynamic
+        # A subclass that overrides ``force`` only keeps its own force (position-only).
+        self.uses_velocity = self._law.dynamic and type(self).force is Bore.force
 
     def force(self, x: float, y: float) -> tuple[float, float, float]:
         dx, dy = x - self._cx, y - self._cy

@@ -60,7 +60,8 @@ class Wall(Environment):
         self._k = self.config.k_e
         self._xe = self.config.x_e
         self._law = ContactLaw(self.config)
-        self.uses_velocity = self._law.dynamic
+        # A subclass that overrides ``force`` only keeps its own force (position-only).
+        self.uses_velocity = self._law.dynamic and type(self).force is Wall.force
 
     def force(self, x: float, y: float) -> tuple[float, float, float]:
         d = x - self._xe
