@@ -93,15 +93,7 @@ class PythonPlant(Plant):
                J6: np.ndarray | None = None, px: float = 0.0, py: float = 0.0) -> np.ndarray:
         # Contact is part of the plant, so it is re-evaluated at every stage.
         arm = self.arm
-        if J6 is None:
-            J6 = pin.computeFrameJacobian(arm.model, arm.data, q, arm.tip_id, self._lwa)
-            if self._one:
-                J6 = J6.reshape(6, 1)
-            px, py, _ = self._oMf[arm.tip_id].translation.tolist()
-        fx, fy, _ = self._force(J6, px, py, v)
-        if fx != 0.0 or fy != 0.0:
-            tau = tau + fx * J6[0] + fy * J6[1]
-        return pin.aba(arm.model, arm.data, q, v, tau)
+        return pin.aba(arm.model, arm.data, q, v, self._contact_tau(q, v, tau, J6, px, py))
 
     def _contact_tau(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
                      J6: np.ndarray | None = None, px: float = 0.0,
